@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(qmpc VERSION 0.1.0 DESCRIPTION "Will this MPC still be right in float or fixed point?"
+        LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QMPC_BUILD_TESTS "Build the test suite" ON)
+option(QMPC_BUILD_CLI "Build the qmpc command-line tool" ON)
+option(QMPC_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+option(QMPC_BUILD_FUZZERS "Build the libFuzzer harnesses (clang only)" OFF)
+option(QMPC_WERROR "Treat warnings as errors" OFF)
+set(QMPC_SANITIZE "" CACHE STRING "Sanitizers for tests, tools and fuzzers, e.g. address,undefined")
+# Floating-point contraction (a*b+c -> fma) changes results and cost; it is pinned so that a
+# result does not depend on the compiler's default (GCC: fast, clang: on).
+set(QMPC_FP_CONTRACT "off" CACHE STRING "Value of -ffp-contract for qmpc code (off, on, fast)")
+set_property(CACHE QMPC_FP_CONTRACT PROPERTY STRINGS off on fast)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(MPFR REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+# Build flags shared by everything built here (not exported): warnings, sanitizers.
+add_library(qmpc_build_flags INTERFACE)
+target_compile_options(qmpc_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wconversion
+                       -Wsign-conversion -Wshadow $<$<BOOL:${QMPC_WERROR}>:-Werror>)
+if(QMPC_SANITIZE)
+  target_compile_options(qmpc_build_flags INTERFACE -fsanitize=${QMPC_SANITIZE}
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(qmpc_build_flags INTERFACE -fsanitize=${QMPC_SANITIZE})
+endif()
+
+add_subdirectory(numerics)
+add_subdirectory(core)
+add_subdirectory(proofs)
+add_subdirectory(reports)
+if(QMPC_BUILD_CLI)
+  add_subdirectory(cli)
+endif()
+if(QMPC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(QMPC_BUILD_TESTS OR QMPC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
+if(QMPC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# ---- install + export: find_package(qmpc) -------------------------------------------------
+install(EXPORT qmpcTargets NAMESPACE qmpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmpc)
+configure_package_config_file(cmake/qmpcConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/qmpcConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmpc)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/qmpcConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qmpcConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/qmpcConfigVersion.cmake cmake/FindMPFR.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmpc)

@@ -1,0 +1,71 @@
+#pragma once
+// Per-thread counters of every fixed-point event (saturation, wrap, division by zero, invalid
+// operation) so that verification can report them instead of hiding them.
+
+#include <cstdint>
+#include <string>
+
+namespace qmpc {
+
+/// The first overflow seen by a `checked` fixed-point operation, with its operands.
+struct overflow_record {
+  bool present = false;
+  std::string format;    ///< e.g. "q3.4:checked"
+  std::string operation; ///< "+", "-", "*", "/", "neg", "abs", "from_double", "convert", "mac"
+  double lhs = 0.0;      ///< operands as doubles (rounded to nearest for 64-bit formats)
+  double rhs = 0.0;
+  std::int64_t lhs_raw = 0; ///< operands as raw integers (0 where an operand is not fixed)
+  std::int64_t rhs_raw = 0;
+  double exact_result = 0.0; ///< the mathematically exact result that did not fit
+};
+
+struct fixed_event_counts {
+  std::uint64_t saturations = 0;       ///< results clamped to the format's range
+  std::uint64_t wraps = 0;             ///< results reduced modulo 2^(1+I+F)
+  std::uint64_t divisions_by_zero = 0; ///< x / 0 (the result saturates)
+  std::uint64_t invalid = 0;           ///< NaN converted to fixed, sqrt of a negative number
+  std::uint64_t checked_overflows = 0; ///< overflows under the `checked` policy (also saturated)
+
+  [[nodiscard]] std::uint64_t total() const noexcept {
+    return saturations + wraps + divisions_by_zero + invalid + checked_overflows;
+  }
+  friend bool operator==(const fixed_event_counts&, const fixed_event_counts&) = default;
+};
+
+namespace detail {
+struct fixed_event_state {
+  fixed_event_counts counts;
+  overflow_record first_overflow;
+};
+inline thread_local fixed_event_state tls_fixed_events;
+} // namespace detail
+
+/// Counts of this thread's fixed-point events since the last reset.
+[[nodiscard]] inline fixed_event_counts fixed_events() noexcept {
+  return detail::tls_fixed_events.counts;
+}
+
+/// The first overflow this thread saw under the `checked` policy since the last reset.
+[[nodiscard]] inline const overflow_record& first_checked_overflow() noexcept {
+  return detail::tls_fixed_events.first_overflow;
+}
+
+/// Resets this thread's counters and the first-overflow record.
+inline void reset_fixed_events() noexcept { detail::tls_fixed_events = {}; }
+
+/// Counts the events that happen while it lives (on this thread), without disturbing the totals.
+class fixed_event_scope {
+public:
+  fixed_event_scope() noexcept : start_(fixed_events()) {}
+  [[nodiscard]] fixed_event_counts counts() const noexcept {
+    const fixed_event_counts now = fixed_events();
+    return {now.saturations - start_.saturations, now.wraps - start_.wraps,
+            now.divisions_by_zero - start_.divisions_by_zero, now.invalid - start_.invalid,
+            now.checked_overflows - start_.checked_overflows};
+  }
+
+private:
+  fixed_event_counts start_;
+};
+
+} // namespace qmpc

@@ -1,0 +1,213 @@
+// Typed suites over every scalar type: names, conversions (correctly rounded from the
+// reference), resolution and range, the multiply-accumulate, and Eigen integration.
+
+#include "support/seed.hpp"
+
+#include <qmpc/numerics/builtin_scalars.hpp>
+#include <qmpc/numerics/io.hpp>
+#include <qmpc/numerics/scalar_traits.hpp>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+namespace qmpc::test {
+namespace {
+
+template <class T>
+class ScalarTraits : public ::testing::Test {};
+
+using all_scalars =
+    ::testing::Types<double, float, Eigen::half, Eigen::bfloat16, reference, fixed<15, 16>,
+                     fixed<7, 24, round_floor>, fixed<3, 12, round_nearest_even, wrap>,
+                     fixed<31, 32>, fixed<7, 8, round_nearest, checked>>;
+class scalar_type_names {
+public:
+  template <class T>
+  static std::string GetName(int) {
+    return test_name(scalar_traits<T>::name());
+  }
+};
+TYPED_TEST_SUITE(ScalarTraits, all_scalars, scalar_type_names);
+
+template <class T>
+using tr = scalar_traits<T>;
+
+TYPED_TEST(ScalarTraits, ModelsTheConcept) { static_assert(scalar<TypeParam>); }
+
+TYPED_TEST(ScalarTraits, NameParsesBackToItself) {
+  const std::string n = tr<TypeParam>::name();
+  EXPECT_EQ(parse_scalar_name(n).canonical_name(), n);
+}
+
+// Every value of a small grid converts to the nearest representable value (ties aside), and
+// conversion from the reference agrees with conversion from the (exactly equal) double.
+TYPED_TEST(ScalarTraits, ConversionsRoundToNearest) {
+  using T = TypeParam;
+  const double res = tr<T>::resolution();
+  for (int k = -200; k <= 200; ++k) {
+    const double x = k * 0.0371 + 0.001;
+    const T t = tr<T>::from_double(x);
+    const double back = tr<T>::to_double(t);
+    const double allowed = tr<T>::kind == scalar_kind::fixed_point ? res : res * std::fabs(x);
+    // round to nearest within half a unit; truncation within one unit
+    EXPECT_LE(std::fabs(back - x), allowed) << x;
+    EXPECT_EQ(tr<T>::to_double(tr<T>::from_reference(reference(x))), back) << x;
+    EXPECT_EQ(tr<T>::to_reference(t), reference(back)) << x;
+  }
+}
+
+// One third from the reference is the correctly rounded value, not a doubly rounded one.
+TYPED_TEST(ScalarTraits, FromReferenceIsCorrectlyRounded) {
+  using T = TypeParam;
+  const reference third = reference(1) / 3;
+  const T t = tr<T>::from_reference(third);
+  const reference err = abs(tr<T>::to_reference(t) - third);
+  const double res = tr<T>::resolution();
+  const double bound = tr<T>::kind == scalar_kind::multiprecision ? 0.0 : res; // <= 1 unit
+  EXPECT_LE(static_cast<double>(err), bound);
+}
+
+TYPED_TEST(ScalarTraits, RangeAndResolutionAreConsistent) {
+  using T = TypeParam;
+  EXPECT_LT(tr<T>::lowest(), 0.0);
+  EXPECT_GT(tr<T>::highest(), 1.0);
+  EXPECT_GE(tr<T>::default_tolerance(), 1e-7);
+  if constexpr (tr<T>::kind == scalar_kind::fixed_point) {
+    EXPECT_EQ(tr<T>::resolution(), std::ldexp(1.0, -T::fraction_bits));
+    EXPECT_EQ(tr<T>::highest(), std::ldexp(1.0, T::integer_bits) - tr<T>::resolution());
+    EXPECT_GE(tr<T>::default_tolerance(), tr<T>::resolution());
+    EXPECT_EQ(Eigen::NumTraits<T>::epsilon(), T::lsb());
+    EXPECT_EQ(Eigen::NumTraits<T>::highest(), T::highest());
+    EXPECT_EQ(Eigen::NumTraits<T>::lowest(), T::lowest());
+  }
+}
+
+// The multiply-accumulate of a 36-term dot product against the exact reference: fixed point
+// rounds once (within one LSB, half for round-to-nearest), floating types within n eps sum|ab|.
+TYPED_TEST(ScalarTraits, DotProductAccuracy) {
+  using T = TypeParam;
+  constexpr int n = 36;
+  Eigen::Matrix<T, n, 1> a;
+  Eigen::Matrix<T, n, 1> b;
+  reference exact = 0;
+  reference sum_abs = 0;
+  for (int i = 0; i < n; ++i) {
+    a(i) = tr<T>::from_double(std::sin(1.0 + i) * 1.7);
+    b(i) = tr<T>::from_double(std::cos(2.0 * i) * 0.9);
+    const reference p = tr<T>::to_reference(a(i)) * tr<T>::to_reference(b(i));
+    exact += p;
+    sum_abs += abs(p);
+  }
+  const T d = dot<T>(a, b);
+  const double err = static_cast<double>(abs(tr<T>::to_reference(d) - exact));
+  if constexpr (tr<T>::kind == scalar_kind::fixed_point) {
+    EXPECT_LE(err, tr<T>::resolution());
+  } else {
+    EXPECT_LE(err, n * tr<T>::resolution() * static_cast<double>(sum_abs) + 1e-300);
+  }
+}
+
+// Eigen works on the type: products, inverse through a decomposition, isApprox.
+TYPED_TEST(ScalarTraits, EigenIntegration) {
+  using T = TypeParam;
+  Eigen::Matrix<T, 3, 3> m;
+  m << tr<T>::from_double(2), tr<T>::from_double(0.5), tr<T>::from_double(0),
+      tr<T>::from_double(0.25), tr<T>::from_double(1.5), tr<T>::from_double(0.125),
+      tr<T>::from_double(0), tr<T>::from_double(0.5), tr<T>::from_double(1);
+  Eigen::Matrix<T, 3, 1> v;
+  v << tr<T>::from_double(1), tr<T>::from_double(-1), tr<T>::from_double(0.5);
+  const Eigen::Matrix<T, 3, 1> mv = m * v;
+  EXPECT_NEAR(tr<T>::to_double(mv(0)), 1.5, 1e-2);
+  EXPECT_NEAR(tr<T>::to_double(mv(1)), -1.1875, 1e-2);
+  EXPECT_TRUE(m.isApprox(m));
+  const Eigen::Matrix<T, 3, 3> mm = m * m.transpose();
+  EXPECT_NEAR(tr<T>::to_double(mm(0, 0)), 4.25, 2e-2);
+  EXPECT_NEAR(tr<T>::to_double(m.cwiseAbs().maxCoeff()), 2.0, 0.0);
+}
+
+TEST(ScalarNames, ParsesEveryFamilyAndPolicy) {
+  EXPECT_EQ(parse_scalar_name("f64").canonical_name(), "f64");
+  EXPECT_EQ(parse_scalar_name("double").canonical_name(), "f64");
+  EXPECT_EQ(parse_scalar_name("Q15.16").canonical_name(), "q15.16");
+  EXPECT_EQ(parse_scalar_name("q15.16:nearest:saturate").canonical_name(), "q15.16");
+  EXPECT_EQ(parse_scalar_name("q7.24:floor:wrap").canonical_name(), "q7.24:floor:wrap");
+  EXPECT_EQ(parse_scalar_name("q0.63:checked").canonical_name(), "q0.63:checked");
+  const auto spec = parse_scalar_name("q3.12:even");
+  EXPECT_EQ(spec.kind, scalar_spec::family::fixed);
+  EXPECT_EQ(spec.integer_bits, 3);
+  EXPECT_EQ(spec.fraction_bits, 12);
+  EXPECT_EQ(spec.rounding, "even");
+}
+
+TEST(ScalarNames, RejectsInvalidNamesWithAReason) {
+  const auto message = [](const char* n) {
+    try {
+      (void)parse_scalar_name(n);
+    } catch (const scalar_name_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("q15.50").find("66 bits"), std::string::npos);
+  EXPECT_NE(message("f128").find("expected f64"), std::string::npos);
+  EXPECT_NE(message("q15").find("qI.F"), std::string::npos);
+  EXPECT_NE(message("q15.x").find("non-negative integers"), std::string::npos);
+  EXPECT_NE(message("q-1.16").find("non-negative"), std::string::npos);
+  EXPECT_NE(message("q15.16:round").find("unknown policy 'round'"), std::string::npos);
+  EXPECT_NE(message("q15.16:wrap:floor").find("before the overflow"), std::string::npos);
+  EXPECT_NE(message("").find("expected"), std::string::npos);
+}
+
+TEST(ScalarNames, EveryBuiltinIsReachableByName) {
+  for (const std::string& n : scalar_names()) {
+    std::string seen;
+    visit_scalar(n, [&]<class T>() { seen = scalar_traits<T>::name(); });
+    EXPECT_EQ(seen, n);
+  }
+  EXPECT_THROW(visit_scalar("q20.20", []<class T>() {}), scalar_name_error);
+}
+
+TEST(ScalarTolerance, OneE7IsBelowQ15_16Resolution) {
+  using q = fixed<15, 16>;
+  // The seed's tolerance rounds to zero in Q15.16: a stop test `d2 < tol` could never pass.
+  EXPECT_EQ(scalar_traits<q>::from_double(1e-7), q{});
+  EXPECT_GT(scalar_traits<q>::from_double(scalar_traits<q>::default_tolerance()), q{});
+}
+
+} // namespace
+} // namespace qmpc::test
+
+namespace qmpc::test {
+namespace {
+
+// Just above a tie of the narrow type: rounding to double first would land on the tie and
+// round to even, the wrong way. from_reference must give the upper neighbour.
+template <class T>
+void expect_no_double_rounding(int p) {
+  const reference x = 1 + ldexp(reference(1), -p) + ldexp(reference(1), -80);
+  EXPECT_EQ(scalar_traits<T>::to_double(scalar_traits<T>::from_reference(x)),
+            1.0 + std::ldexp(1.0, 1 - p))
+      << scalar_traits<T>::name();
+}
+
+TEST(ScalarTraits, NoDoubleRoundingFromReference) {
+  expect_no_double_rounding<float>(24);
+  expect_no_double_rounding<Eigen::half>(11);
+  expect_no_double_rounding<Eigen::bfloat16>(8);
+  // and from double to half: 1 + 2^-11 + 2^-40 is a double just above a half tie
+  const double above_tie = 1.0 + 0x1p-11 + 0x1p-40;
+  EXPECT_EQ(
+      scalar_traits<Eigen::half>::to_double(scalar_traits<Eigen::half>::from_double(above_tie)),
+      1.0 + 0x1p-10);
+  using q = fixed<15, 16>;
+  const reference y = ldexp(reference(1), -17) + ldexp(reference(1), -90);
+  EXPECT_EQ(scalar_traits<q>::from_reference(y), q::lsb());
+  using q_floor = fixed<15, 16, round_floor>;
+  EXPECT_EQ(scalar_traits<q_floor>::from_reference(y).raw(), 0);
+}
+
+} // namespace
+} // namespace qmpc::test
