@@ -1,0 +1,18 @@
+# qmpc::core: the MPC (model, prediction, constraints, QP, Hildreth, controller, simulation),
+# header-only and templated on the scalar type.
+add_library(qmpc_core INTERFACE)
+add_library(qmpc::core ALIAS qmpc_core)
+set_target_properties(qmpc_core PROPERTIES EXPORT_NAME core)
+target_include_directories(qmpc_core INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(qmpc_core INTERFACE qmpc::numerics)
+
+# qmpc::scenario: scenario files (JSON) read into core problems.
+add_library(qmpc_scenario STATIC src/scenario.cpp)
+add_library(qmpc::scenario ALIAS qmpc_scenario)
+set_target_properties(qmpc_scenario PROPERTIES EXPORT_NAME scenario)
+target_link_libraries(qmpc_scenario PUBLIC qmpc::core PRIVATE nlohmann_json::nlohmann_json
+                      $<BUILD_INTERFACE:qmpc_build_flags>)
+
+install(TARGETS qmpc_core qmpc_scenario EXPORT qmpcTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

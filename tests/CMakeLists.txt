@@ -17,3 +17,13 @@ endfunction()
 qmpc_test(numerics_tests fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
           fixed_properties_test.cpp)
 target_link_libraries(numerics_tests PRIVATE qmpc::numerics)
+
+# find_package(qmpc) from an installed tree, proven by a separate consumer project.
+add_test(NAME install.find_package_consumer
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -DCXX=${CMAKE_CXX_COMPILER}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+
+qmpc_test(core_tests core_test.cpp)
+target_link_libraries(core_tests PRIVATE qmpc::core)

@@ -255,13 +255,65 @@ T to_scalar(double x) {
   return scalar_traits<T>::from_double(x);
 }
 
-/// The dot product of two equally long sequences through the type's multiply-accumulate
-/// (single rounding in fixed point).
+/// A sum of products through the type's multiply-accumulate: in fixed point every product is
+/// exact in the wide accumulator and result() rounds once.
+template <scalar T>
+class dot_accumulator {
+public:
+  /// Adds sum_i a(i) b(i) for two equally long vector expressions.
+  template <class A, class B>
+  dot_accumulator& add(const A& a, const B& b) {
+    for (Eigen::Index i = 0; i < a.size(); ++i) scalar_traits<T>::mac(acc_, a(i), b(i));
+    return *this;
+  }
+  dot_accumulator& add_product(const T& a, const T& b) {
+    scalar_traits<T>::mac(acc_, a, b);
+    return *this;
+  }
+  [[nodiscard]] T result() const { return scalar_traits<T>::round(acc_); }
+
+private:
+  typename scalar_traits<T>::accumulator acc_ = scalar_traits<T>::zero_accumulator();
+};
+
+/// The dot product of two equally long vector expressions (single rounding in fixed point).
 template <scalar T, class A, class B>
 T dot(const A& a, const B& b) {
-  auto acc = scalar_traits<T>::zero_accumulator();
-  for (Eigen::Index i = 0; i < a.size(); ++i) scalar_traits<T>::mac(acc, a(i), b(i));
-  return scalar_traits<T>::round(acc);
+  return dot_accumulator<T>().add(a, b).result();
+}
+
+/// out(i) = A.row(i) v for every row, without allocating.
+template <scalar T, class Mat, class Vec, class Out>
+void mat_vec(const Mat& A, const Vec& v, Out& out) {
+  for (Eigen::Index i = 0; i < A.rows(); ++i) out(i) = dot<T>(A.row(i), v);
+}
+
+/// Converts between scalar types with one correct rounding (through the reference when neither
+/// side is double).
+template <scalar To, scalar From>
+To scalar_cast(const From& x) {
+  if constexpr (std::same_as<To, From>) {
+    return x;
+  } else if constexpr (std::same_as<From, double>) {
+    return scalar_traits<To>::from_double(x);
+  } else if constexpr (std::same_as<To, double>) {
+    return scalar_traits<From>::to_double(x);
+  } else if constexpr (std::same_as<From, reference>) {
+    return scalar_traits<To>::from_reference(x);
+  } else {
+    return scalar_traits<To>::from_reference(scalar_traits<From>::to_reference(x));
+  }
+}
+
+/// Element-wise scalar_cast of a matrix or vector.
+template <scalar To, class Derived>
+Eigen::Matrix<To, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime>
+matrix_cast(const Eigen::MatrixBase<Derived>& m) {
+  using From = typename Derived::Scalar;
+  Eigen::Matrix<To, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out(m.rows(), m.cols());
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index j = 0; j < m.cols(); ++j) out(i, j) = scalar_cast<To, From>(m(i, j));
+  return out;
 }
 
 } // namespace qmpc

@@ -1,0 +1,85 @@
+#pragma once
+// The QP (2.5.45): min 1/2 dU' E dU + dU' F subject to M dU <= gamma, with
+//   E = 2 (H' Q H + W),  F = -2 H' Q (Rs - P x) = Fx x + Fr r,
+// W the input-rate weights repeated over the control horizon, Rs = [I; ...; I] r (2.5.42) and
+// Q the output weights (identity in the seed).
+
+#include <qmpc/core/constraints.hpp>
+#include <qmpc/core/model.hpp>
+#include <qmpc/core/prediction.hpp>
+
+namespace qmpc {
+
+/// Everything that depends only on model, weights and constraints.
+template <class S>
+struct qp_structure {
+  augmented_model<S> model;
+  prediction_matrices<S> prediction;
+  constraint_rows<S> constraints;
+  matrix<S> E;  // (N_c p) x (N_c p), (2.5.45)
+  matrix<S> Fx; // (N_c p) x (n+q): F's gain on x(k)
+  matrix<S> Fr; // (N_c p) x q: F's gain on r(k)
+  Eigen::Index inputs = 0;
+  Eigen::Index outputs = 0;
+  int Np = 0;
+  int Nc = 0;
+  [[nodiscard]] Eigen::Index variables() const { return E.rows(); }
+};
+
+/// One QP at a given state: what a solver sees.
+template <class S>
+struct qp_instance {
+  matrix<S> E;
+  vector<S> F;
+  matrix<S> M;
+  vector<S> gamma;
+};
+
+template <class S>
+qp_structure<S> build_qp(const mpc_problem& pb) {
+  validate(pb);
+  qp_structure<S> s;
+  s.inputs = pb.model.inputs();
+  s.outputs = pb.model.outputs();
+  s.Np = pb.prediction_horizon;
+  s.Nc = pb.control_horizon;
+  s.model = augment<S>(pb.model);
+  s.prediction = predict<S>(s.model, s.Np, s.Nc);
+  s.constraints = build_constraints<S>(pb.limits, s.prediction, s.inputs, s.Nc);
+  const Eigen::Index q = s.outputs;
+  const Eigen::Index nu = s.Nc * s.inputs;
+  vector<S> qdiag(s.Np * q);
+  vector<S> wdiag(nu);
+  for (int i = 0; i < s.Np; ++i)
+    for (Eigen::Index j = 0; j < q; ++j)
+      qdiag(i * q + j) = pb.output_weight ? S((*pb.output_weight)(j)) : S(1);
+  for (int k = 0; k < s.Nc; ++k)
+    for (Eigen::Index j = 0; j < s.inputs; ++j)
+      wdiag(k * s.inputs + j) = S(pb.input_rate_weight(j));
+  const matrix<S>& H = s.prediction.H;
+  const matrix<S> HtQ = H.transpose() * qdiag.asDiagonal();
+  s.E = S(2) * (HtQ * H);
+  s.E.diagonal() += S(2) * wdiag;
+  s.Fx = S(2) * (HtQ * s.prediction.P);
+  matrix<S> Rbar = matrix<S>::Zero(s.Np * q, q); // Rs = Rbar r(k)
+  for (int i = 0; i < s.Np; ++i) Rbar.middleRows(i * q, q) = matrix<S>::Identity(q, q);
+  s.Fr = S(-2) * (HtQ * Rbar);
+  return s;
+}
+
+template <class S>
+qp_instance<S> instantiate(const qp_structure<S>& s, const vector<S>& x, const vector<S>& r,
+                           const vector<S>& u_prev) {
+  return {s.E, s.Fx * x + s.Fr * r, s.constraints.M, s.constraints.gamma(u_prev, x)};
+}
+
+/// The augmented state x(k) = [xm(k) - xm(k-1); Cm xm(k)]   (2.5.11)
+template <class S>
+vector<S> augmented_state(const plant_model& m, const vector<S>& xm, const vector<S>& xm_prev) {
+  vector<S> x(m.states() + m.outputs());
+  x.head(m.states()) = xm - xm_prev;
+  x.tail(m.outputs()) = m.Cm.cast<S>() * xm;
+  return x;
+}
+
+} // namespace qmpc

@@ -1,0 +1,72 @@
+#pragma once
+// Scenario files, version 1 (JSON): an MPC problem, the state at which to solve it and the
+// closed-loop run to simulate. Validation errors name the file, the field and what was expected.
+//
+// { "qmpc_scenario": 1, "name": "...", "description": "...",
+//   "model": { "A": [[...]], "B": [[...]], "C": [[...]], "continuous": false, "sample_time": 0.004
+//   }, "horizon": { "prediction": 10, "control": 3 }, "weights": { "input_rate": [...] or a number,
+//   "output": [...] or a number }, "constraints": { "u_min", "u_max", "du_min", "du_max", "y_min",
+//   "y_max" (all optional) }, "solver": { "max_sweeps": 40, "tolerance": 1e-7 }, "options": {
+//   "warm_start": false, "project_applied_move": false }, "state": { "xm", "xm_prev", "u_prev" } or
+//   { "dxm", "y", "u_prev" }, "reference": [...], "simulation": { "steps": 100, "plant": { "A",
+//   "B", "C" } } }
+
+#include <qmpc/core/problem.hpp>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace qmpc {
+
+/// Largest sizes a scenario may ask for; larger ones are refused before anything is allocated.
+struct scenario_limits {
+  static constexpr int max_states = 64;
+  static constexpr int max_inputs = 16;
+  static constexpr int max_outputs = 16;
+  static constexpr int max_prediction_horizon = 500;
+  static constexpr int max_control_horizon = 100;
+  static constexpr int max_variables = 400;        ///< N_c p
+  static constexpr int max_constraint_rows = 4000; ///< m
+  static constexpr int max_steps = 1000000;
+};
+
+/// A scenario that cannot be used: "FILE: FIELD: expected ...".
+class scenario_error : public std::runtime_error {
+public:
+  scenario_error(std::string file, std::string field, const std::string& expected)
+      : std::runtime_error(file + ": " + field + ": " + expected), file_(std::move(file)),
+        field_(std::move(field)) {}
+  [[nodiscard]] const std::string& file() const noexcept { return file_; }
+  [[nodiscard]] const std::string& field() const noexcept { return field_; }
+
+private:
+  std::string file_;
+  std::string field_;
+};
+
+struct scenario {
+  std::string file;
+  std::string name;
+  std::string description;
+  mpc_problem problem; ///< model discretised already when "continuous" was true
+  bool continuous = false;
+  double sample_time = 0;
+  vector<double> x;                      ///< augmented state [dxm; y] at which to solve
+  std::optional<vector<double>> xm;      ///< plant state, when given
+  std::optional<vector<double>> xm_prev; ///< plant state one sample earlier, when given
+  vector<double> u_prev;
+  vector<double> reference;
+  int steps = 100;                   ///< closed-loop length
+  std::optional<plant_model> plant;  ///< simulation.plant: the true plant if it differs
+  std::vector<std::string> warnings; ///< e.g. unknown fields, named
+};
+
+/// Parses and validates scenario text; `file` names it in messages.
+scenario parse_scenario(const std::string& text, const std::string& file);
+
+/// Reads, parses and validates a scenario file.
+scenario load_scenario(const std::string& path);
+
+} // namespace qmpc

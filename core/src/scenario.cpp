@@ -1,0 +1,349 @@
+#include <qmpc/core/model.hpp>
+#include <qmpc/core/qp.hpp>
+#include <qmpc/core/scenario.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace qmpc {
+namespace {
+
+using json = nlohmann::json;
+
+class reader {
+public:
+  explicit reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& expected) const {
+    throw scenario_error(file_, field, expected);
+  }
+
+  /// Warns about keys of `obj` (at `where`) that are not in `known`.
+  void known_keys(const json& obj, const std::string& where, const std::set<std::string>& known,
+                  std::vector<std::string>& warnings) const {
+    for (const auto& item : obj.items())
+      if (known.count(item.key()) == 0)
+        warnings.push_back(file_ + ": " + (where.empty() ? "" : where + ".") + item.key() +
+                           ": unknown field, ignored");
+  }
+
+  const json& object(const json& parent, const std::string& key, const std::string& field) const {
+    const auto it = parent.find(key);
+    if (it == parent.end()) fail(field, "missing (expected an object)");
+    if (!it->is_object()) fail(field, std::string("expected an object, found ") + it->type_name());
+    return *it;
+  }
+
+  double number(const json& v, const std::string& field) const {
+    if (!v.is_number()) fail(field, std::string("expected a number, found ") + describe(v));
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) fail(field, "expected a finite number");
+    return d;
+  }
+
+  int integer(const json& v, const std::string& field, int lo, int hi) const {
+    if (!v.is_number_integer())
+      fail(field, "expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                      ", found " + describe(v));
+    const auto i = v.get<long long>();
+    if (i < lo || i > hi)
+      fail(field, "expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                      ", found " + std::to_string(i));
+    return static_cast<int>(i);
+  }
+
+  /// A vector of `size` numbers; a single number stands for all entries when allowed.
+  vector<double> numbers(const json& v, const std::string& field, Eigen::Index size,
+                         bool scalar_allowed) const {
+    if (scalar_allowed && v.is_number()) {
+      return vector<double>::Constant(size, number(v, field));
+    }
+    if (!v.is_array())
+      fail(field, "expected an array of " + std::to_string(size) + " numbers" +
+                      (scalar_allowed ? " (or one number for all)" : "") + ", found " +
+                      describe(v));
+    if (static_cast<Eigen::Index>(v.size()) != size)
+      fail(field,
+           "expected " + std::to_string(size) + " numbers, found " + std::to_string(v.size()));
+    vector<double> out(size);
+    for (Eigen::Index i = 0; i < size; ++i)
+      out(i) = number(v[static_cast<std::size_t>(i)], field + "[" + std::to_string(i) + "]");
+    return out;
+  }
+
+  /// A matrix given as an array of rows; `rows`/`cols` < 0 means "any, up to max".
+  matrix<double> rows_of(const json& v, const std::string& field, Eigen::Index rows,
+                         Eigen::Index cols, int max_rows, int max_cols) const {
+    if (!v.is_array() || v.empty() || !v[0].is_array())
+      fail(field, "expected a non-empty array of rows (arrays of numbers), found " + describe(v));
+    const auto r = static_cast<Eigen::Index>(v.size());
+    const auto c = static_cast<Eigen::Index>(v[0].size());
+    if (rows >= 0 && r != rows)
+      fail(field, "expected " + std::to_string(rows) + " rows, found " + std::to_string(r));
+    if (r > max_rows)
+      fail(field,
+           "expected at most " + std::to_string(max_rows) + " rows, found " + std::to_string(r));
+    if (cols >= 0 && c != cols)
+      fail(field + "[0]",
+           "expected " + std::to_string(cols) + " columns, found " + std::to_string(c));
+    if (c < 1 || c > max_cols)
+      fail(field + "[0]",
+           "expected 1 to " + std::to_string(max_cols) + " columns, found " + std::to_string(c));
+    matrix<double> m(r, c);
+    for (Eigen::Index i = 0; i < r; ++i) {
+      const json& row = v[static_cast<std::size_t>(i)];
+      const std::string rf = field + "[" + std::to_string(i) + "]";
+      if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != c)
+        fail(rf, "expected a row of " + std::to_string(c) + " numbers, found " + describe(row));
+      for (Eigen::Index j = 0; j < c; ++j)
+        m(i, j) = number(row[static_cast<std::size_t>(j)], rf + "[" + std::to_string(j) + "]");
+    }
+    return m;
+  }
+
+  static std::string describe(const json& v) {
+    if (v.is_array()) return "an array of " + std::to_string(v.size());
+    if (v.is_string()) return "the string \"" + v.get<std::string>().substr(0, 40) + "\"";
+    if (v.is_number()) return "the number " + v.dump();
+    return v.type_name();
+  }
+
+  [[nodiscard]] const std::string& file() const { return file_; }
+
+private:
+  std::string file_;
+};
+
+plant_model read_model(const reader& rd, const json& m, const std::string& where) {
+  plant_model pm;
+  pm.Am = rd.rows_of(m.at("A"), where + ".A", -1, -1, scenario_limits::max_states,
+                     scenario_limits::max_states);
+  if (pm.Am.rows() != pm.Am.cols())
+    rd.fail(where + ".A", "expected a square matrix, found " + std::to_string(pm.Am.rows()) +
+                              " x " + std::to_string(pm.Am.cols()));
+  pm.Bm = rd.rows_of(m.at("B"), where + ".B", pm.Am.rows(), -1, scenario_limits::max_states,
+                     scenario_limits::max_inputs);
+  pm.Cm = rd.rows_of(m.at("C"), where + ".C", -1, pm.Am.cols(), scenario_limits::max_outputs,
+                     scenario_limits::max_states);
+  return pm;
+}
+
+void require_keys(const reader& rd, const json& obj, const std::string& where,
+                  std::initializer_list<const char*> keys) {
+  for (const char* k : keys)
+    if (!obj.contains(k)) rd.fail(where + "." + k, "missing");
+}
+
+} // namespace
+
+scenario parse_scenario(const std::string& text, const std::string& file) {
+  const reader rd(file);
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // e.byte is the position where parsing stopped
+    std::string what = e.what();
+    const auto pos = what.find("parse error");
+    rd.fail("(document)", "valid JSON; " + (pos == std::string::npos ? what : what.substr(pos)));
+  }
+  if (!doc.is_object()) rd.fail("(document)", "a JSON object at the top level");
+  scenario sc;
+  sc.file = file;
+  rd.known_keys(doc, "",
+                {"qmpc_scenario", "name", "description", "model", "horizon", "weights",
+                 "constraints", "solver", "options", "state", "reference", "simulation"},
+                sc.warnings);
+  if (!doc.contains("qmpc_scenario")) rd.fail("qmpc_scenario", "missing (expected 1)");
+  if (rd.integer(doc["qmpc_scenario"], "qmpc_scenario", 1, 1000) != 1)
+    rd.fail("qmpc_scenario", "expected 1 (the only version this program reads)");
+  if (doc.contains("name")) {
+    if (!doc["name"].is_string()) rd.fail("name", "expected a string");
+    sc.name = doc["name"].get<std::string>();
+  }
+  if (doc.contains("description")) {
+    if (!doc["description"].is_string()) rd.fail("description", "expected a string");
+    sc.description = doc["description"].get<std::string>();
+  }
+
+  // model
+  const json& model = rd.object(doc, "model", "model");
+  rd.known_keys(model, "model", {"A", "B", "C", "continuous", "sample_time"}, sc.warnings);
+  require_keys(rd, model, "model", {"A", "B", "C"});
+  mpc_problem& pb = sc.problem;
+  pb.model = read_model(rd, model, "model");
+  if (model.contains("continuous")) {
+    if (!model["continuous"].is_boolean()) rd.fail("model.continuous", "expected true or false");
+    sc.continuous = model["continuous"].get<bool>();
+  }
+  if (model.contains("sample_time")) {
+    sc.sample_time = rd.number(model["sample_time"], "model.sample_time");
+    if (!(sc.sample_time > 0)) rd.fail("model.sample_time", "expected a positive number (s)");
+  } else if (sc.continuous) {
+    rd.fail("model.sample_time", "missing (a continuous model needs it for the ZOH)");
+  }
+  if (sc.continuous) pb.model = discretize_zoh(pb.model, sc.sample_time);
+  const Eigen::Index n = pb.model.states();
+  const Eigen::Index p = pb.model.inputs();
+  const Eigen::Index q = pb.model.outputs();
+
+  // horizon
+  const json& horizon = rd.object(doc, "horizon", "horizon");
+  rd.known_keys(horizon, "horizon", {"prediction", "control"}, sc.warnings);
+  require_keys(rd, horizon, "horizon", {"prediction", "control"});
+  pb.prediction_horizon = rd.integer(horizon["prediction"], "horizon.prediction", 1,
+                                     scenario_limits::max_prediction_horizon);
+  pb.control_horizon =
+      rd.integer(horizon["control"], "horizon.control", 1, scenario_limits::max_control_horizon);
+  if (pb.control_horizon > pb.prediction_horizon)
+    rd.fail("horizon.control",
+            "expected at most horizon.prediction = " + std::to_string(pb.prediction_horizon) +
+                ", found " + std::to_string(pb.control_horizon));
+  if (pb.control_horizon * p > scenario_limits::max_variables)
+    rd.fail("horizon.control", "N_c p = " + std::to_string(pb.control_horizon * p) +
+                                   " exceeds the limit of " +
+                                   std::to_string(scenario_limits::max_variables) + " variables");
+
+  // weights
+  const json& weights = rd.object(doc, "weights", "weights");
+  rd.known_keys(weights, "weights", {"input_rate", "output"}, sc.warnings);
+  require_keys(rd, weights, "weights", {"input_rate"});
+  pb.input_rate_weight = rd.numbers(weights["input_rate"], "weights.input_rate", p, true);
+  if (weights.contains("output"))
+    pb.output_weight = rd.numbers(weights["output"], "weights.output", q, true);
+
+  // constraints
+  if (doc.contains("constraints")) {
+    const json& c = rd.object(doc, "constraints", "constraints");
+    rd.known_keys(c, "constraints", {"u_min", "u_max", "du_min", "du_max", "y_min", "y_max"},
+                  sc.warnings);
+    const auto opt = [&](const char* key, Eigen::Index size) -> std::optional<vector<double>> {
+      if (!c.contains(key)) return std::nullopt;
+      return rd.numbers(c[key], std::string("constraints.") + key, size, true);
+    };
+    pb.limits.u_min = opt("u_min", p);
+    pb.limits.u_max = opt("u_max", p);
+    pb.limits.du_min = opt("du_min", p);
+    pb.limits.du_max = opt("du_max", p);
+    pb.limits.y_min = opt("y_min", q);
+    pb.limits.y_max = opt("y_max", q);
+    long long rows = 0;
+    for (const auto* b : {&pb.limits.u_min, &pb.limits.u_max, &pb.limits.du_min, &pb.limits.du_max})
+      rows += b->has_value() ? pb.control_horizon * p : 0;
+    for (const auto* b : {&pb.limits.y_min, &pb.limits.y_max})
+      rows += b->has_value() ? pb.prediction_horizon * q : 0;
+    if (rows > scenario_limits::max_constraint_rows)
+      rd.fail("constraints", std::to_string(rows) + " constraint rows exceed the limit of " +
+                                 std::to_string(scenario_limits::max_constraint_rows));
+  }
+
+  // solver and options
+  if (doc.contains("solver")) {
+    const json& s = rd.object(doc, "solver", "solver");
+    rd.known_keys(s, "solver", {"max_sweeps", "tolerance"}, sc.warnings);
+    if (s.contains("max_sweeps"))
+      pb.solver.max_sweeps = rd.integer(s["max_sweeps"], "solver.max_sweeps", 1, 10000000);
+    if (s.contains("tolerance")) {
+      pb.solver.tolerance = rd.number(s["tolerance"], "solver.tolerance");
+      if (!(pb.solver.tolerance > 0)) rd.fail("solver.tolerance", "expected a positive number");
+    }
+  }
+  if (doc.contains("options")) {
+    const json& o = rd.object(doc, "options", "options");
+    rd.known_keys(o, "options", {"warm_start", "project_applied_move"}, sc.warnings);
+    const auto flag = [&](const char* key, bool& out) {
+      if (!o.contains(key)) return;
+      if (!o[key].is_boolean()) rd.fail(std::string("options.") + key, "expected true or false");
+      out = o[key].get<bool>();
+    };
+    flag("warm_start", pb.options.warm_start);
+    flag("project_applied_move", pb.options.project_applied_move);
+  }
+
+  // the setup checks of the core, reported against the file
+  try {
+    validate(pb);
+  } catch (const setup_error& e) {
+    std::string why = e.what();
+    rd.fail(e.quantity(), why.substr(why.find(": ") + 2));
+  }
+  try {
+    require_controllable(pb.model);
+  } catch (const setup_error& e) {
+    std::string why = e.what();
+    rd.fail("model", why.substr(why.find(": ") + 2));
+  }
+
+  // state
+  const json& st = rd.object(doc, "state", "state");
+  rd.known_keys(st, "state", {"xm", "xm_prev", "u_prev", "dxm", "y"}, sc.warnings);
+  require_keys(rd, st, "state", {"u_prev"});
+  sc.u_prev = rd.numbers(st["u_prev"], "state.u_prev", p, false);
+  if (st.contains("xm")) {
+    if (st.contains("dxm") || st.contains("y"))
+      rd.fail("state", "expected either {xm, xm_prev, u_prev} or {dxm, y, u_prev}, not both");
+    sc.xm = rd.numbers(st["xm"], "state.xm", n, false);
+    sc.xm_prev = st.contains("xm_prev") ? rd.numbers(st["xm_prev"], "state.xm_prev", n, false)
+                                        : *sc.xm; // at rest
+    sc.x = augmented_state<double>(pb.model, *sc.xm, *sc.xm_prev);
+  } else if (st.contains("dxm") && st.contains("y")) {
+    sc.x = vector<double>(n + q);
+    sc.x.head(n) = rd.numbers(st["dxm"], "state.dxm", n, false);
+    sc.x.tail(q) = rd.numbers(st["y"], "state.y", q, false);
+  } else {
+    rd.fail("state", "expected {xm, xm_prev, u_prev} or {dxm, y, u_prev}");
+  }
+  for (Eigen::Index j = 0; j < p; ++j) {
+    const std::string f = "state.u_prev[" + std::to_string(j) + "]";
+    if (pb.limits.u_min && sc.u_prev(j) < (*pb.limits.u_min)(j))
+      rd.fail(f, "expected at least constraints.u_min[" + std::to_string(j) +
+                     "] = " + std::to_string((*pb.limits.u_min)(j)) + ", found " +
+                     std::to_string(sc.u_prev(j)));
+    if (pb.limits.u_max && sc.u_prev(j) > (*pb.limits.u_max)(j))
+      rd.fail(f, "expected at most constraints.u_max[" + std::to_string(j) +
+                     "] = " + std::to_string((*pb.limits.u_max)(j)) + ", found " +
+                     std::to_string(sc.u_prev(j)));
+  }
+  if (!doc.contains("reference"))
+    rd.fail("reference", "missing (expected " + std::to_string(q) + " numbers, one per output)");
+  sc.reference = rd.numbers(doc["reference"], "reference", q, true);
+
+  // simulation
+  if (doc.contains("simulation")) {
+    const json& sim = rd.object(doc, "simulation", "simulation");
+    rd.known_keys(sim, "simulation", {"steps", "plant"}, sc.warnings);
+    if (sim.contains("steps"))
+      sc.steps = rd.integer(sim["steps"], "simulation.steps", 0, scenario_limits::max_steps);
+    if (sim.contains("plant")) {
+      const json& pl = rd.object(sim, "plant", "simulation.plant");
+      rd.known_keys(pl, "simulation.plant", {"A", "B", "C"}, sc.warnings);
+      require_keys(rd, pl, "simulation.plant", {"A", "B", "C"});
+      plant_model truth = read_model(rd, pl, "simulation.plant");
+      if (truth.states() != n || truth.inputs() != p || truth.outputs() != q)
+        rd.fail("simulation.plant", "expected the model's dimensions (" + std::to_string(n) +
+                                        " states, " + std::to_string(p) + " inputs, " +
+                                        std::to_string(q) + " outputs)");
+      if (sc.continuous) truth = discretize_zoh(truth, sc.sample_time);
+      sc.plant = truth;
+    }
+  }
+  return sc;
+}
+
+scenario load_scenario(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw scenario_error(path, "(file)", "a readable file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw scenario_error(path, "(file)", "a readable file");
+  constexpr std::size_t max_bytes = 16U << 20U;
+  const std::string text = ss.str();
+  if (text.size() > max_bytes) throw scenario_error(path, "(file)", "at most 16 MiB of JSON");
+  return parse_scenario(text, path);
+}
+
+} // namespace qmpc
