@@ -27,3 +27,21 @@ add_test(NAME install.find_package_consumer
 
 qmpc_test(core_tests core_test.cpp)
 target_link_libraries(core_tests PRIVATE qmpc::core)
+
+qmpc_test(hildreth_tests hildreth_typed_test.cpp)
+target_link_libraries(hildreth_tests PRIVATE qmpc::core)
+qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it redefines eigen_assert
+target_link_libraries(no_malloc_tests PRIVATE qmpc::core)
+
+qmpc_test(scenario_tests scenario_test.cpp)
+target_link_libraries(scenario_tests PRIVATE qmpc::scenario)
+target_compile_definitions(scenario_tests PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+if(QMPC_BUILD_CLI)
+  qmpc_test(cli_tests cli_test.cpp)
+  target_link_libraries(cli_tests PRIVATE qmpc_cli_lib)
+  target_compile_definitions(cli_tests PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+                             QMPC_CLI_PATH="$<TARGET_FILE:qmpc>"
+                             QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+  add_dependencies(cli_tests qmpc)
+endif()

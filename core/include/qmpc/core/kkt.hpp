@@ -1,0 +1,36 @@
+#pragma once
+// KKT residuals of a computed (dU, lambda) on a QP (2.5.47-2.5.52), evaluated in the QP's
+// scalar type (use the reference QP to judge any representation).
+
+#include <qmpc/core/qp.hpp>
+
+namespace qmpc {
+
+template <class S>
+struct kkt_residuals {
+  S stationarity;     ///< || E dU + F + M' lambda ||_inf
+  S primal_violation; ///< max (M dU - gamma)^+
+  S dual_violation;   ///< max (-lambda)^+
+  S complementarity;  ///< max | lambda_i (M dU - gamma)_i |
+};
+
+template <class S>
+kkt_residuals<S> kkt(const qp_instance<S>& qp, const vector<S>& dU, const vector<S>& lambda) {
+  const vector<S> grad = qp.E * dU + qp.F + qp.M.transpose() * lambda;
+  const vector<S> slack = qp.M * dU - qp.gamma;
+  kkt_residuals<S> r{S(0), S(0), S(0), S(0)};
+  for (Eigen::Index i = 0; i < grad.size(); ++i) {
+    const S a = grad(i) < S(0) ? S(-grad(i)) : grad(i);
+    if (r.stationarity < a) r.stationarity = a;
+  }
+  for (Eigen::Index i = 0; i < slack.size(); ++i) {
+    if (r.primal_violation < slack(i)) r.primal_violation = slack(i);
+    if (r.dual_violation < -lambda(i)) r.dual_violation = -lambda(i);
+    S c = lambda(i) * slack(i);
+    if (c < S(0)) c = -c;
+    if (r.complementarity < c) r.complementarity = c;
+  }
+  return r;
+}
+
+} // namespace qmpc
