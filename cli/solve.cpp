@@ -85,11 +85,28 @@ solve_result solve_in(const scenario& sc, const qp_structure<reference>& s,
 
 } // namespace
 
+std::vector<std::string> options_in_force(const mpc_problem& pb) {
+  std::vector<std::string> o;
+  const solver_settings seed{};
+  if (pb.solver.max_sweeps != seed.max_sweeps)
+    o.push_back(
+        fmt::format("max_sweeps = {} (the seed: {})", pb.solver.max_sweeps, seed.max_sweeps));
+  if (pb.solver.tolerance != seed.tolerance)
+    o.push_back(
+        fmt::format("tolerance = {:g} (the seed: {:g})", pb.solver.tolerance, seed.tolerance));
+  if (pb.options.warm_start) o.emplace_back("warm_start (lambda from the previous step)");
+  if (pb.options.project_applied_move)
+    o.emplace_back("project_applied_move (the applied move is clipped to the u and du limits)");
+  if (pb.output_weight) o.emplace_back("output weights");
+  return o;
+}
+
 solve_report run_solve(const scenario& sc, const std::vector<std::string>& scalars) {
   solve_report rep;
   rep.file = sc.file;
   rep.name = sc.name;
   rep.inputs = sc.problem.model.inputs();
+  rep.options = options_in_force(sc.problem);
   const qp_structure<reference> s = build_qp<reference>(sc.problem);
   const vector<reference> x = matrix_cast<reference>(sc.x);
   const vector<reference> r = matrix_cast<reference>(sc.reference);
@@ -150,6 +167,7 @@ nlohmann::json to_json(const solve_report& r) {
                      {"divisions_by_zero", s.events.divisions_by_zero},
                      {"invalid", s.events.invalid},
                      {"checked_overflows", s.events.checked_overflows}}},
+                   {"options", r.options},
                    {"warnings", s.warnings}});
   }
   return out;
@@ -159,6 +177,11 @@ std::string to_text(const solve_report& r) {
   std::string out = fmt::format("{} ({})\nQP: {} variables, {} constraint rows; KKT residuals of "
                                 "each representation's answer on the exact QP\n\n",
                                 r.name, r.file, r.qp.E.rows(), r.qp.M.rows());
+  if (!r.options.empty()) {
+    out += "options beyond the seed in force:\n";
+    for (const auto& o : r.options) out += "  " + o + "\n";
+    out += "\n";
+  }
   out += fmt::format("{:<14} {:<22} {:>6} {:>11} {:>11} {:>11} {:>11} {:>11}  {}\n", "scalar",
                      "status", "sweeps", "dlambda^2", "stationar.", "primal", "dual", "compl.",
                      "du(k)");

@@ -40,9 +40,13 @@ struct solve_report {
   std::string file;
   std::string name;
   Eigen::Index inputs = 0;
+  std::vector<std::string> options; ///< options beyond the seed that are in force, named
   exact_qp qp;
   std::vector<solve_result> results;
 };
+
+/// The options beyond the seed that are on (and the solver settings that differ from it).
+std::vector<std::string> options_in_force(const mpc_problem& pb);
 
 /// Solves the scenario's QP in each scalar (names as the CLI spells them). Throws
 /// scalar_name_error for an unknown name and setup_error when a format cannot hold the data.

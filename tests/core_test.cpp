@@ -264,5 +264,36 @@ TEST(Controller, ClosedLoopTracksWithoutOffset) {
   for (const auto& s : run) EXPECT_EQ(s.du(0), s.dU(0));
 }
 
+// The plant in the reference type, the controller in Q15.16: still no offset beyond what the
+// format resolves, and the plant's own state never passes through the controller's type.
+TEST(Controller, FixedPointControllerOnAReferencePlant) {
+  const mpc_problem pb = wang_example_1_2(1.0);
+  closed_loop_setup setup;
+  setup.xm0 = vector<double>::Zero(1);
+  setup.xm_prev = vector<double>::Zero(1);
+  setup.u_prev = vector<double>::Zero(1);
+  setup.reference = vector<double>::Ones(1);
+  setup.steps = 80;
+  const auto run = simulate<fixed<15, 16>, reference>(pb, setup);
+  EXPECT_NEAR(run.back().y(0), 1.0, 1e-3);
+  EXPECT_EQ(run.back().events.total(), 0U);
+}
+
+// Projection clips the applied move to the rate limit and reports how far it moved it.
+TEST(Controller, ProjectionClipsAndReportsTheDistance) {
+  mpc_problem pb = wang_example_1_2(0.01); // light weight: large unconstrained moves
+  pb.limits.du_min = vector<double>::Constant(1, -0.05);
+  pb.limits.du_max = vector<double>::Constant(1, 0.05);
+  pb.solver.max_sweeps = 2; // far from converged: the computed move breaks the limit
+  pb.options.project_applied_move = true;
+  mpc_controller<double> ctrl(make_controller_data<double>(pb), vector<double>::Zero(1),
+                              vector<double>::Zero(1));
+  const auto st = ctrl.step(vector<double>::Zero(1), vector<double>::Ones(1));
+  const double computed = ctrl.workspace().dU(0);
+  EXPECT_GT(computed, 0.05);
+  EXPECT_EQ(ctrl.applied_move()(0), 0.05);
+  EXPECT_DOUBLE_EQ(st.projection_distance, computed - 0.05);
+}
+
 } // namespace
 } // namespace qmpc::test
