@@ -8,5 +8,5 @@ target_link_libraries(qmpc_cli_lib PUBLIC qmpc::scenario nlohmann_json::nlohmann
                       PRIVATE qmpc_build_flags)
 
 add_executable(qmpc main.cpp)
-target_link_libraries(qmpc PRIVATE qmpc_cli_lib CLI11::CLI11 qmpc_build_flags)
+target_link_libraries(qmpc PRIVATE qmpc_cli_lib qmpc::reports CLI11::CLI11 qmpc_build_flags)
 install(TARGETS qmpc)

@@ -2,6 +2,8 @@
 
 #include "solve.hpp"
 
+#include <qmpc/reports/check.hpp>
+
 #include <qmpc/numerics/builtin_scalars.hpp>
 
 #include <CLI/CLI.hpp>
@@ -44,6 +46,29 @@ int main(int argc, char** argv) {
   solve->add_option("--scalar", scalars, scalar_help() + " (default: f64 f32 q15.16)");
   solve->add_flag("--json", json, "print one JSON object per representation, every number");
 
+  qmpc::reports::check_settings check_settings;
+  std::vector<std::string> check_scalars;
+  bool check_json = false;
+  int check_steps = -1;
+  CLI::App* check = app.add_subcommand(
+      "check", "Run the scenario's closed loop (or, with --steps 0, the single QP at its state) in "
+               "each representation and say how right it is: verdict, KKT residuals on the exact "
+               "QP, constraint violations of applied moves, convergence within the budget, "
+               "divergence from the 50-digit reference and fixed-point events");
+  check->add_option("scenario", scenario_path, "scenario file (JSON, qmpc_scenario 1)")->required();
+  check->add_option("--scalar", check_scalars, scalar_help() + " (default: f64 f32 q15.16 q7.24)");
+  check
+      ->add_option("--steps", check_steps,
+                   "closed-loop steps (default: the scenario's simulation.steps; 0: the single "
+                   "QP at the scenario's state)")
+      ->check(CLI::Range(0, 1000000));
+  check
+      ->add_option("--sweep-cap", check_settings.sweep_cap,
+                   "most sweeps run in reference precision to count the sweeps Hildreth needs "
+                   "(default 20000)")
+      ->check(CLI::Range(1, 10000000));
+  check->add_flag("--json", check_json, "print every number as one JSON document");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -65,6 +90,19 @@ int main(int argc, char** argv) {
         std::cout << qmpc::cli::to_json(rep).dump(2) << '\n';
       } else {
         std::cout << qmpc::cli::to_text(rep);
+      }
+    }
+    if (check->parsed()) {
+      if (!check_scalars.empty()) check_settings.scalars = check_scalars;
+      for (const auto& s : check_settings.scalars) (void)qmpc::parse_scalar_name(s);
+      check_settings.steps = check_steps;
+      const qmpc::scenario sc = qmpc::load_scenario(scenario_path);
+      for (const auto& w : sc.warnings) std::fprintf(stderr, "qmpc: warning: %s\n", w.c_str());
+      const qmpc::reports::check_report rep = qmpc::reports::run_check(sc, check_settings);
+      if (check_json) {
+        std::cout << qmpc::reports::to_json(rep).dump(2) << '\n';
+      } else {
+        std::cout << qmpc::reports::to_text(rep);
       }
     }
   } catch (const qmpc::scenario_error& e) {

@@ -85,22 +85,6 @@ solve_result solve_in(const scenario& sc, const qp_structure<reference>& s,
 
 } // namespace
 
-std::vector<std::string> options_in_force(const mpc_problem& pb) {
-  std::vector<std::string> o;
-  const solver_settings seed{};
-  if (pb.solver.max_sweeps != seed.max_sweeps)
-    o.push_back(
-        fmt::format("max_sweeps = {} (the seed: {})", pb.solver.max_sweeps, seed.max_sweeps));
-  if (pb.solver.tolerance != seed.tolerance)
-    o.push_back(
-        fmt::format("tolerance = {:g} (the seed: {:g})", pb.solver.tolerance, seed.tolerance));
-  if (pb.options.warm_start) o.emplace_back("warm_start (lambda from the previous step)");
-  if (pb.options.project_applied_move)
-    o.emplace_back("project_applied_move (the applied move is clipped to the u and du limits)");
-  if (pb.output_weight) o.emplace_back("output weights");
-  return o;
-}
-
 solve_report run_solve(const scenario& sc, const std::vector<std::string>& scalars) {
   solve_report rep;
   rep.file = sc.file;

@@ -45,9 +45,6 @@ struct solve_report {
   std::vector<solve_result> results;
 };
 
-/// The options beyond the seed that are on (and the solver settings that differ from it).
-std::vector<std::string> options_in_force(const mpc_problem& pb);
-
 /// Solves the scenario's QP in each scalar (names as the CLI spells them). Throws
 /// scalar_name_error for an unknown name and setup_error when a format cannot hold the data.
 solve_report run_solve(const scenario& sc, const std::vector<std::string>& scalars);

@@ -1,8 +1,11 @@
+#include <qmpc/core/controller.hpp>
 #include <qmpc/core/model.hpp>
 #include <qmpc/core/qp.hpp>
 #include <qmpc/core/scenario.hpp>
 
 #include <nlohmann/json.hpp>
+
+#include <Eigen/QR>
 
 #include <cmath>
 #include <fstream>
@@ -332,6 +335,29 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     }
   }
   return sc;
+}
+
+closed_loop_setup closed_loop_from(const scenario& sc, int steps) {
+  closed_loop_setup setup;
+  const plant_model& m = sc.problem.model;
+  if (sc.xm) {
+    setup.xm0 = *sc.xm;
+    setup.xm_prev = sc.xm_prev ? *sc.xm_prev : *sc.xm;
+  } else {
+    const vector<double> y = sc.x.tail(m.outputs());
+    const vector<double> xm = m.Cm.completeOrthogonalDecomposition().solve(y);
+    if ((m.Cm * xm - y).lpNorm<Eigen::Infinity>() > 1e-12 * (1.0 + y.lpNorm<Eigen::Infinity>()))
+      throw scenario_error(sc.file, "state",
+                           "{xm, xm_prev, u_prev} for a closed-loop run: no plant state "
+                           "reproduces the given y");
+    setup.xm0 = xm;
+    setup.xm_prev = xm - sc.x.head(m.states());
+  }
+  setup.u_prev = sc.u_prev;
+  setup.reference = sc.reference;
+  setup.steps = steps;
+  setup.plant = sc.plant;
+  return setup;
 }
 
 scenario load_scenario(const std::string& path) {

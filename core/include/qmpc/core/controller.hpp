@@ -66,8 +66,15 @@ public:
     const Eigen::Index n = d_.Cm.cols();
     const Eigen::Index q = d_.Cm.rows();
     const Eigen::Index p = u_prev_.size();
-    for (Eigen::Index i = 0; i < n; ++i) x_(i) = xm(i) - xm_prev_(i); // (2.5.11)
-    for (Eigen::Index i = 0; i < q; ++i) x_(n + i) = dot<T>(d_.Cm.row(i), xm);
+    using tr = scalar_traits<T>;
+    for (Eigen::Index i = 0; i < n; ++i) { // x = [xm(k) - xm(k-1); Cm xm(k)], (2.5.11)
+      x_(i) = xm(i) - xm_prev_(i);
+      tr::observe("x", x_(i));
+    }
+    for (Eigen::Index i = 0; i < q; ++i) {
+      x_(n + i) = dot<T>(d_.Cm.row(i), xm);
+      tr::observe("x", x_(n + i));
+    }
     const hildreth_status status =
         hildreth_online(d_.solver, ws_, x_, r, u_prev_, d_.options.warm_start);
     T moved = T(0);
@@ -82,6 +89,7 @@ public:
       }
       du_(j) = du;
       u_(j) = u_prev_(j) + du;
+      tr::observe("u", u_(j));
     }
     xm_prev_ = xm;
     u_prev_ = u_;
@@ -129,39 +137,67 @@ struct closed_loop_sample {
   fixed_event_counts events; ///< fixed-point events during this controller step
 };
 
-/// Closed loop: the plant in P (double or reference) and the controller in T.
-template <scalar T, scalar P = double>
-std::vector<closed_loop_sample> simulate(const mpc_problem& pb, const closed_loop_setup& setup) {
+/// What a closed-loop run shows of each step, for metrics computed outside the loop.
+template <class T, class P>
+struct loop_step {
+  int k;
+  const vector<P>& xm;           ///< plant state at k
+  const vector<P>& xm_prev;      ///< plant state at k - 1
+  const vector<P>& y;            ///< plant output at k
+  const vector<T>& u_prev;       ///< the controller's u(k-1), before the step
+  const mpc_controller<T>& ctrl; ///< after the step: workspace, applied input and move
+  const controller_step<T>& result;
+  const fixed_event_counts& events; ///< fixed-point events during the controller step
+};
+
+/// Closed loop: the plant in P (double or reference) and the controller in T. on_step sees
+/// every step.
+template <scalar T, scalar P, class OnStep>
+void run_closed_loop(const mpc_problem& pb, const closed_loop_setup& setup, OnStep&& on_step) {
   const plant_model& plant = setup.plant ? *setup.plant : pb.model;
   const matrix<P> Ap = matrix_cast<P>(plant.Am);
   const matrix<P> Bp = matrix_cast<P>(plant.Bm);
   const matrix<P> Cp = matrix_cast<P>(plant.Cm);
   vector<P> xm = matrix_cast<P>(setup.xm0);
+  vector<P> xm_prev = matrix_cast<P>(setup.xm_prev);
   mpc_controller<T> ctrl(make_controller_data<T>(pb), matrix_cast<T>(setup.xm_prev),
                          matrix_cast<T>(setup.u_prev));
   const vector<T> r = matrix_cast<T>(setup.reference);
-  std::vector<closed_loop_sample> out;
-  out.reserve(static_cast<std::size_t>(setup.steps));
   vector<T> xm_t(xm.size());
+  vector<T> u_prev = matrix_cast<T>(setup.u_prev);
   for (int k = 0; k < setup.steps; ++k) {
     for (Eigen::Index i = 0; i < xm.size(); ++i) xm_t(i) = scalar_cast<T, P>(xm(i));
-    closed_loop_sample s;
-    s.y = matrix_cast<double>(vector<P>(Cp * xm));
+    const vector<P> y = Cp * xm;
     const fixed_event_scope scope;
     const controller_step<T> st = ctrl.step(xm_t, r);
-    s.events = scope.counts();
-    s.u = matrix_cast<double>(ctrl.applied_input());
-    s.du = matrix_cast<double>(ctrl.applied_move());
-    s.dU = matrix_cast<double>(ctrl.workspace().dU);
-    s.lambda = matrix_cast<double>(ctrl.workspace().lambda);
-    s.status = st.status;
-    s.sweeps = st.sweeps;
-    s.last_dlambda2 = scalar_traits<T>::to_double(st.last_dlambda2);
-    s.projection_distance = scalar_traits<T>::to_double(st.projection_distance);
+    const fixed_event_counts events = scope.counts();
+    on_step(loop_step<T, P>{k, xm, xm_prev, y, u_prev, ctrl, st, events});
+    u_prev = ctrl.applied_input();
     const vector<P> u_p = matrix_cast<P>(ctrl.applied_input());
+    xm_prev = xm;
     xm = (Ap * xm + Bp * u_p).eval();
-    out.push_back(std::move(s));
   }
+}
+
+/// Closed loop with every step recorded in double.
+template <scalar T, scalar P = double>
+std::vector<closed_loop_sample> simulate(const mpc_problem& pb, const closed_loop_setup& setup) {
+  std::vector<closed_loop_sample> out;
+  out.reserve(static_cast<std::size_t>(setup.steps));
+  run_closed_loop<T, P>(pb, setup, [&](const loop_step<T, P>& st) {
+    closed_loop_sample s;
+    s.y = matrix_cast<double>(st.y);
+    s.u = matrix_cast<double>(st.ctrl.applied_input());
+    s.du = matrix_cast<double>(st.ctrl.applied_move());
+    s.dU = matrix_cast<double>(st.ctrl.workspace().dU);
+    s.lambda = matrix_cast<double>(st.ctrl.workspace().lambda);
+    s.status = st.result.status;
+    s.sweeps = st.result.sweeps;
+    s.last_dlambda2 = scalar_traits<T>::to_double(st.result.last_dlambda2);
+    s.projection_distance = scalar_traits<T>::to_double(st.result.projection_distance);
+    s.events = st.events;
+    out.push_back(std::move(s));
+  });
   return out;
 }
 

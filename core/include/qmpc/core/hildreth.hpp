@@ -13,7 +13,9 @@
 
 #include <Eigen/Cholesky>
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace qmpc {
 
@@ -165,6 +167,9 @@ struct hildreth_workspace {
   vector<T> lambda_prev; // m
   vector<T> dU;          // nu
   vector<T> dlambda2;    // max_sweeps: ||lambda - lambda_prev||^2 after each sweep
+  /// After each sweep, a hash of the rows with lambda_i > 0, so that the sweep at which two
+  /// representations' active sets part can be found.
+  std::vector<std::uint64_t> active_fingerprint;
   int sweeps = 0;
   T last_dlambda2 = T(0);
   hildreth_status status = hildreth_status::unconstrained_optimal;
@@ -172,7 +177,8 @@ struct hildreth_workspace {
   explicit hildreth_workspace(const hildreth_data<T>& d)
       : x_unc(vector<T>::Zero(d.Kx.rows())), K(vector<T>::Zero(d.M.rows())),
         lambda(vector<T>::Zero(d.M.rows())), lambda_prev(vector<T>::Zero(d.M.rows())),
-        dU(vector<T>::Zero(d.Kx.rows())), dlambda2(vector<T>::Zero(d.max_sweeps)) {}
+        dU(vector<T>::Zero(d.Kx.rows())), dlambda2(vector<T>::Zero(d.max_sweeps)),
+        active_fingerprint(static_cast<std::size_t>(d.max_sweeps), 0) {}
 };
 
 /// The online step: Hildreth on the QP at state x(k), reference r(k) and input u(k-1).
@@ -185,21 +191,29 @@ hildreth_status hildreth_online(const hildreth_data<T>& d, hildreth_workspace<T>
   const Eigen::Index m = d.M.rows();
   const T zero = T(0);
   // x_unc = Kx x + Kr r = -E^-1 F, (2.5.54) with lambda = 0
-  for (Eigen::Index i = 0; i < nu; ++i)
+  using tr = scalar_traits<T>;
+  for (Eigen::Index i = 0; i < nu; ++i) {
     ws.x_unc(i) = dot_accumulator<T>().add(d.Kx.row(i), x).add(d.Kr.row(i), r).result();
+    tr::observe("x_unc", ws.x_unc(i));
+  }
   // K = gamma - M x_unc with gamma = g0 + Gu u(k-1) + Gx x, (2.5.57); row i is violated by
   // the unconstrained optimum exactly when K_i < 0
   bool violated = false;
   for (Eigen::Index i = 0; i < m; ++i) {
     const T gamma_i =
         dot_accumulator<T>().add(d.Gu.row(i), u_prev).add(d.Gx.row(i), x).result() + d.g0(i);
-    ws.K(i) = gamma_i - dot<T>(d.M.row(i), ws.x_unc);
+    tr::observe("gamma", gamma_i);
+    const T m_x = dot<T>(d.M.row(i), ws.x_unc);
+    tr::observe("M x_unc", m_x);
+    ws.K(i) = gamma_i - m_x;
+    tr::observe("K", ws.K(i));
     if (ws.K(i) < zero) violated = true;
   }
   ws.sweeps = 0;
   ws.last_dlambda2 = zero;
   if (!violated) {
     ws.dU = ws.x_unc;
+    for (Eigen::Index i = 0; i < nu; ++i) tr::observe("dU", ws.dU(i));
     ws.lambda.setZero();
     ws.status = hildreth_status::unconstrained_optimal;
     return ws.status;
@@ -215,15 +229,23 @@ hildreth_status hildreth_online(const hildreth_data<T>& d, hildreth_workspace<T>
                       .add_product(d.neg_diag(i), ws.lambda(i))
                       .result() +
                   ws.K(i);
+      tr::observe("w", w);
       const T candidate = -(w * d.inv_diag(i));
       ws.lambda(i) = candidate > zero ? candidate : zero;
+      tr::observe("lambda", ws.lambda(i));
     }
+    std::uint64_t fingerprint = 0xcbf29ce484222325ULL;
+    for (Eigen::Index i = 0; i < m; ++i)
+      if (zero < ws.lambda(i))
+        fingerprint = (fingerprint ^ static_cast<std::uint64_t>(i + 1)) * 0x100000001b3ULL;
+    ws.active_fingerprint[static_cast<std::size_t>(sweep - 1)] = fingerprint;
     dot_accumulator<T> norm2;
     for (Eigen::Index i = 0; i < m; ++i) {
       const T diff = ws.lambda(i) - ws.lambda_prev(i);
       norm2.add_product(diff, diff);
     }
     ws.last_dlambda2 = norm2.result();
+    tr::observe("dlambda2", ws.last_dlambda2);
     ws.dlambda2(sweep - 1) = ws.last_dlambda2;
     ws.sweeps = sweep;
     if (ws.last_dlambda2 < d.tolerance) {
@@ -232,7 +254,12 @@ hildreth_status hildreth_online(const hildreth_data<T>& d, hildreth_workspace<T>
     }
   }
   // dU = -E^-1 F - E^-1 M' lambda, (2.5.54)
-  for (Eigen::Index i = 0; i < nu; ++i) ws.dU(i) = ws.x_unc(i) - dot<T>(d.EinvMt.row(i), ws.lambda);
+  for (Eigen::Index i = 0; i < nu; ++i) {
+    const T correction = dot<T>(d.EinvMt.row(i), ws.lambda);
+    tr::observe("E^-1 M' lambda", correction);
+    ws.dU(i) = ws.x_unc(i) - correction;
+    tr::observe("dU", ws.dU(i));
+  }
   return ws.status;
 }
 

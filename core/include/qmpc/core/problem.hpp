@@ -5,10 +5,13 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace qmpc {
 
@@ -67,6 +70,25 @@ struct mpc_problem {
   solver_settings solver;
   controller_options options;
 };
+
+/// The options beyond the seed that are on, and the solver settings that differ from it, in
+/// words: every output names them.
+inline std::vector<std::string> options_in_force(const mpc_problem& pb) {
+  std::vector<std::string> o;
+  const solver_settings seed{};
+  if (pb.solver.max_sweeps != seed.max_sweeps)
+    o.push_back("max_sweeps = " + std::to_string(pb.solver.max_sweeps) + " (the seed: 40)");
+  if (pb.solver.tolerance != seed.tolerance) {
+    std::ostringstream t;
+    t << "tolerance = " << pb.solver.tolerance << " (the seed: 1e-07)";
+    o.push_back(t.str());
+  }
+  if (pb.options.warm_start) o.emplace_back("warm_start (lambda from the previous step)");
+  if (pb.options.project_applied_move)
+    o.emplace_back("project_applied_move (the applied move is clipped to the u and du limits)");
+  if (pb.output_weight) o.emplace_back("output weights");
+  return o;
+}
 
 /// Checks dimensions, horizons, weights and bounds; throws setup_error naming the quantity.
 inline void validate(const mpc_problem& pb) {

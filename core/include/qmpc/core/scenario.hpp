@@ -63,6 +63,13 @@ struct scenario {
   std::vector<std::string> warnings; ///< e.g. unknown fields, named
 };
 
+struct closed_loop_setup;
+
+/// The closed-loop run a scenario describes, over `steps` samples. A state given as
+/// {dxm, y} becomes the plant state xm = Cm^+ y (exact when Cm has full row rank) and
+/// xm_prev = xm - dxm; throws scenario_error when no plant state reproduces y.
+closed_loop_setup closed_loop_from(const scenario& sc, int steps);
+
 /// Parses and validates scenario text; `file` names it in messages.
 scenario parse_scenario(const std::string& text, const std::string& file);
 

@@ -104,6 +104,8 @@ struct float_traits_base {
   static void mac(accumulator& acc, T a, T b) { acc = acc + a * b; }
   static T round(const accumulator& acc) { return acc; }
   static bool is_finite(T x) { return std::isfinite(to_double(x)); }
+  /// The core announces each named quantity it computes (see instrumented.hpp): a no-op here.
+  static void observe(const char*, const T&) {}
 };
 
 } // namespace detail
@@ -150,6 +152,7 @@ struct scalar_traits<reference> {
   static void mac(accumulator& acc, const reference& a, const reference& b) { acc += a * b; }
   static reference round(const accumulator& acc) { return acc; }
   static bool is_finite(const reference& x) { return boost::multiprecision::isfinite(x); }
+  static void observe(const char*, const reference&) {}
 };
 
 namespace detail {
@@ -215,6 +218,7 @@ struct scalar_traits<fixed<I, F, R, O>> {
                                  0.0, 0.0, 0, 0));
   }
   static bool is_finite(T) { return true; }
+  static void observe(const char*, const T&) {}
 
 private:
   static constexpr acc_rep max_acc() {
@@ -242,6 +246,7 @@ concept scalar = requires(T a, T b, typename scalar_traits<T>::accumulator acc, 
   scalar_traits<T>::mac(acc, a, b);
   { scalar_traits<T>::round(acc) } -> std::same_as<T>;
   { scalar_traits<T>::is_finite(a) } -> std::same_as<bool>;
+  scalar_traits<T>::observe("name", a);
   { a + b } -> std::convertible_to<T>;
   { a - b } -> std::convertible_to<T>;
   { a* b } -> std::convertible_to<T>;
