@@ -45,3 +45,8 @@ if(QMPC_BUILD_CLI)
                              QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(cli_tests qmpc)
 endif()
+
+qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp)
+target_link_libraries(verification_tests PRIVATE qmpc::reports)
+target_compile_definitions(verification_tests PRIVATE
+                           QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

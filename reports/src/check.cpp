@@ -344,6 +344,10 @@ check_report run_check(const scenario& sc, const check_settings& settings) {
     const qp_instance<R> qp = c.instance(x, st.u_prev);
     const active_set_result<R> opt = solve_active_set(c.exact, qp.F, qp.gamma, R(1e-30));
     if (opt.degenerate()) ++rep.degenerate_steps;
+    const kkt_residuals<R> cert = kkt(qp, opt.x, opt.lambda);
+    for (const R* v :
+         {&cert.stationarity, &cert.primal_violation, &cert.dual_violation, &cert.complementarity})
+      rep.reference_kkt_worst = std::max(rep.reference_kkt_worst, d(*v));
     const vector<R> du_star = opt.x.head(sc.problem.model.inputs());
     const int n =
         sweeps_needed(c, x, st.u_prev, du_star, settings.accuracy * c.du_scale, settings.sweep_cap);

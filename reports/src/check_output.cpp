@@ -122,6 +122,7 @@ json to_json(const check_report& r) {
           {"reference",
            {{"constrained_steps", r.constrained_steps},
             {"degenerate_steps", r.degenerate_steps},
+            {"kkt_certificate_worst", r.reference_kkt_worst},
             {"sweeps_needed", to_json(r.sweeps_needed)},
             {"sweeps_needed_capped", r.sweeps_needed_capped},
             {"sweep_cap", r.settings.sweep_cap},
@@ -138,10 +139,11 @@ std::string to_text(const check_report& r) {
   out += fmt::format("; Hildreth with {} sweeps, tolerance {:g}\n", r.max_sweeps, r.tolerance);
   for (const auto& o : r.options) out += "option in force: " + o + "\n";
   out += fmt::format(
-      "reference (50 digits, exact optimum by active set): {} of {} steps constrained{}; to bring "
+      "reference (50 digits, exact optimum by active set, certified by KKT residuals <= {:.1e}): "
+      "{} of {} steps constrained{}; to bring "
       "the applied move within {:g}% of the smallest rate limit Hildreth needs {:.0f} sweeps "
       "(median), {:.0f} (90th percentile), {:.0f} (worst){}\n",
-      r.constrained_steps, r.reference_y.size(),
+      r.reference_kkt_worst, r.constrained_steps, r.reference_y.size(),
       r.degenerate_steps > 0 ? fmt::format(" ({} degenerate)", r.degenerate_steps) : "",
       100 * r.settings.accuracy, r.sweeps_needed.p50, r.sweeps_needed.p90, r.sweeps_needed.max,
       r.sweeps_needed_capped > 0 ? fmt::format("; {} steps did not get there within the cap of {}",

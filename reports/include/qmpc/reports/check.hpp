@@ -119,6 +119,8 @@ struct check_report {
   int sweeps_needed_capped = 0;
   int constrained_steps = 0;
   int degenerate_steps = 0;
+  /// The largest KKT residual of the exact solutions, in reference precision: their certificate.
+  double reference_kkt_worst = 0;
   std::vector<std::vector<double>> reference_y, reference_u;
   std::vector<representation_check> representations;
 };

@@ -1,0 +1,179 @@
+// The verification engine on known cases: the active-set reference (manufactured solutions,
+// degeneracy, infeasibility), the instrumented scalar, and `check` on the shipped scenarios.
+
+#include "support/problems.hpp"
+#include "support/seed.hpp"
+
+#include <qmpc/core/active_set.hpp>
+#include <qmpc/core/controller.hpp>
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/numerics/instrumented.hpp>
+#include <qmpc/reports/check.hpp>
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace qmpc::test {
+namespace {
+
+using R = reference;
+
+qp_instance<R> to_reference(const qp_instance<double>& q) {
+  return {matrix_cast<R>(q.E), matrix_cast<R>(q.F), matrix_cast<R>(q.M), matrix_cast<R>(q.gamma)};
+}
+
+TEST(ActiveSet, FindsManufacturedSolutionsAndCertifiesThem) {
+  std::mt19937_64 rng(test_seed("ActiveSet.FindsManufacturedSolutions"));
+  for (int trial = 0; trial < 30; ++trial) {
+    const manufactured_qp mq = manufacture_qp(rng, 8, 20, trial % 6);
+    const qp_instance<R> qp = to_reference(mq.qp);
+    const active_set_data<R> data(qp.E, qp.M);
+    const auto res = solve_active_set(data, qp.F, qp.gamma, R(1e-30));
+    ASSERT_EQ(res.status, active_set_status::optimal);
+    // the manufactured data are doubles: agreement to their precision
+    EXPECT_LT(static_cast<double>((res.x - matrix_cast<R>(mq.x)).cwiseAbs().maxCoeff()), 1e-12);
+    EXPECT_LT(static_cast<double>((res.lambda - matrix_cast<R>(mq.lambda)).cwiseAbs().maxCoeff()),
+              1e-11);
+    const auto k = kkt(qp, res.x, res.lambda);
+    EXPECT_LT(static_cast<double>(k.stationarity), 1e-40);
+    EXPECT_LT(static_cast<double>(k.primal_violation), 1e-40);
+    EXPECT_LT(static_cast<double>(k.complementarity), 1e-40);
+    EXPECT_FALSE(res.degenerate());
+  }
+}
+
+// The same row twice and a bound with min = max: several rows tight, lambda not unique.
+TEST(ActiveSet, ReportsDegenerateProblems) {
+  std::mt19937_64 rng(test_seed("ActiveSet.ReportsDegenerateProblems"));
+  manufactured_qp mq = manufacture_qp(rng, 4, 6, 2);
+  qp_instance<double> q = mq.qp;
+  q.M.conservativeResize(7, Eigen::NoChange);
+  q.gamma.conservativeResize(7);
+  q.M.row(6) = q.M.row(0); // a duplicate of an active row
+  q.gamma(6) = q.gamma(0);
+  const qp_instance<R> qp = to_reference(q);
+  const auto res = solve_active_set(active_set_data<R>(qp.E, qp.M), qp.F, qp.gamma, R(1e-30));
+  ASSERT_EQ(res.status, active_set_status::optimal);
+  EXPECT_TRUE(res.degenerate());
+  EXPECT_LT(static_cast<double>((res.x - matrix_cast<R>(mq.x)).cwiseAbs().maxCoeff()), 1e-12);
+  const auto k = kkt(qp, res.x, res.lambda);
+  EXPECT_LT(static_cast<double>(k.stationarity), 1e-40);
+
+  // du_min = du_max: lower and upper rows both tight at the optimum
+  mpc_problem pb = wang_example_1_2(1.0);
+  pb.limits.du_min = vector<double>::Constant(1, 0.05);
+  pb.limits.du_max = vector<double>::Constant(1, 0.05);
+  const auto s = build_qp<R>(pb);
+  const vector<R> x = (vector<R>(2) << R(0), R(0)).finished();
+  const vector<R> r = vector<R>::Ones(1);
+  const vector<R> u_prev = vector<R>::Zero(1);
+  const auto inst = instantiate(s, x, r, u_prev);
+  const auto r2 =
+      solve_active_set(active_set_data<R>(inst.E, inst.M), inst.F, inst.gamma, R(1e-30));
+  ASSERT_EQ(r2.status, active_set_status::optimal);
+  EXPECT_TRUE(r2.degenerate());
+  for (Eigen::Index i = 0; i < r2.x.size(); ++i)
+    EXPECT_NEAR(static_cast<double>(r2.x(i)), 0.05, 1e-40);
+}
+
+TEST(ActiveSet, DetectsInfeasibleConstraints) {
+  qp_instance<R> qp;
+  qp.E = matrix<R>::Identity(1, 1) * 2;
+  qp.F = vector<R>::Zero(1);
+  qp.M = (matrix<R>(2, 1) << R(1), R(-1)).finished(); // x <= -1 and x >= 1
+  qp.gamma = (vector<R>(2) << R(-1), R(-1)).finished();
+  const auto res = solve_active_set(active_set_data<R>(qp.E, qp.M), qp.F, qp.gamma, R(1e-30));
+  EXPECT_EQ(res.status, active_set_status::infeasible);
+}
+
+// instrumented<T> computes bit for bit as T, and records the named quantities of the core.
+TEST(Instrumented, SameResultsAsTheTypeAndRangesPerQuantity) {
+  mpc_problem pb = wang_example_1_2(1.0);
+  pb.limits.du_min = vector<double>::Constant(1, -0.05);
+  pb.limits.du_max = vector<double>::Constant(1, 0.05);
+  closed_loop_setup setup{vector<double>::Zero(1),
+                          vector<double>::Zero(1),
+                          vector<double>::Zero(1),
+                          vector<double>::Ones(1),
+                          30,
+                          std::nullopt};
+  using q = fixed<15, 16>;
+  const auto plain = simulate<q>(pb, setup);
+  range_recorder rec;
+  std::vector<closed_loop_sample> inst;
+  {
+    const range_recording on(rec);
+    inst = simulate<instrumented<q>>(pb, setup);
+  }
+  ASSERT_EQ(plain.size(), inst.size());
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    EXPECT_EQ(plain[k].u, inst[k].u) << k;
+    EXPECT_EQ(plain[k].sweeps, inst[k].sweeps) << k;
+  }
+  std::vector<std::string> names;
+  for (const auto& r : rec.ranges()) names.push_back(r.name);
+  for (const char* want : {"x", "x_unc", "gamma", "K", "w", "lambda", "dlambda2", "dU", "u"})
+    EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
+  for (const auto& r : rec.ranges()) {
+    if (r.name == "u") {
+      double lo = 1e300, hi = -1e300;
+      for (const auto& s : plain) {
+        lo = std::min(lo, s.u(0));
+        hi = std::max(hi, s.u(0));
+      }
+      EXPECT_EQ(r.min, lo);
+      EXPECT_EQ(r.max, hi);
+      EXPECT_EQ(r.count, 30U);
+    }
+  }
+}
+
+const std::string dir = QMPC_SCENARIO_DIR;
+
+// The answer the toolkit exists to give: on the quadcopter, 40 sweeps do not suffice in any
+// representation, and check says so with the limit, the step and the sweeps really needed.
+TEST(Check, QuadcopterBudgetIsReportedInEveryRepresentation) {
+  const scenario sc = load_scenario(dir + "/quadcopter_rate.json");
+  reports::check_settings settings;
+  settings.scalars = {"f64", "f32", "q15.16", "q7.24"};
+  const reports::check_report rep = reports::run_check(sc, settings);
+  ASSERT_EQ(rep.representations.size(), 4U);
+  EXPECT_GT(rep.sweeps_needed.max, 40.0);
+  for (const auto& r : rep.representations) {
+    EXPECT_GT(r.budget_hits, 0) << r.scalar;
+    EXPECT_NE(r.verdict, "pass") << r.scalar;
+    EXPECT_GT(r.worst_du.fraction, 1.0) << r.scalar; // more than the limit itself beyond it
+    EXPECT_EQ(r.worst_du.row, "du_max[input 1]") << r.scalar;
+    EXPECT_EQ(r.worst_du.step, 0) << r.scalar;
+    EXPECT_EQ(r.steps, 150) << r.scalar;
+  }
+  // the arithmetic is not the problem in f64: it follows the reference to rounding level
+  EXPECT_LT(rep.representations[0].loop_u.absolute, 1e-12);
+  // q15.16 cannot represent the seed's tolerance
+  const auto& q = rep.representations[2];
+  EXPECT_NE(std::find_if(q.warnings.begin(), q.warnings.end(),
+                         [](const std::string& w) { return w.find("rounds to 0") != w.npos; }),
+            q.warnings.end());
+}
+
+TEST(Check, SingleQpAndJsonCarryEveryNumber) {
+  const scenario sc = load_scenario(dir + "/wang_example_1_2_constrained.json");
+  reports::check_settings settings;
+  settings.scalars = {"f64", "q15.16"};
+  settings.steps = 0;
+  const auto rep = reports::run_check(sc, settings);
+  EXPECT_EQ(rep.steps, 0);
+  ASSERT_EQ(rep.representations[0].per_step.size(), 1U);
+  const nlohmann::json j = reports::to_json(rep);
+  EXPECT_EQ(j.at("qmpc_check"), 1);
+  const auto& r0 = j.at("representations")[0];
+  for (const char* key : {"verdict", "worst_kkt", "worst_du_violation", "sweeps", "budget_hit_rate",
+                          "closed_loop_divergence_u", "fixed_events", "ranges", "per_step"})
+    EXPECT_TRUE(r0.contains(key)) << key;
+  EXPECT_TRUE(r0.at("per_step")[0].contains("dlambda2_per_sweep"));
+  EXPECT_NE(reports::to_text(rep).find("q15.16: "), std::string::npos);
+}
+
+} // namespace
+} // namespace qmpc::test
