@@ -53,6 +53,9 @@ if(QMPC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+if(QMPC_BUILD_TESTS OR QMPC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 # ---- install + export: find_package(qmpc) -------------------------------------------------
 install(EXPORT qmpcTargets NAMESPACE qmpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmpc)

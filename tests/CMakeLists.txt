@@ -50,3 +50,11 @@ qmpc_test(verification_tests verification_test.cpp verification_properties_test.
 target_link_libraries(verification_tests PRIVATE qmpc::reports)
 target_compile_definitions(verification_tests PRIVATE
                            QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+if(QMPC_BUILD_CLI)
+  qmpc_test(bad_input_tests bad_input_test.cpp)
+  target_link_libraries(bad_input_tests PRIVATE qmpc_cli_lib)
+  target_compile_definitions(bad_input_tests PRIVATE
+                             QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+                             QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+endif()

@@ -76,7 +76,8 @@ std::string with(const std::string& from, const std::string& to) {
 TEST(Scenario, ErrorsNameFileFieldAndExpectation) {
   EXPECT_EQ(error_of(valid), "accepted");
   EXPECT_EQ(error_of("{").find('\n'), std::string::npos); // one line
-  EXPECT_NE(error_of("{").find("bad.json: (document): valid JSON"), std::string::npos);
+  EXPECT_NE(error_of("{").find("bad.json: (document): valid JSON"), std::string::npos)
+      << error_of("{");
   EXPECT_EQ(error_of(with(R"("B": [[0.1]])", R"("B": [[0.1], [2]])")),
             "bad.json: model.B: expected 1 rows, found 2");
   EXPECT_EQ(error_of(with(R"("control": 4)", R"("control": 11)")),

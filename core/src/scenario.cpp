@@ -7,6 +7,7 @@
 
 #include <Eigen/QR>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -146,13 +147,28 @@ void require_keys(const reader& rd, const json& obj, const std::string& where,
 scenario parse_scenario(const std::string& text, const std::string& file) {
   const reader rd(file);
   json doc;
+  // the keys on the way to where the parser is, so that an error can name its field
+  std::vector<std::string> keys;
+  const json::parser_callback_t track = [&keys](int depth, json::parse_event_t event,
+                                                json& parsed) {
+    if (event == json::parse_event_t::key) {
+      keys.resize(static_cast<std::size_t>(std::max(depth, 1)));
+      keys[static_cast<std::size_t>(depth - 1)] = parsed.get<std::string>();
+    } else if (event == json::parse_event_t::object_end) {
+      keys.resize(static_cast<std::size_t>(std::max(depth, 0)));
+    }
+    return true;
+  };
   try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // e.byte is the position where parsing stopped
+    doc = json::parse(text, track);
+  } catch (const json::exception& e) { // a syntax error, or a number beyond double's range
     std::string what = e.what();
-    const auto pos = what.find("parse error");
-    rd.fail("(document)", "valid JSON; " + (pos == std::string::npos ? what : what.substr(pos)));
+    const auto pos = what.find("] ");
+    std::string field;
+    for (const auto& k : keys) field += (field.empty() ? "" : ".") + k;
+    rd.fail(field.empty() ? "(document)" : field,
+            "valid JSON with numbers within double's range; " +
+                (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
   if (!doc.is_object()) rd.fail("(document)", "a JSON object at the top level");
   scenario sc;

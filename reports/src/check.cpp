@@ -1,6 +1,7 @@
 #include <qmpc/core/active_set.hpp>
 #include <qmpc/core/controller.hpp>
 #include <qmpc/numerics/builtin_scalars.hpp>
+#include <qmpc/numerics/error_metrics.hpp>
 #include <qmpc/numerics/instrumented.hpp>
 #include <qmpc/reports/check.hpp>
 
@@ -36,7 +37,7 @@ divergence divergence_of(double absolute, double range) {
   divergence dv;
   dv.absolute = absolute;
   dv.relative = range > 0 ? absolute / range : absolute;
-  dv.bits = dv.relative > 0 ? std::min(53.0, -std::log2(dv.relative)) : 53.0;
+  dv.bits = bits_of_agreement(absolute, range);
   return dv;
 }
 
@@ -165,7 +166,7 @@ representation_check check_representation(const shared_context& c, int steps,
     const vector<R> lambda = matrix_cast<R>(ws.lambda);
     const kkt_residuals<R> k = kkt(qp, dU, lambda);
     m.kkt = {d(k.stationarity), d(k.primal_violation), d(k.dual_violation), d(k.complementarity)};
-    m.distance_to_optimum = d(R((dU - opt.x).cwiseAbs().maxCoeff()));
+    m.distance_to_optimum = d(max_abs_diff(dU, opt.x));
     m.objective_gap = objective(qp, dU) - objective(qp, opt.x);
     for (Eigen::Index i = 0; i < lambda.size(); ++i) {
       if (lambda(i) > 0) ++m.active_rows;
@@ -175,8 +176,8 @@ representation_check check_representation(const shared_context& c, int steps,
     if (pb.options.warm_start) ref_ws.lambda = matrix_cast<R>(lambda_prev);
     hildreth_online(c.same_budget, ref_ws, x, c.r, u_prev, pb.options.warm_start);
     lambda_prev = ws.lambda;
-    m.divergence_dU = d(R((dU - ref_ws.dU).cwiseAbs().maxCoeff()));
-    m.divergence_lambda = d(R((lambda - ref_ws.lambda).cwiseAbs().maxCoeff()));
+    m.divergence_dU = d(max_abs_diff(dU, ref_ws.dU));
+    m.divergence_lambda = d(max_abs_diff(lambda, ref_ws.lambda));
     const int common = std::min(ws.sweeps, ref_ws.sweeps);
     for (int s = 0; s < common; ++s) {
       if (ws.active_fingerprint[static_cast<std::size_t>(s)] !=

@@ -65,8 +65,7 @@ struct active_set_data {
   active_set_data() = default;
   active_set_data(const matrix<S>& E, const matrix<S>& M_) : M(M_) {
     const Eigen::LLT<matrix<S>> llt(E);
-    if (llt.info() != Eigen::Success)
-      throw setup_error("E", "the Hessian 2(H'H + W) is not positive definite");
+    require_well_posed(llt);
     Einv = llt.solve(matrix<S>::Identity(E.rows(), E.cols()));
     EinvMt = Einv * M.transpose();
     T = M * EinvMt;

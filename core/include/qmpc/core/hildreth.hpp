@@ -48,8 +48,7 @@ struct hildreth_result {
 template <class S>
 hildreth_result<S> hildreth_literal(const qp_instance<S>& qp, const solver_settings& settings) {
   const Eigen::LLT<matrix<S>> llt(qp.E);
-  if (llt.info() != Eigen::Success)
-    throw setup_error("E", "the Hessian 2(H'H + W) is not positive definite");
+  require_well_posed(llt);
   const Eigen::Index m = qp.M.rows();
   hildreth_result<S> res;
   const vector<S> EinvF = llt.solve(qp.F);
@@ -126,8 +125,7 @@ hildreth_data<T> make_hildreth_data(const qp_structure<reference>& s,
                                     const solver_settings& settings) {
   using R = reference;
   const Eigen::LLT<matrix<R>> llt(s.E);
-  if (llt.info() != Eigen::Success)
-    throw setup_error("E", "the Hessian 2(H'H + W) is not positive definite");
+  require_well_posed(llt);
   const matrix<R> Einv = llt.solve(matrix<R>::Identity(s.E.rows(), s.E.cols()));
   const matrix<R>& M = s.constraints.M;
   const matrix<R> EinvMt = Einv * M.transpose();

@@ -8,6 +8,10 @@
 #include <qmpc/core/model.hpp>
 #include <qmpc/core/prediction.hpp>
 
+#include <Eigen/Cholesky>
+
+#include <string>
+
 namespace qmpc {
 
 /// Everything that depends only on model, weights and constraints.
@@ -71,6 +75,23 @@ template <class S>
 qp_instance<S> instantiate(const qp_structure<S>& s, const vector<S>& x, const vector<S>& r,
                            const vector<S>& u_prev) {
   return {s.E, s.Fx * x + s.Fr * r, s.constraints.M, s.constraints.gamma(u_prev, x)};
+}
+
+/// The data are doubles: a Hessian whose reciprocal condition number is below this is singular
+/// to the precision of the data, whatever the working precision.
+inline constexpr double hessian_rcond_limit = 1e-14;
+
+/// Throws setup_error("E", ...) unless the factorised Hessian is positive definite and not
+/// singular to the precision of the data.
+template <class S>
+void require_well_posed(const Eigen::LLT<matrix<S>>& llt) {
+  if (llt.info() != Eigen::Success)
+    throw setup_error("E", "the Hessian 2(H'H + W) is not positive definite");
+  const double rc = static_cast<double>(llt.rcond());
+  if (!(rc >= hessian_rcond_limit))
+    throw setup_error("E", "the Hessian 2(H'H + W) is singular to the precision of the data "
+                           "(reciprocal condition number " +
+                               std::to_string(rc) + ", below 1e-14)");
 }
 
 /// The augmented state x(k) = [xm(k) - xm(k-1); Cm xm(k)]   (2.5.11)

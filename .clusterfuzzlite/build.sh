@@ -1,0 +1,2 @@
+#!/bin/bash -eu
+exec "$SRC/qmpc/fuzz/oss-fuzz-build.sh"

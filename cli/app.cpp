@@ -1,0 +1,134 @@
+#include "app.hpp"
+
+#include "output.hpp"
+#include "solve.hpp"
+
+#include <qmpc/numerics/builtin_scalars.hpp>
+#include <qmpc/reports/check.hpp>
+
+#include <CLI/CLI.hpp>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace qmpc::cli {
+namespace {
+
+std::string scalar_help() {
+  std::string names;
+  for (const auto& n : scalar_names()) names += (names.empty() ? "" : ", ") + n;
+  return "representation to run (repeatable). Built in: " + names;
+}
+
+/// One line, whatever the message holds.
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+} // namespace
+
+int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"qmpc: checks whether a model predictive controller (Wang's MPC with Hildreth's "
+               "QP procedure) stays right in float and Q-format fixed point"};
+  app.require_subcommand(1);
+
+  std::string scenario_path;
+  std::string output_path;
+  std::vector<std::string> scalars;
+  bool json = false;
+  CLI::App* solve = app.add_subcommand(
+      "solve", "Build the QP at the scenario's state and solve it in each representation; judge "
+               "each answer by its KKT residuals on the exact QP");
+  solve->add_option("scenario", scenario_path, "scenario file (JSON, qmpc_scenario 1)")->required();
+  solve->add_option("--scalar", scalars, scalar_help() + " (default: f64 f32 q15.16)");
+  solve->add_flag("--json", json, "print one JSON object per representation, every number");
+  solve->add_option("--output", output_path,
+                    "write the output to this file instead of stdout (never half-written)");
+
+  reports::check_settings check_settings;
+  int check_steps = -1;
+  CLI::App* check = app.add_subcommand(
+      "check", "Run the scenario's closed loop (or, with --steps 0, the single QP at its state) in "
+               "each representation and say how right it is: verdict, KKT residuals on the exact "
+               "QP, constraint violations of applied moves, convergence within the budget, "
+               "divergence from the 50-digit reference and fixed-point events");
+  check->add_option("scenario", scenario_path, "scenario file (JSON, qmpc_scenario 1)")->required();
+  check->add_option("--scalar", scalars, scalar_help() + " (default: f64 f32 q15.16 q7.24)");
+  check
+      ->add_option("--steps", check_steps,
+                   "closed-loop steps (default: the scenario's simulation.steps; 0: the single "
+                   "QP at the scenario's state)")
+      ->check(CLI::Range(0, 1000000));
+  check
+      ->add_option("--sweep-cap", check_settings.sweep_cap,
+                   "most sweeps run in reference precision to count the sweeps Hildreth needs "
+                   "(default 20000)")
+      ->check(CLI::Range(1, 10000000));
+  check->add_flag("--json", json, "print every number as one JSON document");
+  check->add_option("--output", output_path,
+                    "write the output to this file instead of stdout (never half-written)");
+
+  const auto fail = [&](const std::string& message) {
+    err << "qmpc: " << one_line(message) << '\n';
+    return exit_bad_input;
+  };
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    return exit_ok;
+  } catch (const CLI::CallForAllHelp&) {
+    out << app.help("", CLI::AppFormatMode::All);
+    return exit_ok;
+  } catch (const CLI::ParseError& e) {
+    return fail(e.what());
+  }
+  for (CLI::App* sub : {solve, check}) {
+    if (sub->parsed() && sub->get_help_ptr() != nullptr && sub->get_help_ptr()->count() > 0) {
+      out << sub->help();
+      return exit_ok;
+    }
+  }
+
+  try {
+    std::string text;
+    if (solve->parsed()) {
+      if (scalars.empty()) scalars = {"f64", "f32", "q15.16"};
+      for (const auto& s : scalars) (void)parse_scalar_name(s); // refuse before any work
+      const scenario sc = load_scenario(scenario_path);
+      for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
+      const solve_report rep = run_solve(sc, scalars);
+      text = json ? to_json(rep).dump(2) + "\n" : to_text(rep);
+    } else if (check->parsed()) {
+      if (!scalars.empty()) check_settings.scalars = scalars;
+      for (const auto& s : check_settings.scalars) (void)parse_scalar_name(s);
+      check_settings.steps = check_steps;
+      const scenario sc = load_scenario(scenario_path);
+      for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
+      const reports::check_report rep = reports::run_check(sc, check_settings);
+      text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
+    }
+    if (output_path.empty()) {
+      out << text;
+    } else {
+      write_file_atomically(output_path, text);
+    }
+  } catch (const scenario_error& e) {
+    return fail(e.what());
+  } catch (const scalar_name_error& e) {
+    return fail(std::string("--scalar: ") + e.what());
+  } catch (const setup_error& e) {
+    return fail(scenario_path + ": " + e.what());
+  } catch (const output_error& e) {
+    return fail(e.what());
+  } catch (const std::exception& e) {
+    return fail(scenario_path + ": " + e.what());
+  }
+  return exit_ok;
+}
+
+} // namespace qmpc::cli

@@ -1,0 +1,52 @@
+# Fuzz harnesses. With QMPC_BUILD_FUZZERS (clang) they link a fuzzing engine
+# (QMPC_FUZZ_ENGINE, default libFuzzer; OSS-Fuzz and ClusterFuzzLite pass $LIB_FUZZING_ENGINE,
+# AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests they also
+# link replay_main.cpp, so that each corpus file and each past crash is a ctest test.
+set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
+set(QMPC_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
+
+set(harnesses fixed controller scenario)
+set(fixed_sources fuzz_fixed.cpp)
+set(controller_sources fuzz_controller.cpp)
+# the parser's sources are compiled into the harness so that coverage instrumentation sees them
+set(scenario_sources fuzz_scenario.cpp ${PROJECT_SOURCE_DIR}/core/src/scenario.cpp
+    ${PROJECT_SOURCE_DIR}/cli/solve.cpp ${PROJECT_SOURCE_DIR}/cli/app.cpp
+    ${PROJECT_SOURCE_DIR}/cli/output.cpp)
+
+function(qmpc_harness_deps target name)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/cli)
+  target_link_libraries(${target} PRIVATE qmpc_build_flags qmpc::reports)
+  if(name STREQUAL "scenario")
+    find_package(CLI11 REQUIRED)
+    find_package(fmt REQUIRED)
+    target_link_libraries(${target} PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+    target_compile_definitions(${target} PRIVATE
+      QMPC_FUZZ_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/wang_example_1_2_constrained.json")
+  endif()
+endfunction()
+
+foreach(name IN LISTS harnesses)
+  if(QMPC_BUILD_TESTS)
+    add_executable(replay_${name} replay_main.cpp ${${name}_sources})
+    qmpc_harness_deps(replay_${name} ${name})
+    add_test(NAME fuzz_replay.${name}
+             COMMAND replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+  endif()
+  if(QMPC_BUILD_FUZZERS)
+    add_executable(fuzz_${name} ${${name}_sources})
+    qmpc_harness_deps(fuzz_${name} ${name})
+    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer-no-link)
+    target_link_options(fuzz_${name} PRIVATE ${QMPC_FUZZ_ENGINE})
+    if(QMPC_BUILD_TESTS)
+      # the smoke: a bounded run from the committed corpus (copied: the corpus is not grown here)
+      add_test(NAME fuzz_smoke.${name}
+               COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+                       ${CMAKE_CURRENT_SOURCE_DIR}/smoke.sh $<TARGET_FILE:fuzz_${name}>
+                       ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
+                       ${CMAKE_CURRENT_SOURCE_DIR}/dictionaries/${name}.dict
+                       ${QMPC_FUZZ_SMOKE_SECONDS})
+      set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300)
+    endif()
+  endif()
+endforeach()

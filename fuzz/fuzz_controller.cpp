@@ -1,0 +1,213 @@
+// Fuzz harness 2: the whole controller. The bytes build a problem (dimensions, matrices,
+// bounds, state, reference, sweep budget); every representation runs the online step, and the
+// invariants are checked:
+//  - no crash, no undefined behaviour (the sanitizers watch);
+//  - finite outputs in f64 and f32 (the data are bounded, so overflow there is a bug);
+//  - a fixed-point result that reports no event stays within half its integer range of the
+//    reference-precision result of the same procedure (a silent wrap would not);
+//  - the status is consistent with the KKT residuals on the exact QP (an unconstrained answer
+//    is feasible; a converged double answer is within the bound its tolerance implies);
+//  - the divergence `qmpc check` reports is the divergence computed here.
+// Setup errors (uncontrollable model, data outside a format) are typed and fine.
+
+#include <qmpc/core/active_set.hpp>
+#include <qmpc/core/controller.hpp>
+#include <qmpc/core/hildreth.hpp>
+#include <qmpc/core/model.hpp>
+#include <qmpc/numerics/error_metrics.hpp>
+#include <qmpc/reports/check.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+
+namespace {
+
+using namespace qmpc;
+using R = reference;
+
+class byte_reader {
+public:
+  byte_reader(const std::uint8_t* d, std::size_t n) : d_(d), n_(n) {}
+  std::uint8_t byte() { return i_ < n_ ? d_[i_++] : 0; }
+  int in(int lo, int hi) { return lo + byte() % (hi - lo + 1); }
+  /// A value in [-scale, scale] on a grid of 255 steps.
+  double value(double scale) { return (static_cast<int>(byte()) - 127) * scale / 127.0; }
+
+private:
+  const std::uint8_t* d_;
+  std::size_t n_;
+  std::size_t i_ = 0;
+};
+
+[[noreturn]] void fail(const char* what, const std::string& scalar) {
+  std::fprintf(stderr, "fuzz_controller: %s (%s)\n", what, scalar.c_str());
+  std::abort();
+}
+
+struct generated {
+  mpc_problem pb;
+  vector<double> xm, xm_prev;  ///< plant state now and one sample earlier
+  vector<double> x, r, u_prev; ///< x = [xm - xm_prev; Cm xm]
+};
+
+generated build(byte_reader& in) {
+  generated g;
+  const int n = in.in(1, 4);
+  const int p = in.in(1, 2);
+  const int q = in.in(1, 2);
+  auto& m = g.pb.model;
+  m.Am = matrix<double>(n, n);
+  m.Bm = matrix<double>(n, p);
+  m.Cm = matrix<double>(q, n);
+  for (auto& v : m.Am.reshaped()) v = in.value(1.2);
+  for (auto& v : m.Bm.reshaped()) v = in.value(1.0);
+  for (auto& v : m.Cm.reshaped()) v = in.value(1.0);
+  g.pb.control_horizon = in.in(1, 4);
+  g.pb.prediction_horizon = g.pb.control_horizon + in.in(0, 10);
+  g.pb.input_rate_weight = vector<double>(p);
+  for (auto& v : g.pb.input_rate_weight) v = 0.01 + std::fabs(in.value(2.0));
+  const int which = in.byte();
+  g.u_prev = vector<double>(p);
+  vector<double> du_lo(p), du_hi(p), u_lo(p), u_hi(p);
+  for (int j = 0; j < p; ++j) {
+    du_lo(j) = -0.01 - std::fabs(in.value(1.0));
+    du_hi(j) = 0.01 + std::fabs(in.value(1.0));
+    u_lo(j) = -0.01 - std::fabs(in.value(2.0));
+    u_hi(j) = 0.01 + std::fabs(in.value(2.0));
+    g.u_prev(j) = u_lo(j) + (u_hi(j) - u_lo(j)) * in.byte() / 255.0;
+  }
+  if (which & 1) g.pb.limits.du_min = du_lo;
+  if (which & 2) g.pb.limits.du_max = du_hi;
+  if (which & 4) g.pb.limits.u_min = u_lo;
+  if (which & 8) g.pb.limits.u_max = u_hi;
+  g.pb.solver.max_sweeps = in.in(1, 80);
+  g.xm = vector<double>(n);
+  g.xm_prev = vector<double>(n);
+  for (auto& v : g.xm) v = in.value(3.0);
+  for (auto& v : g.xm_prev) v = in.value(3.0);
+  g.x = augmented_state<double>(m, g.xm, g.xm_prev);
+  g.r = vector<double>(q);
+  for (auto& v : g.r) v = in.value(3.0);
+  return g;
+}
+
+double d(const R& v) { return scalar_traits<R>::to_double(v); }
+
+template <scalar T>
+void run_in(const generated& g, const qp_structure<R>& s, const qp_instance<R>& exact,
+            const hildreth_workspace<R>& ref) {
+  const std::string name = scalar_traits<T>::name();
+  hildreth_data<T> data;
+  try {
+    data = make_hildreth_data<T>(s, g.pb.solver);
+  } catch (const setup_error&) {
+    return; // the data do not fit this format: refused, as it should be
+  }
+  hildreth_workspace<T> ws(data);
+  const fixed_event_scope events;
+  const hildreth_status st = hildreth_online(data, ws, matrix_cast<T>(g.x), matrix_cast<T>(g.r),
+                                             matrix_cast<T>(g.u_prev), false);
+  const vector<double> dU = matrix_cast<double>(ws.dU);
+  const bool finite = dU.allFinite() && matrix_cast<double>(ws.lambda).allFinite();
+  if (scalar_traits<T>::kind == scalar_kind::binary_float &&
+      scalar_traits<T>::precision_bits >= 24 && !finite)
+    fail("non-finite output", name);
+  if (scalar_traits<T>::kind == scalar_kind::fixed_point && events.counts().total() == 0) {
+    const double half_range = scalar_traits<T>::highest() / 2;
+    const double err = (dU - matrix_cast<double>(ref.dU)).lpNorm<Eigen::Infinity>();
+    if (err > half_range) fail("an uncounted fixed-point overflow", name);
+  }
+  if (st == hildreth_status::unconstrained_optimal && finite) {
+    const kkt_residuals<R> k = kkt(exact, matrix_cast<R>(ws.dU), matrix_cast<R>(ws.lambda));
+    // feasible up to the type's rounding of the check K_i >= 0 (relative to the data's size)
+    const double scale =
+        1 + d(max_abs(exact.gamma)) + d(max_abs(vector<R>(exact.M * matrix_cast<R>(ws.dU))));
+    const double allowed = scalar_traits<T>::kind == scalar_kind::fixed_point
+                               ? 4096 * scalar_traits<T>::resolution() * scale
+                               : 4096 * scalar_traits<T>::resolution() * scale;
+    if (d(k.primal_violation) > allowed) fail("an infeasible answer reported unconstrained", name);
+  }
+}
+
+} // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  byte_reader in(data, size);
+  const generated g = build(in);
+  try {
+    validate(g.pb);
+    require_controllable(g.pb.model);
+  } catch (const setup_error&) {
+    return 0;
+  }
+  const qp_structure<R> s = build_qp<R>(g.pb);
+  const qp_instance<R> exact =
+      instantiate(s, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev));
+  const auto ref_data = make_hildreth_data<R>(s, g.pb.solver);
+  hildreth_workspace<R> ref(ref_data);
+  hildreth_online(ref_data, ref, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev),
+                  false);
+  run_in<double>(g, s, exact, ref);
+  run_in<float>(g, s, exact, ref);
+  run_in<Eigen::half>(g, s, exact, ref);
+  run_in<fixed<15, 16>>(g, s, exact, ref);
+  run_in<fixed<7, 24, round_floor>>(g, s, exact, ref);
+  run_in<fixed<15, 16, round_nearest, wrap>>(g, s, exact, ref);
+  run_in<fixed<31, 32>>(g, s, exact, ref);
+
+  // the converged double answer is within the bound its tolerance implies (see the property
+  // tests for the derivation), judged against the exact optimum
+  const auto d64 = make_hildreth_data<double>(s, g.pb.solver);
+  hildreth_workspace<double> w64(d64);
+  if (hildreth_online(d64, w64, g.x, g.r, g.u_prev, false) == hildreth_status::converged) {
+    const active_set_data<R> ad(exact.E, exact.M);
+    const auto opt = solve_active_set(ad, exact.F, exact.gamma, R(1e-30));
+    if (opt.status == active_set_status::optimal) {
+      R t_inf = 0;
+      for (Eigen::Index i = 0; i < ad.T.rows(); ++i)
+        t_inf = std::max(t_inf, R(ad.T.row(i).cwiseAbs().sum()));
+      const Eigen::SelfAdjointEigenSolver<matrix<double>> eig(matrix_cast<double>(exact.E));
+      const double l1 = w64.lambda.lpNorm<1>() + d(R(opt.lambda.cwiseAbs().sum()));
+      const double bound = std::sqrt(l1 * d(t_inf) * std::sqrt(g.pb.solver.tolerance) /
+                                     eig.eigenvalues().minCoeff());
+      const double dist = d(max_abs_diff(matrix_cast<R>(w64.dU), opt.x));
+      if (dist > bound * (1 + 1e-6) + 1e-7) fail("a converged answer beyond its bound", "f64");
+    }
+  }
+
+  // what `qmpc check` reports for this step is what the controller computes here
+  scenario sc;
+  sc.file = "fuzz";
+  sc.problem = g.pb;
+  sc.xm = g.xm;
+  sc.xm_prev = g.xm_prev;
+  sc.x = g.x;
+  sc.u_prev = g.u_prev;
+  sc.reference = g.r;
+  reports::check_settings settings;
+  settings.scalars = {"q15.16"};
+  settings.steps = 0;
+  settings.sweep_cap = 50;
+  using q = fixed<15, 16>;
+  try {
+    const auto rep = reports::run_check(sc, settings);
+    const auto& m = rep.representations.at(0).per_step.at(0);
+    mpc_controller<q> ctrl(make_controller_data<q>(g.pb), matrix_cast<q>(g.xm_prev),
+                           matrix_cast<q>(g.u_prev));
+    ctrl.step(matrix_cast<q>(g.xm), matrix_cast<q>(g.r));
+    const vector<R> x_exact =
+        augmented_state<R>(g.pb.model, matrix_cast<R>(g.xm), matrix_cast<R>(g.xm_prev));
+    hildreth_workspace<R> same(ref_data);
+    // the check judges the QP at the input the controller really had: u(k-1) rounded into q15.16
+    hildreth_online(ref_data, same, x_exact, matrix_cast<R>(g.r),
+                    matrix_cast<R>(matrix_cast<q>(g.u_prev)), false);
+    const double div = d(max_abs_diff(matrix_cast<R>(ctrl.workspace().dU), same.dU));
+    if (std::fabs(m.divergence_dU - div) > 1e-12 * (1 + div))
+      fail("check reports another divergence", "q15.16");
+    if (m.sweeps != ctrl.workspace().sweeps) fail("check reports other sweeps", "q15.16");
+  } catch (const setup_error&) { // the data do not fit q15.16
+  }
+  return 0;
+}

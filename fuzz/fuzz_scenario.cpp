@@ -1,0 +1,116 @@
+// Fuzz harness 3: every input path of the CLI. The first byte picks the path:
+//  0-4: the bytes are a scenario file's text: parsed and validated; a valid small scenario is
+//       then solved and checked (one step);
+//  5-6: the bytes are a scalar name: parsed, then looked up among the built-in scalars;
+//  7:   the bytes are a command line (arguments separated by NUL): the whole program runs on
+//       it; the argument "@" stands for a shipped scenario; --output always points to an
+//       unwritable path (fuzzed arguments never write files), and check runs one step unless
+//       --steps is given.
+// Only the documented errors may come out: scenario_error, scalar_name_error, setup_error, and
+// exit code 2 with one line on stderr from the program.
+
+#include "app.hpp"
+#include "solve.hpp"
+
+#include <qmpc/numerics/builtin_scalars.hpp>
+#include <qmpc/reports/check.hpp>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+[[noreturn]] void fail(const std::string& what) {
+  std::fprintf(stderr, "fuzz_scenario: %s\n", what.c_str());
+  std::abort();
+}
+
+void scenario_path(const std::string& text) {
+  qmpc::scenario sc;
+  try {
+    sc = qmpc::parse_scenario(text, "fuzz.json");
+  } catch (const qmpc::scenario_error& e) {
+    const std::string m = e.what();
+    if (m.rfind("fuzz.json: ", 0) != 0 || m.find('\n') != std::string::npos)
+      fail("a scenario error that is not one line naming the file: " + m);
+    return;
+  }
+  const auto& pb = sc.problem;
+  if (pb.control_horizon * pb.model.inputs() > 12 || pb.prediction_horizon > 30) return;
+  try {
+    (void)qmpc::cli::run_solve(sc, {"f64", "q15.16"});
+    qmpc::reports::check_settings settings;
+    settings.scalars = {"f32"};
+    settings.steps = 1;
+    settings.sweep_cap = 20;
+    (void)qmpc::reports::run_check(sc, settings);
+  } catch (const qmpc::setup_error&) {
+  } catch (const qmpc::scenario_error&) {
+  }
+}
+
+void scalar_path(const std::string& name) {
+  try {
+    qmpc::visit_scalar(name, []<class T>() {});
+  } catch (const qmpc::scalar_name_error& e) {
+    if (std::string(e.what()).find('\n') != std::string::npos) fail("a multi-line name error");
+  }
+}
+
+void command_line_path(const std::string& bytes) {
+  std::vector<std::string> args = {"qmpc"};
+  std::string cur;
+  for (const char c : bytes) {
+    if (c == '\0') {
+      args.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  args.push_back(cur);
+  if (args.size() > 12) return;
+  bool has_steps = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "@") args[i] = QMPC_FUZZ_SCENARIO; // the shipped Wang example, read-only
+    if (args[i].rfind("--steps", 0) == 0) has_steps = true;
+    // never let fuzzed arguments write files: every output goes to an unwritable path
+    if (args[i].rfind("--output", 0) == 0) {
+      args[i] = "--output";
+      if (i + 1 < args.size()) args[i + 1] = "/nonexistent-qmpc-fuzz/out.txt";
+    }
+  }
+  if (args.size() > 1 && args[1] == "check" && !has_steps) { // keep each run short
+    args.emplace_back("--steps");
+    args.emplace_back("1");
+  }
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  std::ostringstream out;
+  std::ostringstream err;
+  const int code = qmpc::cli::run_app(static_cast<int>(argv.size()), argv.data(), out, err);
+  const std::string e = err.str();
+  if (code != 0 && code != 2) fail("exit code " + std::to_string(code));
+  if (code == 2 && (e.empty() || e.find('\n') != e.size() - 1))
+    fail("an error that is not exactly one line: " + e);
+}
+
+} // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1 || size > 65536) return 0;
+  const std::string rest(reinterpret_cast<const char*>(data + 1), size - 1);
+  const int path = data[0] % 8;
+  if (path <= 4) {
+    scenario_path(rest);
+  } else if (path <= 6) {
+    scalar_path(rest);
+  } else {
+    command_line_path(rest);
+  }
+  return 0;
+}
