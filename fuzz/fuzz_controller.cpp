@@ -133,15 +133,10 @@ void run_in(const generated& g, const qp_structure<R>& s, const qp_instance<R>& 
 
 } // namespace
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  byte_reader in(data, size);
-  const generated g = build(in);
-  try {
-    validate(g.pb);
-    require_controllable(g.pb.model);
-  } catch (const setup_error&) {
-    return 0;
-  }
+namespace {
+void check_problem(const generated& g) {
+  validate(g.pb);
+  require_controllable(g.pb.model);
   const qp_structure<R> s = build_qp<R>(g.pb);
   const qp_instance<R> exact =
       instantiate(s, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev));
@@ -208,6 +203,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       fail("check reports another divergence", "q15.16");
     if (m.sweeps != ctrl.workspace().sweeps) fail("check reports other sweeps", "q15.16");
   } catch (const setup_error&) { // the data do not fit q15.16
+  }
+}
+} // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  byte_reader in(data, size);
+  const generated g = build(in);
+  try {
+    check_problem(g);
+  } catch (const setup_error&) { // typed refusals (uncontrollable, singular E, ...) are fine
   }
   return 0;
 }

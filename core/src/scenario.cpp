@@ -2,6 +2,7 @@
 #include <qmpc/core/model.hpp>
 #include <qmpc/core/qp.hpp>
 #include <qmpc/core/scenario.hpp>
+#include <qmpc/numerics/scalar_names.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -31,8 +32,8 @@ public:
                   std::vector<std::string>& warnings) const {
     for (const auto& item : obj.items())
       if (known.count(item.key()) == 0)
-        warnings.push_back(file_ + ": " + (where.empty() ? "" : where + ".") + item.key() +
-                           ": unknown field, ignored");
+        warnings.push_back(file_ + ": " + (where.empty() ? "" : where + ".") +
+                           printable(item.key()) + ": unknown field, ignored");
   }
 
   const json& object(const json& parent, const std::string& key, const std::string& field) const {
@@ -111,7 +112,7 @@ public:
 
   static std::string describe(const json& v) {
     if (v.is_array()) return "an array of " + std::to_string(v.size());
-    if (v.is_string()) return "the string \"" + v.get<std::string>().substr(0, 40) + "\"";
+    if (v.is_string()) return "the string \"" + printable(v.get<std::string>()) + "\"";
     if (v.is_number()) return "the number " + v.dump();
     return v.type_name();
   }
@@ -153,7 +154,7 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
                                                 json& parsed) {
     if (event == json::parse_event_t::key) {
       keys.resize(static_cast<std::size_t>(std::max(depth, 1)));
-      keys[static_cast<std::size_t>(depth - 1)] = parsed.get<std::string>();
+      keys[static_cast<std::size_t>(depth - 1)] = printable(parsed.get<std::string>());
     } else if (event == json::parse_event_t::object_end) {
       keys.resize(static_cast<std::size_t>(std::max(depth, 0)));
     }

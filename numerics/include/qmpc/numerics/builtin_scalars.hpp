@@ -51,7 +51,8 @@ void visit_scalar(const std::string& name, Visitor&& visitor) {
   if (detail::visit_by_name(canonical, visitor, List{})) return;
   std::string known;
   for (const auto& n : scalar_names<List>()) known += (known.empty() ? "" : ", ") + n;
-  throw scalar_name_error("'" + name + "' is a valid format but is not built into this program; " +
+  throw scalar_name_error("'" + printable(name) +
+                          "' is a valid format but is not built into this program; " +
                           "built-in scalars: " + known);
 }
 

@@ -286,19 +286,22 @@ public:
                    "from_double", xd, 0.0, 0, 0, true));
       }
     }
-    const Fl scaled = ldexp(x, F);
-    Fl fl = floor(scaled);
-    const Fl frac = scaled - fl;
-    const Fl limit = ldexp(Fl(1), total_bits); // 2^(1+I+F), exact
+    // Far out of range: reduce in value units first (x 2^F may not even be finite). The
+    // reduction is by a multiple of 2^(1+I) = 2^(1+I+F) LSB, so it keeps the fraction exact.
+    const Fl value_limit = ldexp(Fl(1), 1 + I);
+    Fl xr = x;
     bool forced = false;
-    if (fl >= limit || fl <= -limit) { // far out of range: reduce before converting
+    if (xr >= value_limit || xr <= -value_limit) {
       forced = true;
       if constexpr (std::same_as<O, wrap>) {
-        fl = fmod(fl, limit); // exact, and congruent modulo 2^(1+I+F)
+        xr = fmod(xr, value_limit); // exact, and congruent modulo 2^(1+I)
       } else {
-        fl = fl > 0 ? limit : -limit;
+        xr = xr > 0 ? value_limit : -value_limit;
       }
     }
+    const Fl scaled = ldexp(xr, F);
+    const Fl fl = floor(scaled);
+    const Fl frac = scaled - fl;
     // |fl| <= 2^64: split it so that each half converts exactly to int64.
     const Fl hi = floor(ldexp(fl, -32));
     const Fl lo = fl - ldexp(hi, 32);

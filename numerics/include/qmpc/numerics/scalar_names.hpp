@@ -45,6 +45,25 @@ inline constexpr std::string_view scalar_name_grammar =
     "f64, f32, f16, bf16, mp50 or qI.F[:floor|nearest|even][:saturate|wrap|checked] "
     "(for example q15.16 or q7.24:floor)";
 
+/// A user-supplied text fit for a one-line message: control characters escaped as \xNN, at
+/// most 60 characters kept.
+inline std::string printable(std::string_view text) {
+  std::string out;
+  for (const char c : text.substr(0, 60)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      constexpr char hex[] = "0123456789abcdef";
+      out += "\\x";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  if (text.size() > 60) out += "...";
+  return out;
+}
+
 namespace detail {
 inline bool parse_bits(std::string_view s, int& out) {
   if (s.empty() || s.size() > 3) return false;
@@ -58,7 +77,7 @@ inline bool parse_bits(std::string_view s, int& out) {
 /// Parses a scalar name; throws scalar_name_error with a message that says what was expected.
 inline scalar_spec parse_scalar_name(std::string_view name) {
   const auto fail = [&](const std::string& why) -> scalar_spec {
-    throw scalar_name_error("'" + std::string(name) + "' is not a valid scalar format: " + why);
+    throw scalar_name_error("'" + printable(name) + "' is not a valid scalar format: " + why);
   };
   scalar_spec spec;
   if (name == "f64" || name == "double") return spec;
@@ -101,7 +120,7 @@ inline scalar_spec parse_scalar_name(std::string_view name) {
       spec.overflow = std::string(policy);
       seen_overflow = true;
     } else {
-      return fail("unknown policy '" + std::string(policy) +
+      return fail("unknown policy '" + printable(policy) +
                   "': expected floor, nearest or even (rounding), then saturate, wrap or "
                   "checked (overflow)");
     }
