@@ -173,14 +173,7 @@ void check_problem(const generated& g) {
   }
 
   // what `qmpc check` reports for this step is what the controller computes here
-  scenario sc;
-  sc.file = "fuzz";
-  sc.problem = g.pb;
-  sc.xm = g.xm;
-  sc.xm_prev = g.xm_prev;
-  sc.x = g.x;
-  sc.u_prev = g.u_prev;
-  sc.reference = g.r;
+  const scenario sc = make_scenario(g.pb, g.x, g.u_prev, g.r, g.xm, g.xm_prev);
   reports::check_settings settings;
   settings.scalars = {"q15.16"};
   settings.steps = 0;

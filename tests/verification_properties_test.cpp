@@ -90,12 +90,7 @@ RC_GTEST_PROP(VerificationProperties, BudgetExhaustedIsReportedAsItIs, ()) {
   const auto res = hildreth_literal(instantiate(s, c.x, c.r, c.u_prev), c.pb.solver);
   RC_CLASSIFY(res.status == hildreth_status::budget_exhausted, "budget exhausted");
   if (res.status != hildreth_status::budget_exhausted) return;
-  scenario sc;
-  sc.file = "generated";
-  sc.problem = c.pb;
-  sc.x = c.x;
-  sc.u_prev = c.u_prev;
-  sc.reference = c.r;
+  const scenario sc = make_scenario(c.pb, c.x, c.u_prev, c.r);
   reports::check_settings settings;
   settings.scalars = {"f64"};
   settings.steps = 0;

@@ -8,6 +8,8 @@
 //  - dimensions up to 6 states, 3 inputs, N_p = 20, N_c = 5.
 // Everything is drawn from integers, so counterexamples shrink to small, round numbers.
 
+#include "support/problems.hpp"
+
 #include <qmpc/core/qp.hpp>
 
 #include <Eigen/Dense>
@@ -58,13 +60,7 @@ inline plant_model gen_plant(int n, int p, int q, bool integrators) {
   }
   vector<double> poles(n);
   for (int i = 0; i < n; ++i) poles(i) = -0.9 + 1.8 * (i + 0.5 + 0.4 * grid(-10, 10, 10.0)) / n;
-  vector<double> coeff = vector<double>::Zero(n + 1);
-  coeff(0) = 1.0;
-  for (int i = 0; i < n; ++i)
-    for (int k = i + 1; k >= 1; --k) coeff(k) -= poles(i) * coeff(k - 1);
-  matrix<double> Am = matrix<double>::Zero(n, n);
-  for (int i = 0; i + 1 < n; ++i) Am(i, i + 1) = 1.0;
-  for (int j = 0; j < n; ++j) Am(n - 1, j) = -coeff(n - j);
+  const matrix<double> Am = companion_matrix(poles);
   // Bm: column j has a 1 in row n-1-j (full column rank) and free entries above it;
   // column 0 is e_n, from which the companion form is controllable.
   matrix<double> Bm = matrix<double>::Zero(n, p);

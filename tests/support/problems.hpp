@@ -21,6 +21,19 @@ inline mpc_problem wang_example_1_2(double rw) {
   return pb;
 }
 
+/// The companion matrix of prod (z - pole_i): controllable from e_n, eigenvalues the poles.
+inline matrix<double> companion_matrix(const vector<double>& poles) {
+  const auto n = static_cast<int>(poles.size());
+  vector<double> coeff = vector<double>::Zero(n + 1); // monic, highest power first
+  coeff(0) = 1.0;
+  for (int i = 0; i < n; ++i)
+    for (int k = i + 1; k >= 1; --k) coeff(k) -= poles(i) * coeff(k - 1);
+  matrix<double> Am = matrix<double>::Zero(n, n);
+  for (int i = 0; i + 1 < n; ++i) Am(i, i + 1) = 1.0;
+  for (int j = 0; j < n; ++j) Am(n - 1, j) = -coeff(n - j);
+  return Am;
+}
+
 /// A stable plant in companion form (always controllable from the first input) with distinct
 /// poles in (-0.9, 0.9), and an output matrix chosen so that Cm (I - Am)^-1 Bm has full row
 /// rank: no transmission zero at 1. Rate and input limits contain u(k-1) = 0.
@@ -30,13 +43,7 @@ inline mpc_problem random_problem(std::mt19937_64& rng, int n, int p, int q, int
   // companion matrix of prod (z - pole_i)
   vector<double> poles(n);
   for (int i = 0; i < n; ++i) poles(i) = -0.9 + 1.8 * (i + 0.5 + 0.4 * u(rng)) / n;
-  vector<double> coeff = vector<double>::Zero(n + 1); // monic, highest first
-  coeff(0) = 1.0;
-  for (int i = 0; i < n; ++i)
-    for (int k = i + 1; k >= 1; --k) coeff(k) -= poles(i) * coeff(k - 1);
-  matrix<double> Am = matrix<double>::Zero(n, n);
-  for (int i = 0; i + 1 < n; ++i) Am(i, i + 1) = 1.0;
-  for (int j = 0; j < n; ++j) Am(n - 1, j) = -coeff(n - j);
+  const matrix<double> Am = companion_matrix(poles);
   matrix<double> Bm(n, p);
   for (auto& v : Bm.reshaped()) v = g(rng) * 0.3;
   Bm.col(0) = vector<double>::Unit(n, n - 1);

@@ -63,6 +63,23 @@ struct scenario {
   std::vector<std::string> warnings; ///< e.g. unknown fields, named
 };
 
+/// A scenario made in code (no file): the problem and the state at which to solve it. The
+/// plant state, when given, makes closed-loop runs possible.
+inline scenario make_scenario(const mpc_problem& pb, const vector<double>& x,
+                              const vector<double>& u_prev, const vector<double>& reference,
+                              std::optional<vector<double>> xm = std::nullopt,
+                              std::optional<vector<double>> xm_prev = std::nullopt) {
+  scenario sc;
+  sc.file = "(generated)";
+  sc.problem = pb;
+  sc.x = x;
+  sc.u_prev = u_prev;
+  sc.reference = reference;
+  sc.xm = std::move(xm);
+  sc.xm_prev = std::move(xm_prev);
+  return sc;
+}
+
 struct closed_loop_setup;
 
 /// The closed-loop run a scenario describes, over `steps` samples. A state given as
