@@ -66,7 +66,7 @@ struct scenario {
 /// A scenario made in code (no file): the problem and the state at which to solve it. The
 /// plant state, when given, makes closed-loop runs possible.
 inline scenario make_scenario(const mpc_problem& pb, const vector<double>& x,
-                              const vector<double>& u_prev, const vector<double>& reference,
+                              const vector<double>& u_prev, const vector<double>& r,
                               std::optional<vector<double>> xm = std::nullopt,
                               std::optional<vector<double>> xm_prev = std::nullopt) {
   scenario sc;
@@ -74,7 +74,7 @@ inline scenario make_scenario(const mpc_problem& pb, const vector<double>& x,
   sc.problem = pb;
   sc.x = x;
   sc.u_prev = u_prev;
-  sc.reference = reference;
+  sc.reference = r;
   sc.xm = std::move(xm);
   sc.xm_prev = std::move(xm_prev);
   return sc;
