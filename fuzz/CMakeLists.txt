@@ -1,7 +1,8 @@
 # Fuzz harnesses. With QMPC_BUILD_FUZZERS (clang) they link a fuzzing engine
 # (QMPC_FUZZ_ENGINE, default libFuzzer; OSS-Fuzz and ClusterFuzzLite pass $LIB_FUZZING_ENGINE,
-# AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests they also
-# link replay_main.cpp, so that each corpus file and each past crash is a ctest test.
+# AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests each
+# corpus file and each past crash is a ctest test: replayed by the fuzzer (-runs=0) where one is
+# built, by the harness linked with replay_main.cpp elsewhere.
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
 set(QMPC_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
 
@@ -26,20 +27,16 @@ function(qmpc_harness_deps target name)
 endfunction()
 
 foreach(name IN LISTS harnesses)
-  if(QMPC_BUILD_TESTS)
-    add_executable(replay_${name} replay_main.cpp ${${name}_sources})
-    qmpc_harness_deps(replay_${name} ${name})
-    add_test(NAME fuzz_replay.${name}
-             COMMAND replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
-                     ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
-  endif()
+  set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
   if(QMPC_BUILD_FUZZERS)
     add_executable(fuzz_${name} ${${name}_sources})
     qmpc_harness_deps(fuzz_${name} ${name})
     target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer-no-link)
     target_link_options(fuzz_${name} PRIVATE ${QMPC_FUZZ_ENGINE})
     if(QMPC_BUILD_TESTS)
-      # the smoke: a bounded run from the committed corpus (copied: the corpus is not grown here)
+      # the fuzzer itself replays every input once (-runs=0) ...
+      add_test(NAME fuzz_replay.${name} COMMAND fuzz_${name} -runs=0 -rss_limit_mb=2048 ${inputs})
+      # ... and the smoke: a bounded run from a copy of the committed corpus
       add_test(NAME fuzz_smoke.${name}
                COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
                        ${CMAKE_CURRENT_SOURCE_DIR}/smoke.sh $<TARGET_FILE:fuzz_${name}>
@@ -48,5 +45,10 @@ foreach(name IN LISTS harnesses)
                        ${QMPC_FUZZ_SMOKE_SECONDS})
       set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300)
     endif()
+  elseif(QMPC_BUILD_TESTS)
+    # without a fuzzing engine, replay_main.cpp replays every input once
+    add_executable(replay_${name} replay_main.cpp ${${name}_sources})
+    qmpc_harness_deps(replay_${name} ${name})
+    add_test(NAME fuzz_replay.${name} COMMAND replay_${name} ${inputs})
   endif()
 endforeach()

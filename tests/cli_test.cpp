@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace qmpc::test {
 namespace {
@@ -24,7 +25,9 @@ struct run_result {
 
 /// Runs the qmpc program with arguments; stdout is captured, stderr is captured into err.
 run_result run(const std::string& args, std::string* err = nullptr) {
-  const std::string err_file = std::string(QMPC_TEST_TMP) + "/cli_stderr.txt";
+  // one file per test process: ctest runs the cases of this program in parallel
+  const std::string err_file =
+      std::string(QMPC_TEST_TMP) + "/cli_stderr_" + std::to_string(getpid()) + ".txt";
   const std::string cmd = std::string(QMPC_CLI_PATH) + " " + args + " 2>" + err_file;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (pipe == nullptr) return {-1, ""};
