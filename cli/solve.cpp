@@ -2,6 +2,7 @@
 
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/numerics/builtin_scalars.hpp>
+#include <qmpc/numerics/tolerance.hpp>
 
 #include <fmt/format.h>
 
@@ -17,29 +18,14 @@ vector<double> to_double_vector(const vector<S>& v) {
   return matrix_cast<double>(v);
 }
 
-/// Warnings, in words, about the stop test in type T.
-template <scalar T>
-void tolerance_warnings(double tolerance, solve_result& out) {
-  const T tol = scalar_traits<T>::from_double(tolerance);
-  out.tolerance_in_type = scalar_traits<T>::to_double(tol);
-  const std::string name = scalar_traits<T>::name();
-  if (out.tolerance_in_type == 0.0) {
-    out.warnings.push_back(fmt::format(
-        "tolerance {:g} rounds to 0 in {} (resolution {:.3g}): the stop test ||dlambda||^2 < "
-        "tolerance can never pass, every constrained step runs the whole budget",
-        tolerance, name, scalar_traits<T>::resolution()));
-  } else if (std::fabs(out.tolerance_in_type - tolerance) > 0.01 * tolerance) {
-    out.warnings.push_back(fmt::format("tolerance {:g} is represented as {:.6g} in {}", tolerance,
-                                       out.tolerance_in_type, name));
-  }
-}
-
 template <scalar T>
 solve_result solve_in(const scenario& sc, const qp_structure<reference>& s,
                       const qp_instance<reference>& exact) {
   solve_result out;
   out.scalar = scalar_traits<T>::name();
-  tolerance_warnings<T>(sc.problem.solver.tolerance, out);
+  const tolerance_in_type tol = check_tolerance<T>(sc.problem.solver.tolerance);
+  out.tolerance_in_type = tol.value;
+  out.warnings = tol.warnings;
   const fixed_event_scope scope;
   const hildreth_data<T> data = make_hildreth_data<T>(s, sc.problem.solver);
   hildreth_workspace<T> ws(data);

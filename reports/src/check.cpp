@@ -3,6 +3,7 @@
 #include <qmpc/numerics/builtin_scalars.hpp>
 #include <qmpc/numerics/error_metrics.hpp>
 #include <qmpc/numerics/instrumented.hpp>
+#include <qmpc/numerics/tolerance.hpp>
 #include <qmpc/reports/check.hpp>
 
 #include <fmt/format.h>
@@ -131,16 +132,10 @@ representation_check check_representation(const shared_context& c, int steps,
   const mpc_problem& pb = sc.problem;
   representation_check out;
   out.scalar = scalar_traits<T>::name();
-  const double tol_t =
-      scalar_traits<T>::to_double(scalar_traits<T>::from_double(pb.solver.tolerance));
+  const tolerance_in_type tol = check_tolerance<T>(pb.solver.tolerance);
+  const double tol_t = tol.value;
   out.tolerance_in_type = tol_t;
-  if (tol_t == 0.0)
-    out.warnings.push_back(fmt::format(
-        "tolerance {:g} rounds to 0 in {} (resolution {:.3g}): the stop test can never pass",
-        pb.solver.tolerance, out.scalar, scalar_traits<T>::resolution()));
-  else if (std::fabs(tol_t - pb.solver.tolerance) > 0.01 * pb.solver.tolerance)
-    out.warnings.push_back(fmt::format("tolerance {:g} is represented as {:.6g} in {}",
-                                       pb.solver.tolerance, tol_t, out.scalar));
+  out.warnings = tol.warnings;
 
   range_recorder recorder;
   const range_recording recording(recorder);
