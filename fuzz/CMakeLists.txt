@@ -9,29 +9,28 @@ set(QMPC_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds each harness fuzzes in the 
 set(harnesses fixed controller scenario)
 set(fixed_sources fuzz_fixed.cpp)
 set(controller_sources fuzz_controller.cpp)
-# the parser's sources are compiled into the harness so that coverage instrumentation sees them
-set(scenario_sources fuzz_scenario.cpp ${PROJECT_SOURCE_DIR}/core/src/scenario.cpp
-    ${PROJECT_SOURCE_DIR}/cli/solve.cpp ${PROJECT_SOURCE_DIR}/cli/app.cpp
-    ${PROJECT_SOURCE_DIR}/cli/output.cpp)
+# the scenario harness drives the parser and whole command lines: it links the CLI library, which
+# in a fuzzer build carries the coverage instrumentation (see qmpc_build_flags)
+set(scenario_sources fuzz_scenario.cpp)
 
 function(qmpc_harness_deps target name)
-  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/cli)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${target} PRIVATE qmpc_build_flags qmpc::reports)
   if(name STREQUAL "scenario")
-    find_package(CLI11 REQUIRED)
-    find_package(fmt REQUIRED)
-    target_link_libraries(${target} PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+    target_link_libraries(${target} PRIVATE qmpc_cli_lib)
     target_compile_definitions(${target} PRIVATE
       QMPC_FUZZ_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/wang_example_1_2_constrained.json")
   endif()
 endfunction()
 
 foreach(name IN LISTS harnesses)
+  if(name STREQUAL "scenario" AND NOT TARGET qmpc_cli_lib)
+    continue() # a build without the CLI has nothing for this harness to drive
+  endif()
   set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
   if(QMPC_BUILD_FUZZERS)
     add_executable(fuzz_${name} ${${name}_sources})
     qmpc_harness_deps(fuzz_${name} ${name})
-    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer-no-link)
     target_link_options(fuzz_${name} PRIVATE ${QMPC_FUZZ_ENGINE})
     if(QMPC_BUILD_TESTS)
       # the fuzzer itself replays every input once (-runs=0) ...

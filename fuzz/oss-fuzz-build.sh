@@ -8,8 +8,8 @@ build=${WORK:-/tmp}/qmpc-fuzz-build
 cmake -S "$src" -B "$build" -G Ninja \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_COMPILER="$CXX" -DCMAKE_CXX_FLAGS="$CXXFLAGS" \
-  -DQMPC_BUILD_FUZZERS=ON -DQMPC_FUZZ_ENGINE="$LIB_FUZZING_ENGINE" \
-  -DQMPC_BUILD_TESTS=OFF -DQMPC_BUILD_CLI=OFF -DQMPC_BUILD_BENCHMARKS=OFF
+  -DQMPC_BUILD_FUZZERS=ON -DQMPC_FUZZ_ENGINE="$LIB_FUZZING_ENGINE" -DQMPC_FUZZ_INSTRUMENT= \
+  -DQMPC_BUILD_TESTS=OFF -DQMPC_BUILD_CLI=ON -DQMPC_BUILD_BENCHMARKS=OFF
 cmake --build "$build" --target fuzz_fixed fuzz_controller fuzz_scenario
 for name in fixed controller scenario; do
   cp "$build/fuzz/fuzz_$name" "$OUT/"
