@@ -1,6 +1,7 @@
 #include "app.hpp"
 
 #include "output.hpp"
+#include "report_cmd.hpp"
 #include "solve.hpp"
 
 #include <qmpc/numerics/builtin_scalars.hpp>
@@ -8,6 +9,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
+#include <charconv>
+#include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -72,6 +77,46 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
   check->add_option("--output", output_path,
                     "write the output to this file instead of stdout (never half-written)");
 
+  report_request report_req;
+  std::string seed_text;
+  CLI::App* report = app.add_subcommand(
+      "report", "Write the accuracy report of one or more scenarios: index.html (plots, opens "
+                "offline), report.md, report.json (every number) and CSV files, with the closed "
+                "loop and per-step checks in every representation, ranges, a precision sweep over "
+                "Q formats and, with --monte-carlo, runs from the scenario's envelope");
+  report->add_option("scenario", report_req.scenarios, "scenario files (JSON, qmpc_scenario 1)")
+      ->required();
+  report->add_option("--scalar", scalars, scalar_help() + " (default: f64 f32 q15.16 q7.24)");
+  report
+      ->add_option("--steps", report_req.settings.steps,
+                   "closed-loop steps (default: each scenario's simulation.steps)")
+      ->check(CLI::Range(0, 1000000));
+  report
+      ->add_option("--monte-carlo", report_req.settings.monte_carlo,
+                   "runs with initial state, reference and u(k-1) drawn from the envelope")
+      ->check(CLI::Range(0, 10000000));
+  report->add_option("--seed", seed_text, "Monte-Carlo seed (default 1)");
+  report->add_option("--shard", report_req.shard,
+                     "compute part K of N (K/N) of the report and write it as one JSON file, for "
+                     "qmpc merge");
+  report
+      ->add_option("--threads", report_req.settings.threads,
+                   "worker threads (default: one per core)")
+      ->check(CLI::Range(1, 256));
+  report->add_flag("--no-precision-sweep", report_req.no_precision_sweep,
+                   "leave out the sweep over Q formats");
+  report->add_option("--out", report_req.out,
+                     "report directory (default qmpc-report), or with --shard the part's file "
+                     "(default qmpc-part-K-of-N.json)");
+
+  std::vector<std::string> merge_parts;
+  std::string merge_out;
+  CLI::App* merge = app.add_subcommand(
+      "merge", "Combine the parts written by qmpc report --shard K/N into the report a single run "
+               "would have written (the same report.json, byte for byte)");
+  merge->add_option("part", merge_parts, "part files (all N of them, any order)")->required();
+  merge->add_option("--out", merge_out, "report directory (default qmpc-report)");
+
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
     return exit_bad_input;
@@ -87,7 +132,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
   } catch (const CLI::ParseError& e) {
     return fail(e.what());
   }
-  for (CLI::App* sub : {solve, check}) {
+  for (CLI::App* sub : {solve, check, report, merge}) {
     if (sub->parsed() && sub->get_help_ptr() != nullptr && sub->get_help_ptr()->count() > 0) {
       out << sub->help();
       return exit_ok;
@@ -112,6 +157,27 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
       const reports::check_report rep = reports::run_check(sc, check_settings);
       text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     }
+    if (report->parsed()) {
+      scenario_path = report_req.scenarios.size() == 1 ? report_req.scenarios.front() : "report";
+      if (!scalars.empty()) report_req.settings.scalars = scalars;
+      for (const auto& s : report_req.settings.scalars) (void)parse_scalar_name(s);
+      if (!seed_text.empty()) {
+        const char* end = seed_text.data() + seed_text.size();
+        const auto [ptr, ec] = std::from_chars(seed_text.data(), end, report_req.settings.seed);
+        if (ec != std::errc() || ptr != end)
+          return fail("--seed: expected an integer from 0 to 18446744073709551615, found '" +
+                      printable(seed_text) + "'");
+      }
+      const bool tty = &err == &std::cerr && isatty(STDERR_FILENO) == 1;
+      const std::string written = run_report(report_req, err, tty);
+      out << "qmpc: wrote " << written << '\n';
+      return exit_ok;
+    }
+    if (merge->parsed()) {
+      scenario_path = "merge";
+      out << "qmpc: wrote " << run_merge(merge_parts, merge_out) << '\n';
+      return exit_ok;
+    }
     if (output_path.empty()) {
       out << text;
     } else {
@@ -124,6 +190,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
   } catch (const setup_error& e) {
     return fail(scenario_path + ": " + e.what());
   } catch (const output_error& e) {
+    return fail(e.what());
+  } catch (const reports::report_error& e) {
     return fail(e.what());
   } catch (const std::exception& e) {
     return fail(scenario_path + ": " + e.what());

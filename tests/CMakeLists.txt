@@ -58,3 +58,32 @@ if(QMPC_BUILD_CLI)
                              QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
                              QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
 endif()
+
+if(QMPC_BUILD_CLI)
+  qmpc_test(report_tests report_test.cpp)
+  target_link_libraries(report_tests PRIVATE qmpc_cli_lib)
+  target_compile_definitions(report_tests PRIVATE
+                             QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+                             QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+
+  # index.html in headless Chromium (Debian's chromium, installed by scripts/setup). ON: required;
+  # AUTO: when chromium is found; OFF: not built. The sanitizer build leaves it out (it tests the
+  # page, not the arithmetic).
+  set(QMPC_BROWSER_TEST "AUTO" CACHE STRING "Test the HTML report in headless Chromium")
+  set_property(CACHE QMPC_BROWSER_TEST PROPERTY STRINGS AUTO ON OFF)
+  if(NOT QMPC_BROWSER_TEST STREQUAL "OFF" AND NOT QMPC_SANITIZE)
+    find_program(QMPC_CHROMIUM NAMES chromium chromium-browser)
+    if(QMPC_CHROMIUM)
+      qmpc_test(report_browser_tests report_browser_test.cpp)
+      target_link_libraries(report_browser_tests PRIVATE qmpc_cli_lib)
+      target_compile_definitions(report_browser_tests PRIVATE
+                                 QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+                                 QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
+                                 QMPC_CHROMIUM="${QMPC_CHROMIUM}")
+    elseif(QMPC_BROWSER_TEST STREQUAL "ON")
+      message(FATAL_ERROR "QMPC_BROWSER_TEST=ON but chromium was not found (run scripts/setup)")
+    else()
+      message(WARNING "chromium not found: the browser test of the HTML report is not built")
+    endif()
+  endif()
+endif()

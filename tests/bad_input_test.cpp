@@ -2,7 +2,7 @@
 // stderr naming the file, the field and what was expected, exit code 2, no crash and no output
 // file left behind.
 
-#include "app.hpp"
+#include "support/run_app.hpp"
 
 #include <gtest/gtest.h>
 
@@ -30,20 +30,7 @@ std::string with(const std::string& from, const std::string& to) {
   return s.replace(pos, from.size(), to);
 }
 
-struct outcome {
-  int code;
-  std::string out, err;
-};
-
-outcome run(std::vector<std::string> args) {
-  args.insert(args.begin(), "qmpc");
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  std::ostringstream out;
-  std::ostringstream err;
-  const int code = cli::run_app(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
-}
+outcome run(std::vector<std::string> args) { return run_qmpc(std::move(args)); }
 
 class BadInput : public ::testing::TestWithParam<const char*> {
 protected:
@@ -62,10 +49,11 @@ protected:
   std::vector<std::string> args_for(const std::string& path,
                                     const std::vector<std::string>& extra = {}) const {
     std::vector<std::string> args = {GetParam(), path};
-    if (std::string(GetParam()) == "check") {
+    if (std::string(GetParam()) != "solve") {
       args.emplace_back("--steps");
       args.emplace_back("2");
     }
+    if (std::string(GetParam()) == "report") args.emplace_back("--no-precision-sweep");
     args.insert(args.end(), extra.begin(), extra.end());
     return args;
   }
@@ -75,7 +63,8 @@ protected:
                       std::vector<std::string> extra = {}) {
     const std::string out_file = (dir_ / "out.txt").string();
     std::vector<std::string> args = args_for(path, extra);
-    args.emplace_back("--output");
+    // report writes a directory (--out), the others a file (--output)
+    args.emplace_back(std::string(GetParam()) == "report" ? "--out" : "--output");
     args.push_back(out_file);
     const outcome o = run(args);
     EXPECT_EQ(o.code, 2) << path << ": " << o.err;
@@ -163,7 +152,8 @@ TEST_P(BadInput, UnknownScalarName) {
                  {"--scalar", "q15.99"});
 }
 TEST_P(BadInput, UnwritableOutputPath) {
-  const outcome o = run(args_for(file("a.json", valid), {"--output", "/nonexistent-dir/out.txt"}));
+  const char* option = std::string(GetParam()) == "report" ? "--out" : "--output";
+  const outcome o = run(args_for(file("a.json", valid), {option, "/nonexistent-dir/out.txt"}));
   EXPECT_EQ(o.code, 2);
   EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
   EXPECT_NE(o.err.find("/nonexistent-dir/out.txt: (output): expected a writable"),
@@ -182,13 +172,15 @@ TEST_P(BadInput, MissingFile) {
   expect_refused((dir_ / "none.json").string(), "(file): a readable file");
 }
 TEST_P(BadInput, UnknownFieldIsAWarningThatNamesIt) {
+  std::vector<std::string> extra;
+  if (std::string(GetParam()) == "report") extra = {"--out", (dir_ / "report").string()};
   const outcome o =
-      run(args_for(file("a.json", with(R"("name": "t")", R"("name": "t", "colour": 1)"))));
+      run(args_for(file("a.json", with(R"("name": "t")", R"("name": "t", "colour": 1)")), extra));
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(o.err.find("colour: unknown field, ignored"), std::string::npos) << o.err;
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryCommand, BadInput, ::testing::Values("solve", "check"));
+INSTANTIATE_TEST_SUITE_P(EveryCommand, BadInput, ::testing::Values("solve", "check", "report"));
 
 } // namespace
 } // namespace qmpc::test

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -143,6 +144,75 @@ void require_keys(const reader& rd, const json& obj, const std::string& where,
     if (!obj.contains(k)) rd.fail(where + "." + k, "missing");
 }
 
+void read_simulation(const reader& rd, const json& doc, scenario& sc) {
+  const Eigen::Index n = sc.problem.model.states();
+  const Eigen::Index p = sc.problem.model.inputs();
+  const Eigen::Index q = sc.problem.model.outputs();
+  const json& sim = rd.object(doc, "simulation", "simulation");
+  rd.known_keys(sim, "simulation", {"steps", "plant"}, sc.warnings);
+  if (sim.contains("steps"))
+    sc.steps = rd.integer(sim["steps"], "simulation.steps", 0, scenario_limits::max_steps);
+  if (sim.contains("plant")) {
+    const json& pl = rd.object(sim, "plant", "simulation.plant");
+    rd.known_keys(pl, "simulation.plant", {"A", "B", "C"}, sc.warnings);
+    require_keys(rd, pl, "simulation.plant", {"A", "B", "C"});
+    plant_model truth = read_model(rd, pl, "simulation.plant");
+    if (truth.states() != n || truth.inputs() != p || truth.outputs() != q)
+      rd.fail("simulation.plant", "expected the model's dimensions (" + std::to_string(n) +
+                                      " states, " + std::to_string(p) + " inputs, " +
+                                      std::to_string(q) + " outputs)");
+    if (sc.continuous) truth = discretize_zoh(truth, sc.sample_time);
+    sc.plant = truth;
+  }
+}
+
+/// The plant state the scenario starts from (xm, or the one that reproduces y), and xm_prev.
+std::pair<vector<double>, vector<double>> initial_plant_state(const scenario& sc);
+
+void read_envelope(const reader& rd, const json& doc, scenario& sc) {
+  const json& e = rd.object(doc, "envelope", "envelope");
+  rd.known_keys(e, "envelope", {"state", "state_increment", "reference", "u_prev"}, sc.warnings);
+  const auto [xm, xm_prev] = initial_plant_state(sc);
+  const auto box = [&](const char* key, const vector<double>& nominal) -> scenario_box {
+    if (!e.contains(key)) return {nominal, nominal};
+    const std::string f = std::string("envelope.") + key;
+    const json& b = rd.object(e, key, f);
+    rd.known_keys(b, f, {"min", "max"}, sc.warnings);
+    require_keys(rd, b, f, {"min", "max"});
+    scenario_box out{rd.numbers(b["min"], f + ".min", nominal.size(), true),
+                     rd.numbers(b["max"], f + ".max", nominal.size(), true)};
+    for (Eigen::Index j = 0; j < nominal.size(); ++j)
+      if (out.min(j) > out.max(j))
+        rd.fail(f + ".min[" + std::to_string(j) + "]",
+                "expected at most " + f + ".max[" + std::to_string(j) +
+                    "] = " + std::to_string(out.max(j)) + ", found " + std::to_string(out.min(j)));
+    return out;
+  };
+  scenario_envelope env{box("state", xm), box("state_increment", vector<double>(xm - xm_prev)),
+                        box("reference", sc.reference), box("u_prev", sc.u_prev)};
+  const auto& l = sc.problem.limits;
+  for (Eigen::Index j = 0; j < sc.u_prev.size(); ++j) {
+    const std::string f = "envelope.u_prev";
+    if (l.u_min && env.u_prev.min(j) < (*l.u_min)(j))
+      rd.fail(f + ".min[" + std::to_string(j) + "]",
+              "expected at least constraints.u_min[" + std::to_string(j) + "] = " +
+                  std::to_string((*l.u_min)(j)) + ", found " + std::to_string(env.u_prev.min(j)));
+    if (l.u_max && env.u_prev.max(j) > (*l.u_max)(j))
+      rd.fail(f + ".max[" + std::to_string(j) + "]",
+              "expected at most constraints.u_max[" + std::to_string(j) + "] = " +
+                  std::to_string((*l.u_max)(j)) + ", found " + std::to_string(env.u_prev.max(j)));
+  }
+  sc.envelope = std::move(env);
+}
+
+/// splitmix64: a 64-bit mix used to derive a generator seed from (seed, index).
+std::uint64_t mix64(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31U);
+}
+
 } // namespace
 
 scenario parse_scenario(const std::string& text, const std::string& file) {
@@ -176,7 +246,8 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   sc.file = file;
   rd.known_keys(doc, "",
                 {"qmpc_scenario", "name", "description", "model", "horizon", "weights",
-                 "constraints", "solver", "options", "state", "reference", "simulation"},
+                 "constraints", "solver", "options", "state", "reference", "simulation",
+                 "envelope"},
                 sc.warnings);
   if (!doc.contains("qmpc_scenario")) rd.fail("qmpc_scenario", "missing (expected 1)");
   if (rd.integer(doc["qmpc_scenario"], "qmpc_scenario", 1, 1000) != 1)
@@ -333,25 +404,43 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   sc.reference = rd.numbers(doc["reference"], "reference", q, true);
 
   // simulation
-  if (doc.contains("simulation")) {
-    const json& sim = rd.object(doc, "simulation", "simulation");
-    rd.known_keys(sim, "simulation", {"steps", "plant"}, sc.warnings);
-    if (sim.contains("steps"))
-      sc.steps = rd.integer(sim["steps"], "simulation.steps", 0, scenario_limits::max_steps);
-    if (sim.contains("plant")) {
-      const json& pl = rd.object(sim, "plant", "simulation.plant");
-      rd.known_keys(pl, "simulation.plant", {"A", "B", "C"}, sc.warnings);
-      require_keys(rd, pl, "simulation.plant", {"A", "B", "C"});
-      plant_model truth = read_model(rd, pl, "simulation.plant");
-      if (truth.states() != n || truth.inputs() != p || truth.outputs() != q)
-        rd.fail("simulation.plant", "expected the model's dimensions (" + std::to_string(n) +
-                                        " states, " + std::to_string(p) + " inputs, " +
-                                        std::to_string(q) + " outputs)");
-      if (sc.continuous) truth = discretize_zoh(truth, sc.sample_time);
-      sc.plant = truth;
-    }
-  }
+  if (doc.contains("simulation")) read_simulation(rd, doc, sc);
+
+  // envelope
+  if (doc.contains("envelope")) read_envelope(rd, doc, sc);
   return sc;
+}
+
+namespace {
+std::pair<vector<double>, vector<double>> initial_plant_state(const scenario& sc) {
+  const closed_loop_setup setup = closed_loop_from(sc, 0);
+  return {setup.xm0, setup.xm_prev};
+}
+} // namespace
+
+scenario draw_from_envelope(const scenario& sc, std::uint64_t seed, std::uint64_t index) {
+  if (!sc.envelope) throw scenario_error(sc.file, "envelope", "an envelope to draw samples from");
+  // std::mt19937_64's output is fixed by the standard; the mapping to [0, 1) is written out
+  // (the standard distributions may differ between libraries)
+  std::mt19937_64 gen(mix64(mix64(seed) ^ index));
+  const auto draw = [&gen](const scenario_box& b) {
+    vector<double> v(b.min.size());
+    for (Eigen::Index j = 0; j < v.size(); ++j) {
+      const double u = static_cast<double>(gen() >> 11U) * 0x1p-53;
+      v(j) = b.min(j) == b.max(j) ? b.min(j) : b.min(j) + u * (b.max(j) - b.min(j));
+    }
+    return v;
+  };
+  const scenario_envelope& e = *sc.envelope;
+  scenario out = sc;
+  const vector<double> xm = draw(e.state);
+  const vector<double> dxm = draw(e.state_increment);
+  out.xm = xm;
+  out.xm_prev = vector<double>(xm - dxm);
+  out.x = augmented_state<double>(sc.problem.model, *out.xm, *out.xm_prev);
+  out.reference = draw(e.reference);
+  out.u_prev = draw(e.u_prev);
+  return out;
 }
 
 closed_loop_setup closed_loop_from(const scenario& sc, int steps) {

@@ -19,21 +19,6 @@ using R = reference;
 
 double d(const R& x) { return scalar_traits<R>::to_double(x); }
 
-percentiles percentiles_of(std::vector<double> v) {
-  percentiles p;
-  if (v.empty()) return p;
-  std::sort(v.begin(), v.end());
-  const auto at = [&](double q) {
-    const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1);
-    return v[std::min(i, v.size() - 1)];
-  };
-  p.p50 = at(0.50);
-  p.p90 = at(0.90);
-  p.p99 = at(0.99);
-  p.max = v.back();
-  return p;
-}
-
 divergence divergence_of(double absolute, double range) {
   divergence dv;
   dv.absolute = absolute;
@@ -132,6 +117,9 @@ representation_check check_representation(const shared_context& c, int steps,
   const mpc_problem& pb = sc.problem;
   representation_check out;
   out.scalar = scalar_traits<T>::name();
+  out.format_lowest = scalar_traits<T>::lowest();
+  out.format_highest = scalar_traits<T>::highest();
+  out.format_resolution = scalar_traits<T>::resolution();
   const tolerance_in_type tol = check_tolerance<T>(pb.solver.tolerance);
   const double tol_t = tol.value;
   out.tolerance_in_type = tol_t;
@@ -253,7 +241,7 @@ representation_check check_representation(const shared_context& c, int steps,
     const double mag = std::max(std::fabs(q.min), std::fabs(q.max));
     const double limit =
         std::min(std::fabs(scalar_traits<T>::lowest()), scalar_traits<T>::highest());
-    if (std::isfinite(limit) && mag > 0) e.headroom_bits = std::log2(limit / mag);
+    if (std::isfinite(limit) && mag > 0) e.headroom_bits = std::log2(limit) - std::log2(mag);
     out.ranges.push_back(e);
   }
 
@@ -303,6 +291,21 @@ representation_check check_representation(const shared_context& c, int steps,
 }
 
 } // namespace
+
+percentiles percentiles_of(std::vector<double> v) {
+  percentiles p;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) {
+    const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1);
+    return v[std::min(i, v.size() - 1)];
+  };
+  p.p50 = at(0.50);
+  p.p90 = at(0.90);
+  p.p99 = at(0.99);
+  p.max = v.back();
+  return p;
+}
 
 check_report run_check(const scenario& sc, const check_settings& settings) {
   check_report rep;

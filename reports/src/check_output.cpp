@@ -83,6 +83,10 @@ json to_json(const check_report& r) {
     for (const step_metrics& m : c.per_step) steps.push_back(to_json(m));
     reps.push_back(
         {{"scalar", c.scalar},
+         {"format",
+          {{"lowest", finite_or_null(c.format_lowest)},
+           {"highest", finite_or_null(c.format_highest)},
+           {"resolution", c.format_resolution}}},
          {"verdict", c.verdict},
          {"reasons", c.reasons},
          {"warnings", c.warnings},

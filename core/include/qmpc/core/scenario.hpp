@@ -9,10 +9,16 @@
 //   "y_max" (all optional) }, "solver": { "max_sweeps": 40, "tolerance": 1e-7 }, "options": {
 //   "warm_start": false, "project_applied_move": false }, "state": { "xm", "xm_prev", "u_prev" } or
 //   { "dxm", "y", "u_prev" }, "reference": [...], "simulation": { "steps": 100, "plant": { "A",
-//   "B", "C" } } }
+//   "B", "C" } }, "envelope": { "state", "state_increment", "reference", "u_prev": each
+//   { "min": [...], "max": [...] } } }
+//
+// The envelope (optional; every box in it optional) is where Monte-Carlo runs draw their
+// initial conditions: the plant state xm, its increment xm - xm_prev (default: at rest), the
+// reference and u(k-1). A box left out stays at the scenario's own value.
 
 #include <qmpc/core/problem.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -46,6 +52,19 @@ private:
   std::string field_;
 };
 
+/// A box [min, max] per component.
+struct scenario_box {
+  vector<double> min, max;
+};
+
+/// Where Monte-Carlo runs draw initial conditions from.
+struct scenario_envelope {
+  scenario_box state;           ///< plant state xm
+  scenario_box state_increment; ///< xm - xm_prev
+  scenario_box reference;
+  scenario_box u_prev;
+};
+
 struct scenario {
   std::string file;
   std::string name;
@@ -58,8 +77,9 @@ struct scenario {
   std::optional<vector<double>> xm_prev; ///< plant state one sample earlier, when given
   vector<double> u_prev;
   vector<double> reference;
-  int steps = 100;                   ///< closed-loop length
-  std::optional<plant_model> plant;  ///< simulation.plant: the true plant if it differs
+  int steps = 100;                  ///< closed-loop length
+  std::optional<plant_model> plant; ///< simulation.plant: the true plant if it differs
+  std::optional<scenario_envelope> envelope;
   std::vector<std::string> warnings; ///< e.g. unknown fields, named
 };
 
@@ -86,6 +106,11 @@ struct closed_loop_setup;
 /// {dxm, y} becomes the plant state xm = Cm^+ y (exact when Cm has full row rank) and
 /// xm_prev = xm - dxm; throws scenario_error when no plant state reproduces y.
 closed_loop_setup closed_loop_from(const scenario& sc, int steps);
+
+/// Sample `index` of a Monte-Carlo run with `seed`: the scenario with its plant state, state
+/// increment, reference and u(k-1) drawn uniformly from its envelope. The draw depends only on
+/// (seed, index), so a run split into shards draws the same samples. Requires an envelope.
+scenario draw_from_envelope(const scenario& sc, std::uint64_t seed, std::uint64_t index);
 
 /// Parses and validates scenario text; `file` names it in messages.
 scenario parse_scenario(const std::string& text, const std::string& file);

@@ -70,6 +70,9 @@ struct percentiles {
   double p50 = 0, p90 = 0, p99 = 0, max = 0;
 };
 
+/// Nearest-rank percentiles of `values` (all zero when empty).
+percentiles percentiles_of(std::vector<double> values);
+
 struct divergence {
   double absolute = 0; ///< max |value - reference|
   double relative = 0; ///< absolute / range (constraint range, or the reference's span)
@@ -83,7 +86,9 @@ struct range_entry {
 
 struct representation_check {
   std::string scalar;
-  std::string verdict; ///< "pass", "warn" or "fail"
+  double format_lowest = 0, format_highest = 0; ///< the format's range (+-inf: unbounded)
+  double format_resolution = 0;                 ///< spacing at 1 (float) or LSB (fixed)
+  std::string verdict;                          ///< "pass", "warn" or "fail"
   std::vector<std::string> reasons;
   std::vector<std::string> warnings;
   double tolerance_in_type = 0;

@@ -1,0 +1,28 @@
+#pragma once
+// `qmpc report` and `qmpc merge`: computing a report (or one part of it) and writing the report
+// directory.
+
+#include <qmpc/reports/report.hpp>
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace qmpc::cli {
+
+struct report_request {
+  std::vector<std::string> scenarios;
+  reports::report_settings settings;
+  std::string shard; ///< "K/N", or empty for the whole report
+  std::string out;   ///< report directory, or the part's file with a shard
+  bool no_precision_sweep = false;
+};
+
+/// Runs `qmpc report`: scenario warnings go to `err`, and a progress bar too when `progress`
+/// (err is a terminal). Returns the path written.
+std::string run_report(report_request request, std::ostream& err, bool progress);
+
+/// Runs `qmpc merge`: parts in, report directory out. Returns the path written.
+std::string run_merge(const std::vector<std::string>& parts, const std::string& out);
+
+} // namespace qmpc::cli

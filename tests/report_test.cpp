@@ -1,0 +1,361 @@
+// `qmpc report` and `qmpc merge`: the content against the check engine, determinism, shards
+// merged byte for byte, escaping of input text, envelopes, and the report directory never left
+// half-written.
+
+#include "support/run_app.hpp"
+
+#include <qmpc/reports/report.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace qmpc::test {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+outcome run(std::vector<std::string> args) { return run_qmpc(std::move(args)); }
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// The constrained double integrator with an envelope and a short run: small enough for the
+/// sanitizer build.
+json small_scenario() {
+  std::ifstream in(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json");
+  json j = json::parse(in);
+  j["simulation"]["steps"] = 12;
+  j["envelope"] = {{"state", {{"min", {-0.5, -0.2}}, {"max", {0.5, 0.2}}}},
+                   {"reference", {{"min", {-1.0}}, {"max", {1.0}}}}};
+  return j;
+}
+
+class Report : public ::testing::Test {
+protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(QMPC_TEST_TMP) / (std::string("report_") + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string file(const std::string& name, const json& j) const {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << j.dump(2);
+    return p.string();
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  /// Leaves no temporary directory or file beside the outputs.
+  void expect_no_temporaries() const {
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().filename().string().rfind(".qmpc-", 0), std::string::npos)
+          << "left behind: " << e.path();
+  }
+  fs::path dir_;
+};
+
+const std::vector<std::string> quick = {"--scalar", "f64",    "--scalar",  "f32",
+                                        "--scalar", "q15.16", "--threads", "2"};
+
+std::vector<std::string> args(std::vector<std::string> head,
+                              const std::vector<std::string>& tail = quick) {
+  head.insert(head.end(), tail.begin(), tail.end());
+  return head;
+}
+
+TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
+  const std::string sc = file("s.json", small_scenario());
+  const outcome o = run(args({"report", sc, "--monte-carlo", "3", "--out", path("r")}));
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(o.out, "qmpc: wrote " + path("r") + "\n");
+  EXPECT_EQ(o.err, ""); // not a terminal: no progress bar
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(path("r"))) names.insert(e.path().filename());
+  EXPECT_EQ(names, (std::set<std::string>{"index.html", "report.md", "report.json",
+                                          "scenario-1-trajectories.csv", "scenario-1-steps.csv",
+                                          "scenario-1-precision-sweep.csv",
+                                          "scenario-1-monte-carlo.csv"}));
+  const json rep = json::parse(read(dir_ / "r" / "report.json"));
+  EXPECT_EQ(rep.at("schema"), "qmpc-report");
+  EXPECT_EQ(rep.at("schema_version"), reports::report_schema_version);
+  const json& s = rep.at("scenarios").at(0);
+
+  // the nominal section is exactly what the check engine says for the same settings
+  reports::check_settings cs;
+  cs.scalars = {"f64", "f32", "q15.16"};
+  const json direct =
+      json::parse(reports::to_json(reports::run_check(load_scenario(sc), cs)).dump());
+  EXPECT_EQ(s.at("nominal"), direct);
+
+  // the precision sweep: one row per 32-bit format, F increasing, each row the check's verdict
+  const json& sweep = s.at("precision_sweep");
+  ASSERT_EQ(sweep.size(), 10U);
+  for (std::size_t i = 1; i < sweep.size(); ++i) {
+    EXPECT_GT(sweep[i].at("fraction_bits"), sweep[i - 1].at("fraction_bits"));
+    EXPECT_EQ(sweep[i].at("word_bits"), 32);
+  }
+  reports::check_settings one;
+  one.scalars = {"q19.12"};
+  const reports::check_report q12 = reports::run_check(load_scenario(sc), one);
+  EXPECT_EQ(sweep[1].at("scalar"), "q19.12");
+  EXPECT_EQ(sweep[1].at("verdict"), q12.representations[0].verdict);
+  EXPECT_EQ(sweep[1].at("closed_loop_divergence_u").at("absolute").get<double>(),
+            q12.representations[0].loop_u.absolute);
+
+  // Monte Carlo: three samples drawn inside the envelope, tallied per representation
+  const json& mc = s.at("monte_carlo");
+  ASSERT_EQ(mc.at("per_sample").size(), 3U);
+  for (const json& smp : mc.at("per_sample")) {
+    EXPECT_LE(std::fabs(smp.at("xm")[0].get<double>()), 0.5);
+    EXPECT_LE(std::fabs(smp.at("reference")[0].get<double>()), 1.0);
+  }
+  for (const json& sum : mc.at("summary"))
+    EXPECT_EQ(sum.at("pass").get<int>() + sum.at("warn").get<int>() + sum.at("fail").get<int>(), 3);
+
+  // the Markdown: one summary row per representation, and the thresholds in words
+  const std::string md = read(dir_ / "r" / "report.md");
+  for (const char* name : {"| f64 |", "| f32 |", "| q15.16 |"})
+    EXPECT_NE(md.find(name), std::string::npos) << name;
+  EXPECT_NE(md.find("Verdicts: fail when applied u departs"), std::string::npos);
+  EXPECT_NE(md.find("(index.html)"), std::string::npos);
+
+  // the CSV reads back as the JSON's numbers
+  std::istringstream csv(read(dir_ / "r" / "scenario-1-trajectories.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "representation,k,t,y1,u1,du1");
+  std::vector<std::string> rows;
+  while (std::getline(csv, line)) rows.push_back(line);
+  const std::size_t steps = s.at("nominal").at("reference").at("y").size();
+  EXPECT_EQ(rows.size(), steps * 4); // the reference loop and three representations
+  const json& last = s.at("nominal").at("representations").at(2).at("per_step").back();
+  std::istringstream fields(rows.back());
+  std::vector<std::string> f;
+  for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+  ASSERT_EQ(f.size(), 6U);
+  EXPECT_EQ(f[0], "q15.16");
+  EXPECT_EQ(std::stod(f[4]), last.at("u")[0].get<double>());
+  expect_no_temporaries();
+}
+
+TEST_F(Report, SameInputsAndSeedGiveTheSameBytesWhateverTheThreads) {
+  const std::string sc = file("s.json", small_scenario());
+  // one worker thread against one per core (the shared defaults ask for two)
+  ASSERT_EQ(run({"report", sc, "--monte-carlo", "4", "--seed", "9", "--out", path("a"), "--threads",
+                 "1", "--scalar", "f64", "--scalar", "f32", "--scalar", "q15.16"})
+                .code,
+            0);
+  ASSERT_EQ(run(args({"report", sc, "--monte-carlo", "4", "--seed", "9", "--out", path("b")})).code,
+            0);
+  for (const char* f : {"report.json", "report.md", "index.html", "scenario-1-monte-carlo.csv"})
+    EXPECT_EQ(read(dir_ / "a" / f), read(dir_ / "b" / f)) << f;
+  // another seed draws other samples
+  ASSERT_EQ(
+      run(args({"report", sc, "--monte-carlo", "4", "--seed", "10", "--out", path("c")})).code, 0);
+  EXPECT_NE(read(dir_ / "a" / "report.json"), read(dir_ / "c" / "report.json"));
+}
+
+TEST_F(Report, ShardsMergeIntoTheSameReportByteForByte) {
+  const std::string a = file("a.json", small_scenario());
+  json other = small_scenario();
+  other["name"] = "second";
+  const std::string b = file("b.json", other);
+  const std::vector<std::string> common = {"--monte-carlo", "5", "--seed", "3"};
+  std::vector<std::string> whole = args({"report", a, b, "--out", path("whole")});
+  whole.insert(whole.end(), common.begin(), common.end());
+  ASSERT_EQ(run(whole).code, 0);
+  for (const char* k : {"1", "2", "3"}) {
+    std::vector<std::string> part = args(
+        {"report", a, b, "--shard", std::string(k) + "/3", "--out", path(std::string("p") + k)});
+    part.insert(part.end(), common.begin(), common.end());
+    const outcome o = run(part);
+    ASSERT_EQ(o.code, 0) << o.err;
+  }
+  // in any order
+  const outcome m = run({"merge", path("p3"), path("p1"), path("p2"), "--out", path("merged")});
+  ASSERT_EQ(m.code, 0) << m.err;
+  const std::string single = read(dir_ / "whole" / "report.json");
+  EXPECT_FALSE(single.empty());
+  EXPECT_EQ(read(dir_ / "merged" / "report.json"), single);
+  EXPECT_EQ(read(dir_ / "merged" / "index.html"), read(dir_ / "whole" / "index.html"));
+  EXPECT_EQ(json::parse(single).at("scenarios").at(1).at("monte_carlo").at("per_sample").size(),
+            5U);
+}
+
+TEST_F(Report, MergeRefusesPartsThatDoNotBelongTogether) {
+  const std::string sc = file("s.json", small_scenario());
+  const auto part = [&](const std::string& k, const std::string& seed, const std::string& out) {
+    ASSERT_EQ(run(args({"report", sc, "--monte-carlo", "2", "--seed", seed, "--shard", k,
+                        "--no-precision-sweep", "--out", path(out)}))
+                  .code,
+              0);
+  };
+  part("1/2", "1", "p1");
+  part("2/2", "1", "p2");
+  part("2/2", "2", "q2");
+  const auto refused = [&](std::vector<std::string> a, const std::string& what) {
+    a.insert(a.begin(), "merge");
+    a.insert(a.end(), {"--out", path("m")});
+    const outcome o = run(a);
+    EXPECT_EQ(o.code, 2) << what;
+    EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
+    EXPECT_NE(o.err.find(what), std::string::npos) << "expected '" << what << "' in: " << o.err;
+    EXPECT_FALSE(fs::exists(path("m")));
+  };
+  refused({path("p1")}, "part 2 of 2 is missing");
+  refused({path("p1"), path("p1")}, "part 1 of 2 is given twice");
+  refused({path("p1"), path("q2")}, "settings: the same settings as");
+  std::ofstream(path("junk.json")) << "{\"schema\": \"something else\"}";
+  refused({path("p1"), path("junk.json")}, "junk.json: schema: a qmpc report part");
+  std::ofstream(path("broken.json")) << "{\"schema\": ";
+  refused({path("broken.json")}, "broken.json: (document): expected a qmpc report part");
+  // the same file name with other content is another input
+  json changed = small_scenario();
+  changed["weights"]["input_rate"] = 0.2;
+  file("s.json", changed);
+  part("2/2", "1", "c2");
+  refused({path("p1"), path("c2")}, "the same scenario files");
+  expect_no_temporaries();
+}
+
+TEST_F(Report, TextFromInputFilesIsEscapedInHtmlAndMarkdown) {
+  json j = small_scenario();
+  j["name"] = "<script>alert(1)</script>";
+  j["description"] = "a | b *c* _d_ [e](http://x) </script><img src=x onerror=alert(2)> & \"q\"";
+  const std::string sc = file("s.json", j);
+  ASSERT_EQ(run(args({"report", sc, "--no-precision-sweep", "--out", path("r")})).code, 0);
+  const std::string html = read(dir_ / "r" / "index.html");
+  EXPECT_EQ(html.find("<script>alert"), std::string::npos);
+  EXPECT_EQ(html.find("<img"), std::string::npos);
+  EXPECT_NE(html.find("&lt;script&gt;alert(1)&lt;/script&gt;"), std::string::npos);
+  // every <script> element is one of the report's: the plot specifications and two programs
+  std::size_t scripts = 0;
+  for (std::size_t at = html.find("<script"); at != std::string::npos;
+       at = html.find("<script", at + 1))
+    ++scripts;
+  std::size_t plots = 0;
+  for (std::size_t at = html.find("<div class=\"plot\""); at != std::string::npos;
+       at = html.find("<div class=\"plot\"", at + 1))
+    ++plots;
+  EXPECT_EQ(scripts, plots + 2);
+  const std::string md = read(dir_ / "r" / "report.md");
+  EXPECT_EQ(md.find("<script"), std::string::npos);
+  EXPECT_EQ(md.find("<img"), std::string::npos);
+  EXPECT_NE(md.find("&lt;script&gt;alert(1)&lt;/script&gt;"), std::string::npos);
+  EXPECT_NE(md.find("a \\| b \\*c\\* \\_d\\_ \\[e\\](http://x)"), std::string::npos);
+  EXPECT_EQ(reports::markdown_escape("x|y\nz"), "x\\|y z");
+  EXPECT_EQ(reports::html_escape("<a href=\"'\">&</a>"),
+            "&lt;a href=&quot;&#39;&quot;&gt;&amp;&lt;/a&gt;");
+}
+
+TEST_F(Report, NeverLeavesAHalfWrittenOrForeignDirectory) {
+  const std::string sc = file("s.json", small_scenario());
+  // a directory that is not a report is not replaced
+  fs::create_directories(path("mine"));
+  std::ofstream(path("mine/notes.txt")) << "keep me";
+  outcome o = run(args({"report", sc, "--no-precision-sweep", "--out", path("mine")}));
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("mine: (output): expected an empty directory or an earlier report"),
+            std::string::npos)
+      << o.err;
+  EXPECT_EQ(read(dir_ / "mine" / "notes.txt"), "keep me");
+  // an earlier report is replaced whole
+  ASSERT_EQ(run(args({"report", sc, "--no-precision-sweep", "--out", path("r")})).code, 0);
+  std::ofstream(path("r/stale.csv")) << "old";
+  ASSERT_EQ(run(args({"report", sc, "--no-precision-sweep", "--out", path("r")})).code, 0);
+  EXPECT_FALSE(fs::exists(path("r/stale.csv")));
+  EXPECT_TRUE(fs::exists(path("r/report.json")));
+  // a bad input leaves the earlier report as it was
+  const std::string before = read(dir_ / "r" / "report.json");
+  o = run(args({"report", sc, "--no-precision-sweep", "--scalar", "q99.99", "--out", path("r")}));
+  EXPECT_EQ(o.code, 2);
+  EXPECT_EQ(read(dir_ / "r" / "report.json"), before);
+  // a file where the directory should be
+  std::ofstream(path("afile")) << "x";
+  o = run(args({"report", sc, "--no-precision-sweep", "--out", path("afile")}));
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("expected a directory, found a file"), std::string::npos) << o.err;
+  expect_no_temporaries();
+}
+
+TEST_F(Report, MonteCarloNeedsAnEnvelopeAndShardsAreChecked) {
+  json j = small_scenario();
+  j.erase("envelope");
+  const std::string sc = file("s.json", j);
+  outcome o = run(args({"report", sc, "--monte-carlo", "2", "--out", path("r")}));
+  EXPECT_EQ(o.code, 2);
+  EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
+  EXPECT_NE(o.err.find(sc + ": envelope: an envelope"), std::string::npos) << o.err;
+  for (const char* bad : {"0/2", "3/2", "1/0", "2", "a/b", "1/2/3"}) {
+    o = run(args({"report", sc, "--shard", bad, "--out", path("p")}));
+    EXPECT_EQ(o.code, 2) << bad;
+    EXPECT_NE(o.err.find("--shard: expected K/N"), std::string::npos) << o.err;
+  }
+  o = run(args({"report", sc, "--seed", "-1", "--out", path("r")}));
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("--seed: expected an integer"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(path("r")));
+  EXPECT_FALSE(fs::exists(path("p")));
+}
+
+TEST(Envelope, ParsedWithFieldsNamedInErrors) {
+  json j = small_scenario();
+  const scenario sc = parse_scenario(j.dump(), "e.json");
+  ASSERT_TRUE(sc.envelope.has_value());
+  EXPECT_EQ(sc.envelope->state.min(0), -0.5);
+  EXPECT_EQ(sc.envelope->u_prev.min, sc.u_prev); // left out: the scenario's own value
+  const auto refused = [](json doc, const std::string& what) {
+    try {
+      (void)parse_scenario(doc.dump(), "e.json");
+      ADD_FAILURE() << "accepted; expected " << what;
+    } catch (const scenario_error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  json bad = small_scenario();
+  bad["envelope"]["state"]["min"] = {1.0, 0.0};
+  refused(bad, "e.json: envelope.state.min[0]: expected at most envelope.state.max[0]");
+  bad = small_scenario();
+  bad["envelope"]["reference"]["max"] = {1.0, 2.0};
+  refused(bad, "envelope.reference.max: expected 1 numbers, found 2");
+  bad = small_scenario();
+  bad["envelope"]["u_prev"] = {{"min", -100}, {"max", 0}};
+  refused(bad, "envelope.u_prev.min[0]: expected at least constraints.u_min[0]");
+  bad = small_scenario();
+  bad["envelope"]["state"].erase("max");
+  refused(bad, "envelope.state");
+}
+
+TEST(Envelope, DrawsDependOnlyOnSeedAndIndexAndStayInTheBox) {
+  const scenario sc = parse_scenario(small_scenario().dump(), "e.json");
+  for (std::uint64_t i = 0; i < 200; ++i) {
+    const scenario a = draw_from_envelope(sc, 5, i);
+    const scenario b = draw_from_envelope(sc, 5, i);
+    EXPECT_EQ(*a.xm, *b.xm);
+    for (Eigen::Index k = 0; k < 2; ++k) {
+      EXPECT_GE((*a.xm)(k), sc.envelope->state.min(k));
+      EXPECT_LE((*a.xm)(k), sc.envelope->state.max(k));
+    }
+    EXPECT_EQ(*a.xm_prev, *a.xm); // no state_increment box: at rest
+    EXPECT_EQ(a.x.head(2), vector<double>::Zero(2));
+    EXPECT_EQ(a.u_prev, sc.u_prev);
+  }
+  EXPECT_NE(*draw_from_envelope(sc, 5, 0).xm, *draw_from_envelope(sc, 5, 1).xm);
+  EXPECT_NE(*draw_from_envelope(sc, 5, 0).xm, *draw_from_envelope(sc, 6, 0).xm);
+}
+
+} // namespace
+} // namespace qmpc::test
