@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 namespace qmpc::test {
 namespace {
 
@@ -35,7 +37,9 @@ outcome run(std::vector<std::string> args) { return run_qmpc(std::move(args)); }
 class BadInput : public ::testing::TestWithParam<const char*> {
 protected:
   void SetUp() override {
-    dir_ = fs::path(QMPC_TEST_TMP) / ("bad_input_" + std::string(GetParam()));
+    // one directory per test process: ctest runs the cases in parallel
+    dir_ = fs::path(QMPC_TEST_TMP) /
+           ("bad_input_" + std::string(GetParam()) + "_" + std::to_string(getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -115,6 +116,30 @@ TEST(Cli, ErrorsAreOneLineWithExitCode2) {
   }
   run("solve " + narrow + " --scalar q7.24", &err); // 1 / T_ii reaches about 6129
   EXPECT_NE(err.find("does not fit q7.24"), std::string::npos) << err;
+}
+
+TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {
+  const std::string dir = std::string(QMPC_TEST_TMP) + "/cli_progress_" + std::to_string(getpid());
+  const std::string report = "report " + std::string(QMPC_SCENARIO_DIR) +
+                             "/quadcopter_rate.json --steps 3 --scalar f64 "
+                             "--no-precision-sweep --monte-carlo 3 --out " +
+                             dir;
+  // script(1) gives the program a terminal; its output is what the terminal showed
+  const std::string tty_cmd =
+      "script -qec '" + std::string(QMPC_CLI_PATH) + " " + report + "' /dev/null";
+  FILE* pipe = popen(tty_cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string shown;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) shown.append(buf.data(), n);
+  EXPECT_EQ(pclose(pipe), 0) << shown;
+  EXPECT_NE(shown.find("] 4/4 runs"), std::string::npos) << shown; // nominal + 3 samples
+  std::string err;
+  const run_result r = run(report, &err);
+  EXPECT_EQ(r.exit_code, 0) << err;
+  EXPECT_EQ(err, "") << "no progress bar when stderr is not a terminal";
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Cli, HelpExplainsEveryOption) {

@@ -122,6 +122,12 @@ table setup_table(const json& sc) {
                                                                 : "")});
   if (m.at("sample_time").get<double>() > 0)
     t.rows.push_back({"sample time", num(m.at("sample_time"), "{:g}") + " s"});
+  if (m.at("states").get<int>() <= 8)
+    for (const char* k : {"A", "B", "C"}) {
+      std::string rows;
+      for (const json& row : m.at(k)) rows += (rows.empty() ? "" : "; ") + vector_text(row);
+      t.rows.push_back({std::string("model ") + k, "[" + rows + "]"});
+    }
   t.rows.push_back({"horizons", "N_p = " + integer(pb.at("horizon").at("prediction")) +
                                     ", N_c = " + integer(pb.at("horizon").at("control"))});
   t.rows.push_back({"input-rate weight", vector_text(pb.at("weights").at("input_rate"))});
@@ -144,6 +150,12 @@ table setup_table(const json& sc) {
   t.rows.push_back({"run", nom.at("steps").get<int>() == 0
                                ? std::string("the single QP at the initial state")
                                : "closed loop, " + integer(nom.at("steps")) + " steps"});
+  if (!pb.at("envelope").is_null()) {
+    const json& e = pb.at("envelope");
+    for (const char* k : {"state", "state_increment", "reference", "u_prev"})
+      t.rows.push_back({std::string("envelope: ") + k,
+                        vector_text(e.at(k).at("min")) + " .. " + vector_text(e.at(k).at("max"))});
+  }
   if (pb.at("plant_differs_from_model").get<bool>())
     t.rows.push_back({"plant", "simulation.plant differs from the model"});
   return t;

@@ -520,6 +520,14 @@ json merge_report_parts(const std::vector<std::pair<std::string, json>>& parts) 
     for (const char* key : {"file", "fingerprint", "name", "description", "warnings", "problem",
                             "nominal", "precision_sweep"})
       entry[key] = member(first_name, head, key, std::string("scenarios[].") + key);
+    entry["provenance"] = {
+        {"nominal", "measured: closed-loop simulation, every step judged in 50 digits on the "
+                    "exact QP"},
+        {"nominal.reference.kkt_certificate_worst",
+         "certified: KKT residuals of the exact optimum, evaluated in 50 digits"},
+        {"nominal.representations[].ranges", "measured: values seen in the closed loop"},
+        {"precision_sweep", "measured"},
+        {"monte_carlo", "measured"}};
     std::map<std::uint64_t, json> samples;
     for (const auto& [k, named] : by_index) {
       for (const json& smp :
