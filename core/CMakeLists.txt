@@ -1,11 +1,12 @@
 # qmpc::core: the MPC (model, prediction, constraints, QP, Hildreth, controller, simulation),
-# header-only and templated on the scalar type.
-add_library(qmpc_core INTERFACE)
+# templated on the scalar type in headers; what is not a template (the controllability check in
+# 50 digits, ZOH discretisation) is compiled once here.
+add_library(qmpc_core STATIC src/model.cpp)
 add_library(qmpc::core ALIAS qmpc_core)
 set_target_properties(qmpc_core PROPERTIES EXPORT_NAME core)
-target_include_directories(qmpc_core INTERFACE
+target_include_directories(qmpc_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(qmpc_core INTERFACE qmpc::numerics)
+target_link_libraries(qmpc_core PUBLIC qmpc::numerics PRIVATE $<BUILD_INTERFACE:qmpc_build_flags>)
 
 # qmpc::scenario: scenario files (JSON) read into core problems.
 add_library(qmpc_scenario STATIC src/scenario.cpp)
