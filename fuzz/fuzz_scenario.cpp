@@ -3,9 +3,10 @@
 //       then solved and checked (one step);
 //  5-6: the bytes are a scalar name: parsed, then looked up among the built-in scalars;
 //  7:   the bytes are a command line (arguments separated by NUL): the whole program runs on
-//       it; the argument "@" stands for a shipped scenario; --output always points to an
-//       unwritable path (fuzzed arguments never write files), and check runs one step unless
-//       --steps is given.
+//       it; the argument "@" stands for a shipped scenario; --output and --out always point
+//       to an unwritable path (fuzzed arguments never write files; report and merge get one
+//       when none is given), check and report run one step unless --steps is given, report
+//       leaves out the precision sweep and draws at most two Monte-Carlo samples.
 // Only the documented errors may come out: scenario_error, scalar_name_error, setup_error, and
 // exit code 2 with one line on stderr from the program.
 
@@ -75,18 +76,31 @@ void command_line_path(const std::string& bytes) {
   args.push_back(cur);
   if (args.size() > 12) return;
   bool has_steps = false;
+  bool has_out = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "@") args[i] = QMPC_FUZZ_SCENARIO; // the shipped Wang example, read-only
     if (args[i].rfind("--steps", 0) == 0) has_steps = true;
     // never let fuzzed arguments write files: every output goes to an unwritable path
-    if (args[i].rfind("--output", 0) == 0) {
-      args[i] = "--output";
-      if (i + 1 < args.size()) args[i + 1] = "/nonexistent-qmpc-fuzz/out.txt";
+    if (args[i].rfind("--out", 0) == 0) {
+      args[i] = args[i].rfind("--output", 0) == 0 ? "--output" : "--out";
+      has_out = true;
+      if (i + 1 < args.size()) args[i + 1] = "/nonexistent-qmpc-fuzz/out";
+    }
+    // keep each run short
+    if (args[i].rfind("--monte-carlo", 0) == 0) {
+      args[i] = "--monte-carlo";
+      if (i + 1 < args.size()) args[i + 1] = args[i + 1].empty() ? "" : "2";
     }
   }
-  if (args.size() > 1 && args[1] == "check" && !has_steps) { // keep each run short
+  const std::string command = args.size() > 1 ? args[1] : "";
+  if ((command == "check" || command == "report") && !has_steps) {
     args.emplace_back("--steps");
     args.emplace_back("1");
+  }
+  if (command == "report") args.emplace_back("--no-precision-sweep");
+  if ((command == "report" || command == "merge") && !has_out) {
+    args.emplace_back("--out");
+    args.emplace_back("/nonexistent-qmpc-fuzz/out");
   }
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
