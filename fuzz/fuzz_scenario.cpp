@@ -89,7 +89,7 @@ void command_line_path(const std::string& bytes) {
     // keep each run short
     if (args[i].rfind("--monte-carlo", 0) == 0) {
       args[i] = "--monte-carlo";
-      if (i + 1 < args.size()) args[i + 1] = args[i + 1].empty() ? "" : "2";
+      if (i + 1 < args.size()) args[i + 1] = "2";
     }
   }
   const std::string command = args.size() > 1 ? args[1] : "";

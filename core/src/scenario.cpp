@@ -466,16 +466,20 @@ closed_loop_setup closed_loop_from(const scenario& sc, int steps) {
   return setup;
 }
 
-scenario load_scenario(const std::string& path) {
+std::string read_scenario_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw scenario_error(path, "(file)", "a readable file");
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw scenario_error(path, "(file)", "a readable file");
   constexpr std::size_t max_bytes = 16U << 20U;
-  const std::string text = ss.str();
+  std::string text = ss.str();
   if (text.size() > max_bytes) throw scenario_error(path, "(file)", "at most 16 MiB of JSON");
-  return parse_scenario(text, path);
+  return text;
+}
+
+scenario load_scenario(const std::string& path) {
+  return parse_scenario(read_scenario_text(path), path);
 }
 
 } // namespace qmpc

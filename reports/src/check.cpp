@@ -207,11 +207,7 @@ representation_check check_representation(const shared_context& c, int steps,
       out.first_departure_step = st.k;
       out.first_active_set_departure = m.active_set_departure;
     }
-    out.events.saturations += m.events.saturations;
-    out.events.wraps += m.events.wraps;
-    out.events.divisions_by_zero += m.events.divisions_by_zero;
-    out.events.invalid += m.events.invalid;
-    out.events.checked_overflows += m.events.checked_overflows;
+    out.events += m.events;
     out.per_step.push_back(std::move(m));
   };
   closed_loop_setup setup = closed_loop_from(sc, steps);

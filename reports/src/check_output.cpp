@@ -31,12 +31,6 @@ json to_json(const limit_violation& v) {
   return {
       {"amount", v.amount}, {"fraction_of_limit", v.fraction}, {"row", v.row}, {"step", v.step}};
 }
-json to_json(const divergence& d) {
-  return {{"absolute", d.absolute}, {"relative_to_range", d.relative}, {"bits", d.bits}};
-}
-/// JSON has no infinity: an unbounded headroom is written as null.
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 json to_json(const step_metrics& m) {
   return {{"k", m.k},
           {"status", m.status},
@@ -65,6 +59,12 @@ json to_json(const step_metrics& m) {
 }
 
 } // namespace
+
+json to_json(const divergence& d) {
+  return {{"absolute", d.absolute}, {"relative_to_range", d.relative}, {"bits", d.bits}};
+}
+/// JSON has no infinity: an unbounded headroom is written as null.
+json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json to_json(const check_report& r) {
   json reps = json::array();

@@ -11,11 +11,8 @@
 #include <charconv>
 #include <condition_variable>
 #include <exception>
-#include <fstream>
 #include <map>
 #include <mutex>
-#include <set>
-#include <sstream>
 #include <thread>
 
 #ifndef QMPC_VERSION
@@ -100,13 +97,6 @@ check_settings check_settings_of(const report_settings& s, std::vector<std::stri
   return c;
 }
 
-std::uint64_t total_events(const fixed_event_counts& e) {
-  return static_cast<std::uint64_t>(e.saturations + e.wraps + e.divisions_by_zero + e.invalid +
-                                    e.checked_overflows);
-}
-
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 double least_headroom(const representation_check& r) {
   double h = std::numeric_limits<double>::infinity();
   for (const range_entry& e : r.ranges) h = std::min(h, e.headroom_bits);
@@ -123,21 +113,15 @@ json sweep_entry(const representation_check& r) {
           {"integer_bits", spec.integer_bits},
           {"fraction_bits", spec.fraction_bits},
           {"verdict", r.verdict},
-          {"closed_loop_divergence_u",
-           {{"absolute", r.loop_u.absolute},
-            {"relative_to_range", r.loop_u.relative},
-            {"bits", r.loop_u.bits}}},
-          {"closed_loop_divergence_y",
-           {{"absolute", r.loop_y.absolute},
-            {"relative_to_range", r.loop_y.relative},
-            {"bits", r.loop_y.bits}}},
+          {"closed_loop_divergence_u", to_json(r.loop_u)},
+          {"closed_loop_divergence_y", to_json(r.loop_y)},
           {"worst_divergence_dU", r.worst_divergence_dU},
           {"worst_du_violation_fraction", r.worst_du.fraction},
           {"worst_u_violation_fraction", r.worst_u.fraction},
           {"worst_primal_violation", r.worst_kkt.primal_violation},
           {"budget_hits", r.budget_hits},
           {"steps", r.steps},
-          {"fixed_events", total_events(r.events)},
+          {"fixed_events", r.events.total()},
           {"least_headroom_bits", finite_or_null(least_headroom(r))}};
 }
 
@@ -163,8 +147,6 @@ json unfit_entry(const std::string& name, const std::string& reason) {
           {"fixed_events", nullptr},
           {"least_headroom_bits", nullptr}};
 }
-
-check_settings check_settings_of(const report_settings& s, std::vector<std::string> scalars);
 
 /// The precision sweep: all formats in one check; when one of them cannot hold the offline
 /// data, format by format so that the others still give their results.
@@ -205,7 +187,7 @@ json sample_entry(std::uint64_t index, const scenario& drawn, const check_report
                     {"budget_hits", r.budget_hits},
                     {"steps", r.steps},
                     {"sweeps_max", r.sweeps.max},
-                    {"fixed_events", total_events(r.events)},
+                    {"fixed_events", r.events.total()},
                     {"reasons", r.reasons}});
   }
   return {{"index", index},
@@ -263,11 +245,10 @@ void run_jobs(std::size_t n, int threads, const std::function<void(std::size_t)>
   {
     std::unique_lock<std::mutex> lock(m);
     std::size_t shown = 0;
-    while (done < n && !(failure && pool.empty())) {
+    while (done < n && !failure) {
       cv.wait(lock, [&] { return done != shown || failure; });
-      if (failure) break;
       shown = done;
-      if (progress) {
+      if (progress && !failure) {
         lock.unlock();
         progress(shown, n);
         lock.lock();
@@ -368,11 +349,8 @@ std::string fingerprint_of(const std::string& bytes) {
 }
 
 report_scenario load_report_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  if (in) ss << in.rdbuf();
-  report_scenario r{load_scenario(path), fingerprint_of(ss.str())};
-  return r;
+  const std::string text = read_scenario_text(path);
+  return {parse_scenario(text, path), fingerprint_of(text)};
 }
 
 json compute_report_part(const std::vector<report_scenario>& scenarios,
@@ -530,8 +508,10 @@ json merge_report_parts(const std::vector<std::pair<std::string, json>>& parts) 
         {"monte_carlo", "measured"}};
     std::map<std::uint64_t, json> samples;
     for (const auto& [k, named] : by_index) {
-      for (const json& smp :
-           member(named->first, named->second.at("scenarios").at(s), "samples", "samples")) {
+      const json& list_k =
+          member(named->first, named->second.at("scenarios").at(s), "samples", "samples");
+      if (!list_k.is_array()) merge_fail(named->first, "samples", "an array");
+      for (const json& smp : list_k) {
         const auto i = member(named->first, smp, "index", "samples[].index").get<std::uint64_t>();
         if (i % static_cast<std::uint64_t>(count) != static_cast<std::uint64_t>(k - 1) ||
             !samples.emplace(i, smp).second)

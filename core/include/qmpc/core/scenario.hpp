@@ -115,6 +115,9 @@ scenario draw_from_envelope(const scenario& sc, std::uint64_t seed, std::uint64_
 /// Parses and validates scenario text; `file` names it in messages.
 scenario parse_scenario(const std::string& text, const std::string& file);
 
+/// Reads a scenario file's bytes (at most 16 MiB); throws scenario_error naming the file.
+std::string read_scenario_text(const std::string& path);
+
 /// Reads, parses and validates a scenario file.
 scenario load_scenario(const std::string& path);
 

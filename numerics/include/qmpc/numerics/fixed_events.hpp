@@ -29,6 +29,14 @@ struct fixed_event_counts {
   [[nodiscard]] std::uint64_t total() const noexcept {
     return saturations + wraps + divisions_by_zero + invalid + checked_overflows;
   }
+  fixed_event_counts& operator+=(const fixed_event_counts& o) noexcept {
+    saturations += o.saturations;
+    wraps += o.wraps;
+    divisions_by_zero += o.divisions_by_zero;
+    invalid += o.invalid;
+    checked_overflows += o.checked_overflows;
+    return *this;
+  }
   friend bool operator==(const fixed_event_counts&, const fixed_event_counts&) = default;
 };
 

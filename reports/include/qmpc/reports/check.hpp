@@ -132,6 +132,9 @@ struct check_report {
 
 check_report run_check(const scenario& sc, const check_settings& settings);
 nlohmann::json to_json(const check_report& r);
+nlohmann::json to_json(const divergence& d);
+/// JSON has no infinity: a non-finite value is written as null.
+nlohmann::json finite_or_null(double v);
 std::string to_text(const check_report& r);
 
 } // namespace qmpc::reports
