@@ -51,6 +51,7 @@ endif()
 
 add_subdirectory(numerics)
 add_subdirectory(core)
+add_subdirectory(verify)
 add_subdirectory(reports)
 if(QMPC_BUILD_CLI)
   add_subdirectory(cli)

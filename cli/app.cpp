@@ -2,10 +2,10 @@
 
 #include "output.hpp"
 #include "report_cmd.hpp"
-#include "solve.hpp"
 
-#include <qmpc/numerics/builtin_scalars.hpp>
-#include <qmpc/reports/check.hpp>
+#include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/reports/text.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -21,9 +21,8 @@ namespace qmpc::cli {
 namespace {
 
 std::string scalar_help() {
-  std::string names;
-  for (const auto& n : scalar_names()) names += (names.empty() ? "" : ", ") + n;
-  return "representation to run (repeatable). Built in: " + names;
+  return "representation to run (repeatable): " + std::string(scalar_name_grammar) +
+         "; every Q format runs";
 }
 
 /// One line, whatever the message holds.
@@ -54,7 +53,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
   solve->add_option("--output", output_path,
                     "write the output to this file instead of stdout (never half-written)");
 
-  reports::check_settings check_settings;
+  verify::check_settings check_settings;
   int check_steps = -1;
   CLI::App* check = app.add_subcommand(
       "check", "Run the scenario's closed loop (or, with --steps 0, the single QP at its state) in "
@@ -105,6 +104,11 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
       ->check(CLI::Range(1, 256));
   report->add_flag("--no-precision-sweep", report_req.no_precision_sweep,
                    "leave out the sweep over Q formats");
+  report
+      ->add_option("--sweep-word", report_req.sweep_word,
+                   "word length of the precision sweep, which runs every split of it into "
+                   "integer and fraction bits (default 32)")
+      ->check(CLI::IsMember({16, 32}));
   report->add_option("--out", report_req.out,
                      "report directory (default qmpc-report), or with --shard the part's file "
                      "(default qmpc-part-K-of-N.json)");
@@ -146,16 +150,16 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
       for (const auto& s : scalars) (void)parse_scalar_name(s); // refuse before any work
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
-      const solve_report rep = run_solve(sc, scalars);
-      text = json ? to_json(rep).dump(2) + "\n" : to_text(rep);
+      const verify::solve_report rep = verify::run_solve(sc, scalars);
+      text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     } else if (check->parsed()) {
       if (!scalars.empty()) check_settings.scalars = scalars;
       for (const auto& s : check_settings.scalars) (void)parse_scalar_name(s);
       check_settings.steps = check_steps;
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
-      const reports::check_report rep = reports::run_check(sc, check_settings);
-      text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
+      const verify::check_report rep = verify::run_check(sc, check_settings);
+      text = json ? verify::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     }
     if (report->parsed()) {
       scenario_path = report_req.scenarios.size() == 1 ? report_req.scenarios.front() : "report";

@@ -2,6 +2,8 @@
 
 #include "output.hpp"
 
+#include <qmpc/numerics/scalar_names.hpp>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -32,7 +34,8 @@ private:
 
 std::string run_report(report_request request, std::ostream& err, bool progress) {
   reports::report_settings& s = request.settings;
-  if (request.no_precision_sweep) s.precision_sweep.clear();
+  s.precision_sweep = request.no_precision_sweep ? std::vector<std::string>{}
+                                                 : word_splits(request.sweep_word);
   std::vector<reports::report_scenario> scenarios;
   for (const std::string& path : request.scenarios) {
     scenarios.push_back(reports::load_report_scenario(path));

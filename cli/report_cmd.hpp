@@ -16,6 +16,7 @@ struct report_request {
   std::string shard; ///< "K/N", or empty for the whole report
   std::string out;   ///< report directory, or the part's file with a shard
   bool no_precision_sweep = false;
+  int sweep_word = 32; ///< the precision sweep runs every split of a word of this many bits
 };
 
 /// Runs `qmpc report`: scenario warnings go to `err`, and a progress bar too when `progress`

@@ -1,7 +1,9 @@
 # qmpc::core: the MPC (model, prediction, constraints, QP, Hildreth, controller, simulation),
-# templated on the scalar type in headers; what is not a template (the controllability check in
-# 50 digits, ZOH discretisation) is compiled once here.
-add_library(qmpc_core STATIC src/model.cpp)
+# templated on the scalar type in headers. The online step (hildreth_step.hpp,
+# controller_step.hpp) is portable: it compiles for a microcontroller. What is computed in 50
+# digits for every representation (rank decisions, ZOH, the QP structure, the offline matrices,
+# the exact reference solver, KKT) is compiled once here.
+add_library(qmpc_core STATIC src/model.cpp src/reference.cpp)
 add_library(qmpc::core ALIAS qmpc_core)
 set_target_properties(qmpc_core PROPERTIES EXPORT_NAME core)
 target_include_directories(qmpc_core PUBLIC

@@ -3,16 +3,14 @@
 
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/reports/report.hpp>
+#include <qmpc/verify/fingerprint.hpp>
 
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <charconv>
-#include <condition_variable>
-#include <exception>
 #include <map>
-#include <mutex>
+#include <memory>
 #include <thread>
 
 #ifndef QMPC_VERSION
@@ -23,6 +21,7 @@ namespace qmpc::reports {
 namespace {
 
 using json = nlohmann::json;
+using namespace qmpc::verify;
 
 json to_json_vector(const vector<double>& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
@@ -103,81 +102,54 @@ double least_headroom(const representation_check& r) {
   return h;
 }
 
-/// One row of the precision sweep.
+/// One row of the precision sweep; a format that cannot hold the controller's offline data is
+/// a row that says so.
 json sweep_entry(const representation_check& r) {
   const scalar_spec spec = parse_scalar_name(r.scalar);
-  return {{"scalar", r.scalar},
-          {"fits", true},
-          {"reason", nullptr},
-          {"word_bits", 1 + spec.integer_bits + spec.fraction_bits},
-          {"integer_bits", spec.integer_bits},
-          {"fraction_bits", spec.fraction_bits},
-          {"verdict", r.verdict},
-          {"closed_loop_divergence_u", to_json(r.loop_u)},
-          {"closed_loop_divergence_y", to_json(r.loop_y)},
-          {"worst_divergence_dU", r.worst_divergence_dU},
-          {"worst_du_violation_fraction", r.worst_du.fraction},
-          {"worst_u_violation_fraction", r.worst_u.fraction},
-          {"worst_primal_violation", r.worst_kkt.primal_violation},
-          {"budget_hits", r.budget_hits},
-          {"steps", r.steps},
-          {"fixed_events", r.events.total()},
-          {"least_headroom_bits", finite_or_null(least_headroom(r))}};
-}
-
-/// A format of the sweep that cannot hold the controller's offline data: a result, not an error.
-json unfit_entry(const std::string& name, const std::string& reason) {
-  const scalar_spec spec = parse_scalar_name(name);
-  const json none = {{"absolute", nullptr}, {"relative_to_range", nullptr}, {"bits", nullptr}};
-  return {{"scalar", name},
-          {"word_bits", 1 + spec.integer_bits + spec.fraction_bits},
-          {"integer_bits", spec.integer_bits},
-          {"fraction_bits", spec.fraction_bits},
-          {"fits", false},
-          {"reason", reason},
-          {"verdict", "fail"},
-          {"closed_loop_divergence_u", none},
-          {"closed_loop_divergence_y", none},
-          {"worst_divergence_dU", nullptr},
-          {"worst_du_violation_fraction", nullptr},
-          {"worst_u_violation_fraction", nullptr},
-          {"worst_primal_violation", nullptr},
-          {"budget_hits", nullptr},
-          {"steps", nullptr},
-          {"fixed_events", nullptr},
-          {"least_headroom_bits", nullptr}};
-}
-
-/// The precision sweep: all formats in one check; when one of them cannot hold the offline
-/// data, format by format so that the others still give their results.
-json precision_sweep(const scenario& sc, const report_settings& settings) {
-  json rows = json::array();
-  try {
-    for (const representation_check& r :
-         run_check(sc, check_settings_of(settings, settings.precision_sweep)).representations)
-      rows.push_back(sweep_entry(r));
-    return rows;
-  } catch (const setup_error&) {
-    rows = json::array();
+  json e = {{"scalar", r.scalar},
+            {"word_bits", spec.format.total_bits()},
+            {"integer_bits", spec.format.integer_bits},
+            {"fraction_bits", spec.format.fraction_bits},
+            {"verdict", to_string(r.result)}};
+  if (r.unfit) {
+    const json none = {{"absolute", nullptr}, {"relative_to_range", nullptr}, {"bits", nullptr}};
+    e.update({{"fits", false},
+              {"reason", r.unfit->message},
+              {"closed_loop_divergence_u", none},
+              {"closed_loop_divergence_y", none},
+              {"worst_divergence_dU", nullptr},
+              {"worst_du_violation_fraction", nullptr},
+              {"worst_u_violation_fraction", nullptr},
+              {"worst_primal_violation", nullptr},
+              {"budget_hits", nullptr},
+              {"steps", nullptr},
+              {"fixed_events", nullptr},
+              {"least_headroom_bits", nullptr}});
+    return e;
   }
-  for (const std::string& name : settings.precision_sweep) {
-    try {
-      for (const representation_check& r :
-           run_check(sc, check_settings_of(settings, {name})).representations)
-        rows.push_back(sweep_entry(r));
-    } catch (const setup_error& e) {
-      rows.push_back(unfit_entry(name, e.what()));
-    }
-  }
-  return rows;
+  e.update({{"fits", true},
+            {"reason", nullptr},
+            {"closed_loop_divergence_u", to_json(r.loop_u)},
+            {"closed_loop_divergence_y", to_json(r.loop_y)},
+            {"worst_divergence_dU", r.worst_divergence_dU},
+            {"worst_du_violation_fraction", r.worst_du.fraction},
+            {"worst_u_violation_fraction", r.worst_u.fraction},
+            {"worst_primal_violation", r.worst_kkt.primal_violation},
+            {"budget_hits", r.budget_hits},
+            {"steps", r.steps},
+            {"fixed_events", r.events.total()},
+            {"least_headroom_bits", finite_or_null(least_headroom(r))}});
+  return e;
 }
 
 /// One Monte-Carlo sample: what was drawn and how each representation fared.
 json sample_entry(std::uint64_t index, const scenario& drawn, const check_report& rep) {
   json reps = json::array();
   for (const representation_check& r : rep.representations) {
+    json reasons = json::array();
+    for (const finding& f : r.findings) reasons.push_back(f.message);
     reps.push_back({{"scalar", r.scalar},
-                    {"verdict", r.verdict},
+                    {"verdict", to_string(r.result)},
                     {"worst_du_violation_fraction", r.worst_du.fraction},
                     {"worst_u_violation_fraction", r.worst_u.fraction},
                     {"closed_loop_divergence_u_relative", r.loop_u.relative},
@@ -188,7 +160,7 @@ json sample_entry(std::uint64_t index, const scenario& drawn, const check_report
                     {"steps", r.steps},
                     {"sweeps_max", r.sweeps.max},
                     {"fixed_events", r.events.total()},
-                    {"reasons", r.reasons}});
+                    {"reasons", reasons}});
   }
   return {{"index", index},
           {"xm", optional_vector(drawn.xm)},
@@ -210,53 +182,6 @@ json settings_json(const report_settings& s) {
           {"precision_sweep", s.precision_sweep},
           {"sweep_cap", s.sweep_cap},
           {"accuracy_fraction_of_smallest_rate_limit", s.accuracy}};
-}
-
-/// Runs jobs 0..n-1 on `threads` workers; reports progress from the calling thread; rethrows
-/// the first exception a job threw.
-void run_jobs(std::size_t n, int threads, const std::function<void(std::size_t)>& job,
-              const std::function<void(std::size_t, std::size_t)>& progress) {
-  std::atomic<std::size_t> next{0};
-  std::size_t done = 0;
-  std::mutex m;
-  std::condition_variable cv;
-  std::exception_ptr failure;
-  const auto worker = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= n) return;
-      try {
-        job(i);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(m);
-        if (!failure) failure = std::current_exception();
-        next = n; // stop handing out work
-      }
-      {
-        const std::lock_guard<std::mutex> lock(m);
-        ++done;
-      }
-      cv.notify_one();
-    }
-  };
-  const auto count = static_cast<std::size_t>(std::max(1, threads));
-  std::vector<std::thread> pool;
-  for (std::size_t t = 0; t < std::min(count, n); ++t) pool.emplace_back(worker);
-  {
-    std::unique_lock<std::mutex> lock(m);
-    std::size_t shown = 0;
-    while (done < n && !failure) {
-      cv.wait(lock, [&] { return done != shown || failure; });
-      shown = done;
-      if (progress && !failure) {
-        lock.unlock();
-        progress(shown, n);
-        lock.lock();
-      }
-    }
-  }
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
 }
 
 [[noreturn]] void merge_fail(const std::string& part, const std::string& field,
@@ -332,20 +257,10 @@ shard_spec parse_shard(const std::string& text) {
   return s;
 }
 
-std::vector<std::string> default_precision_sweep() {
-  std::vector<std::string> names;
-  for (const int f : {8, 12, 14, 16, 18, 20, 22, 24, 26, 28})
-    names.push_back(fmt::format("q{}.{}", 31 - f, f));
-  return names;
-}
+std::vector<std::string> default_precision_sweep() { return word_splits(32); }
 
 std::string fingerprint_of(const std::string& bytes) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 0x100000001b3ULL;
-  }
-  return fmt::format("{:016x}", h);
+  return fmt::format("{:016x}", fnv1a().add_bytes(bytes).value());
 }
 
 report_scenario load_report_scenario(const std::string& path) {
@@ -369,69 +284,94 @@ json compute_report_part(const std::vector<report_scenario>& scenarios,
   const bool first = settings.shard.index == 1;
   const auto n_parts = static_cast<std::uint64_t>(settings.shard.count);
   const auto my_part = static_cast<std::uint64_t>(settings.shard.index - 1);
+  const int threads = settings.threads > 0
+                          ? settings.threads
+                          : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
 
-  // the jobs: per scenario nominal + sweep (part 1 only), then this part's samples
+  // Phase 1: per scenario its check session (the reference loop, part 1 only) and this part's
+  // Monte-Carlo samples. Phase 2: each representation of the nominal run and of the sweep.
+  enum class job_kind { session, sample, nominal, sweep };
   struct job {
+    job_kind kind;
     std::size_t scenario;
-    int kind; // 0 nominal, 1 sweep, 2 sample
-    std::uint64_t sample;
+    std::uint64_t index; ///< sample index, or the representation's index in its list
   };
-  std::vector<job> jobs;
+  std::vector<job> phase1, phase2;
   for (std::size_t s = 0; s < scenarios.size(); ++s) {
     if (first) {
-      jobs.push_back({s, 0, 0});
-      if (!settings.precision_sweep.empty()) jobs.push_back({s, 1, 0});
+      phase1.push_back({job_kind::session, s, 0});
+      for (std::size_t i = 0; i < settings.scalars.size(); ++i)
+        phase2.push_back({job_kind::nominal, s, i});
+      for (std::size_t i = 0; i < settings.precision_sweep.size(); ++i)
+        phase2.push_back({job_kind::sweep, s, i});
     }
     for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(settings.monte_carlo); ++i)
-      if (i % n_parts == my_part) jobs.push_back({s, 2, i});
+      if (i % n_parts == my_part) phase1.push_back({job_kind::sample, s, i});
   }
-  std::vector<json> results(jobs.size());
-  const auto run_job = [&](const job& jb, const scenario& sc, std::size_t j) {
-    if (jb.kind == 0) {
-      results[j] = to_json(run_check(sc, check_settings_of(settings, settings.scalars)));
-    } else if (jb.kind == 1) {
-      results[j] = precision_sweep(sc, settings);
-    } else {
-      const scenario drawn = draw_from_envelope(sc, settings.seed, jb.sample);
-      results[j] = sample_entry(jb.sample, drawn,
-                                run_check(drawn, check_settings_of(settings, settings.scalars)));
-    }
-  };
-  const auto run = [&](std::size_t j) {
-    const job& jb = jobs[j];
+  std::vector<std::unique_ptr<check_session>> sessions(scenarios.size());
+  std::vector<std::vector<representation_check>> nominal(scenarios.size()),
+      sweep(scenarios.size());
+  for (std::size_t s = 0; s < scenarios.size(); ++s) {
+    nominal[s].resize(settings.scalars.size());
+    sweep[s].resize(settings.precision_sweep.size());
+  }
+  std::vector<std::vector<json>> samples(scenarios.size());
+  std::vector<json> sample_results(phase1.size());
+  const check_settings check = check_settings_of(settings, settings.scalars);
+  const auto run = [&](const job& jb, std::size_t slot) {
     const scenario& sc = scenarios[jb.scenario].sc;
     try {
-      run_job(jb, sc, j);
+      switch (jb.kind) {
+      case job_kind::session:
+        sessions[jb.scenario] = std::make_unique<check_session>(sc, check);
+        break;
+      case job_kind::sample: {
+        const scenario drawn = draw_from_envelope(sc, settings.seed, jb.index);
+        sample_results[slot] = sample_entry(jb.index, drawn, run_check(drawn, check));
+        break;
+      }
+      case job_kind::nominal:
+        nominal[jb.scenario][jb.index] = sessions[jb.scenario]->check(settings.scalars[jb.index]);
+        break;
+      case job_kind::sweep:
+        sweep[jb.scenario][jb.index] =
+            sessions[jb.scenario]->check(settings.precision_sweep[jb.index]);
+        break;
+      }
     } catch (const setup_error& e) {
       throw report_error(sc.file + ": " + e.what());
     }
   };
-  const int threads = settings.threads > 0
-                          ? settings.threads
-                          : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
-  run_jobs(jobs.size(), threads, run, settings.progress);
+  const std::size_t total = phase1.size() + phase2.size();
+  const auto progress_from = [&](std::size_t offset) {
+    return [&settings, offset, total](std::size_t done, std::size_t) {
+      if (settings.progress) settings.progress(offset + done, total);
+    };
+  };
+  parallel_for(
+      phase1.size(), threads, [&](std::size_t j) { run(phase1[j], j); }, progress_from(0));
+  parallel_for(
+      phase2.size(), threads, [&](std::size_t j) { run(phase2[j], j); },
+      progress_from(phase1.size()));
+  for (std::size_t j = 0; j < phase1.size(); ++j)
+    if (phase1[j].kind == job_kind::sample)
+      samples[phase1[j].scenario].push_back(std::move(sample_results[j]));
 
   json out_scenarios = json::array();
   for (std::size_t s = 0; s < scenarios.size(); ++s) {
     const scenario& sc = scenarios[s].sc;
     json entry = {{"file", sc.file}, {"fingerprint", scenarios[s].fingerprint}};
-    json samples = json::array();
-    for (std::size_t j = 0; j < jobs.size(); ++j) {
-      if (jobs[j].scenario != s) continue;
-      if (jobs[j].kind == 0) {
-        entry["name"] = sc.name;
-        entry["description"] = sc.description;
-        entry["warnings"] = sc.warnings;
-        entry["problem"] = problem_json(sc);
-        entry["nominal"] = std::move(results[j]);
-      } else if (jobs[j].kind == 1) {
-        entry["precision_sweep"] = std::move(results[j]);
-      } else {
-        samples.push_back(std::move(results[j]));
-      }
+    if (first) {
+      entry["name"] = sc.name;
+      entry["description"] = sc.description;
+      entry["warnings"] = sc.warnings;
+      entry["problem"] = problem_json(sc);
+      entry["nominal"] = to_json(sessions[s]->report(std::move(nominal[s])));
+      json rows = json::array();
+      for (const representation_check& r : sweep[s]) rows.push_back(sweep_entry(r));
+      entry["precision_sweep"] = std::move(rows);
     }
-    if (first && settings.precision_sweep.empty()) entry["precision_sweep"] = json::array();
-    entry["samples"] = std::move(samples);
+    entry["samples"] = std::move(samples[s]);
     out_scenarios.push_back(std::move(entry));
   }
   return {{"schema", "qmpc-report-part"},

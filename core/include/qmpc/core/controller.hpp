@@ -1,116 +1,103 @@
 #pragma once
-// The receding-horizon controller in T (apply the first move of dU), and the closed loop in
-// which the plant runs in double or the reference type while the controller runs in T.
+// Host side of the receding-horizon controller (controller_step.hpp): its offline data rounded
+// into T, an owning controller, and the closed loop in which the plant runs in double or the
+// reference type while the controller runs in T.
 
+#include <qmpc/core/controller_step.hpp>
 #include <qmpc/core/hildreth.hpp>
-#include <qmpc/numerics/fixed_events.hpp>
 
+#include <optional>
 #include <vector>
 
 namespace qmpc {
 
-/// What a controller in T needs: the offline Hildreth data and what maps the measured plant
-/// state to the augmented state, plus the limits for the (optional) projection.
-template <class T>
-struct controller_data {
-  hildreth_data<T> solver;
-  matrix<T> Cm;           // q x n
-  vector<T> du_lo, du_hi; // p, the rate limits (lowest/highest of T where absent)
-  vector<T> u_lo, u_hi;   // p, the input limits
+/// Everything a controller in any T is rounded from, computed once in reference precision:
+/// the Hildreth matrices, the output map and the limits.
+struct controller_offline {
+  qp_structure<reference> qp; ///< the QP's structure, exact
+  hildreth_matrices solver;
+  matrix<reference> Cm; // q x n
+  constraint_limits limits;
+  solver_settings settings;
   controller_options options;
 };
 
-/// Offline: builds the exact QP structure in reference precision and rounds it into T.
+/// Checks controllability (unless told not to: a single QP needs none), builds the QP and the
+/// offline matrices in reference precision. Throws setup_error naming what is wrong. Compiled
+/// once (core/src).
+controller_offline prepare_controller(const mpc_problem& pb, bool check_controllability = true);
+
+/// The offline data of a controller in T, owned; view() is what the step reads.
+template <class T>
+struct controller_data {
+  hildreth_data<T> solver;
+  std::vector<T> Cm;           // q x n
+  std::vector<T> du_lo, du_hi; // p, the rate limits (lowest/highest of T where absent)
+  std::vector<T> u_lo, u_hi;   // p, the input limits
+  controller_options options;
+
+  [[nodiscard]] controller_view<T> view() const {
+    return {solver.view(), Cm.data(),  du_lo.data(),        du_hi.data(),
+            u_lo.data(),   u_hi.data(), options.warm_start, options.project_applied_move};
+  }
+};
+
+/// Rounds the offline data into T; throws format_range_error when T cannot hold a value.
 template <scalar T>
-controller_data<T> make_controller_data(const mpc_problem& pb) {
-  require_controllable(pb.model);
-  const qp_structure<reference> s = build_qp<reference>(pb);
-  controller_data<T> c{make_hildreth_data<T>(s, pb.solver), {}, {}, {}, {}, {}, pb.options};
-  c.Cm = round_into<T>(pb.model.Cm.cast<reference>(), "model.C");
-  const Eigen::Index p = pb.model.inputs();
+controller_data<T> make_controller_data(const controller_offline& off) {
+  controller_data<T> c{make_hildreth_data<T>(off.solver, off.settings), {}, {}, {}, {}, {},
+                       off.options};
+  c.Cm = round_into<T>(off.Cm, "model.C");
+  const int p = off.solver.dims.p;
   const auto limit = [&](const std::optional<vector<double>>& v, double fallback) {
-    vector<T> out(p);
-    for (Eigen::Index j = 0; j < p; ++j)
-      out(j) = scalar_traits<T>::from_double(v ? (*v)(j) : fallback);
+    std::vector<T> out;
+    for (int j = 0; j < p; ++j) out.push_back(scalar_traits<T>::from_double(v ? (*v)(j) : fallback));
     return out;
   };
   const double lo = scalar_traits<T>::lowest();
   const double hi = scalar_traits<T>::highest();
-  c.du_lo = limit(pb.limits.du_min, lo);
-  c.du_hi = limit(pb.limits.du_max, hi);
-  c.u_lo = limit(pb.limits.u_min, lo);
-  c.u_hi = limit(pb.limits.u_max, hi);
+  c.du_lo = limit(off.limits.du_min, lo);
+  c.du_hi = limit(off.limits.du_max, hi);
+  c.u_lo = limit(off.limits.u_min, lo);
+  c.u_hi = limit(off.limits.u_max, hi);
   return c;
 }
 
-/// One controller step's outcome (all in T).
-template <class T>
-struct controller_step {
-  hildreth_status status;
-  int sweeps;
-  T last_dlambda2;
-  T projection_distance; ///< max |applied du - computed du| (0 unless projection is on)
-};
+template <scalar T>
+controller_data<T> make_controller_data(const mpc_problem& pb) {
+  return make_controller_data<T>(prepare_controller(pb));
+}
 
-/// Receding horizon: at each sample, solve the QP at x(k) and apply u(k) = u(k-1) + du(k).
+/// An owning controller in T: its data, its state, its buffers.
 template <scalar T>
 class mpc_controller {
 public:
-  mpc_controller(controller_data<T> data, vector<T> xm_prev, vector<T> u_prev)
-      : d_(std::move(data)), ws_(d_.solver), xm_prev_(std::move(xm_prev)),
-        u_prev_(std::move(u_prev)), x_(d_.Cm.cols() + d_.Cm.rows()), u_(u_prev_.size()),
-        du_(u_prev_.size()) {}
+  mpc_controller(controller_data<T> data, const std::vector<T>& xm_prev,
+                 const std::vector<T>& u_prev)
+      : d_(std::move(data)), ws_(d_.solver.dims), x_(static_cast<std::size_t>(dims().nx())),
+        xm_prev_(xm_prev), u_prev_(u_prev), u_(u_prev.size()), du_(u_prev.size()) {}
 
   /// Measured plant state xm(k) and reference r(k) -> the input u(k) to apply. No allocation.
-  controller_step<T> step(const vector<T>& xm, const vector<T>& r) {
-    const Eigen::Index n = d_.Cm.cols();
-    const Eigen::Index q = d_.Cm.rows();
-    const Eigen::Index p = u_prev_.size();
-    using tr = scalar_traits<T>;
-    for (Eigen::Index i = 0; i < n; ++i) { // x = [xm(k) - xm(k-1); Cm xm(k)], (2.5.11)
-      x_(i) = xm(i) - xm_prev_(i);
-      tr::observe("x", x_(i));
-    }
-    for (Eigen::Index i = 0; i < q; ++i) {
-      x_(n + i) = dot<T>(d_.Cm.row(i), xm);
-      tr::observe("x", x_(n + i));
-    }
-    const hildreth_status status =
-        hildreth_online(d_.solver, ws_, x_, r, u_prev_, d_.options.warm_start);
-    T moved = T(0);
-    for (Eigen::Index j = 0; j < p; ++j) {
-      T du = ws_.dU(j); // the first move of dU
-      if (d_.options.project_applied_move) {
-        const T computed = du;
-        du = clamp(du, d_.du_lo(j), d_.du_hi(j));
-        du = clamp(u_prev_(j) + du, d_.u_lo(j), d_.u_hi(j)) - u_prev_(j);
-        const T dist = computed > du ? computed - du : du - computed;
-        if (moved < dist) moved = dist;
-      }
-      du_(j) = du;
-      u_(j) = u_prev_(j) + du;
-      tr::observe("u", u_(j));
-    }
-    xm_prev_ = xm;
-    u_prev_ = u_;
-    return {status, ws_.sweeps, ws_.last_dlambda2, moved};
+  template <class Trace = no_trace>
+  controller_outcome<T> step(const T* xm, const T* r, Trace&& trace = {}) {
+    return controller_step(d_.view(), buffers(), xm, r, trace);
   }
 
-  [[nodiscard]] const vector<T>& applied_input() const { return u_; }
-  [[nodiscard]] const vector<T>& applied_move() const { return du_; }
+  [[nodiscard]] const step_dims& dims() const { return d_.solver.dims; }
+  [[nodiscard]] const std::vector<T>& applied_input() const { return u_; }
+  [[nodiscard]] const std::vector<T>& applied_move() const { return du_; }
   [[nodiscard]] const hildreth_workspace<T>& workspace() const { return ws_; }
+  [[nodiscard]] hildreth_workspace<T>& workspace() { return ws_; }
   [[nodiscard]] const controller_data<T>& data() const { return d_; }
 
 private:
-  static T clamp(const T& v, const T& lo, const T& hi) { return v < lo ? lo : (hi < v ? hi : v); }
+  controller_buffers<T> buffers() {
+    return {ws_.buffers(), x_.data(), xm_prev_.data(), u_prev_.data(), u_.data(), du_.data()};
+  }
 
   controller_data<T> d_;
   hildreth_workspace<T> ws_;
-  vector<T> xm_prev_;
-  vector<T> u_prev_;
-  vector<T> x_;
-  vector<T> u_;
-  vector<T> du_;
+  std::vector<T> x_, xm_prev_, u_prev_, u_, du_;
 };
 
 /// Initial conditions and reference of a closed-loop run (plain double data).
@@ -123,7 +110,25 @@ struct closed_loop_setup {
   std::optional<plant_model> plant; ///< the true plant if it differs from the model
 };
 
-/// One sample of a closed-loop run, in double (plant values exact in the plant type first).
+/// The closed loop with the plant in P: at each step control(k, xm, xm_prev, y) returns the
+/// input u(k) to apply, exactly in P; the plant then moves to xm(k+1) = Am xm + Bm u.
+template <scalar P, class Control>
+void run_plant_loop(const mpc_problem& pb, const closed_loop_setup& setup, Control&& control) {
+  const plant_model& plant = setup.plant ? *setup.plant : pb.model;
+  const matrix<P> Ap = matrix_cast<P>(plant.Am);
+  const matrix<P> Bp = matrix_cast<P>(plant.Bm);
+  const matrix<P> Cp = matrix_cast<P>(plant.Cm);
+  vector<P> xm = matrix_cast<P>(setup.xm0);
+  vector<P> xm_prev = matrix_cast<P>(setup.xm_prev);
+  for (int k = 0; k < setup.steps; ++k) {
+    const vector<P> y = Cp * xm;
+    const vector<P> u = control(k, xm, xm_prev, y);
+    xm_prev = xm;
+    xm = (Ap * xm + Bp * u).eval();
+  }
+}
+
+/// One sample of a closed-loop run, in double.
 struct closed_loop_sample {
   vector<double> y;  ///< plant output y(k)
   vector<double> u;  ///< applied u(k)
@@ -134,69 +139,49 @@ struct closed_loop_sample {
   int sweeps = 0;
   double last_dlambda2 = 0;
   double projection_distance = 0;
-  fixed_event_counts events; ///< fixed-point events during this controller step
 };
 
-/// What a closed-loop run shows of each step, for metrics computed outside the loop.
-template <class T, class P>
-struct loop_step {
-  int k;
-  const vector<P>& xm;           ///< plant state at k
-  const vector<P>& xm_prev;      ///< plant state at k - 1
-  const vector<P>& y;            ///< plant output at k
-  const vector<T>& u_prev;       ///< the controller's u(k-1), before the step
-  const mpc_controller<T>& ctrl; ///< after the step: workspace, applied input and move
-  const controller_step<T>& result;
-  const fixed_event_counts& events; ///< fixed-point events during the controller step
-};
-
-/// Closed loop: the plant in P (double or reference) and the controller in T. on_step sees
-/// every step.
-template <scalar T, scalar P, class OnStep>
-void run_closed_loop(const mpc_problem& pb, const closed_loop_setup& setup, OnStep&& on_step) {
-  const plant_model& plant = setup.plant ? *setup.plant : pb.model;
-  const matrix<P> Ap = matrix_cast<P>(plant.Am);
-  const matrix<P> Bp = matrix_cast<P>(plant.Bm);
-  const matrix<P> Cp = matrix_cast<P>(plant.Cm);
-  vector<P> xm = matrix_cast<P>(setup.xm0);
-  vector<P> xm_prev = matrix_cast<P>(setup.xm_prev);
-  mpc_controller<T> ctrl(make_controller_data<T>(pb), matrix_cast<T>(setup.xm_prev),
-                         matrix_cast<T>(setup.u_prev));
-  const vector<T> r = matrix_cast<T>(setup.reference);
-  vector<T> xm_t(xm.size());
-  vector<T> u_prev = matrix_cast<T>(setup.u_prev);
-  for (int k = 0; k < setup.steps; ++k) {
-    for (Eigen::Index i = 0; i < xm.size(); ++i) xm_t(i) = scalar_cast<T, P>(xm(i));
-    const vector<P> y = Cp * xm;
-    const fixed_event_scope scope;
-    const controller_step<T> st = ctrl.step(xm_t, r);
-    const fixed_event_counts events = scope.counts();
-    on_step(loop_step<T, P>{k, xm, xm_prev, y, u_prev, ctrl, st, events});
-    u_prev = ctrl.applied_input();
-    const vector<P> u_p = matrix_cast<P>(ctrl.applied_input());
-    xm_prev = xm;
-    xm = (Ap * xm + Bp * u_p).eval();
-  }
+namespace detail {
+template <scalar T, class V>
+vector<double> to_double_vector(const V& v) {
+  vector<double> out(static_cast<Eigen::Index>(v.size()));
+  for (Eigen::Index i = 0; i < out.size(); ++i)
+    out(i) = scalar_traits<T>::to_double(v[static_cast<std::size_t>(i)]);
+  return out;
 }
+template <scalar T, scalar P>
+std::vector<T> to_scalars(const vector<P>& v) {
+  std::vector<T> out;
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(scalar_cast<T, P>(v(i)));
+  return out;
+}
+} // namespace detail
 
-/// Closed loop with every step recorded in double.
+/// Closed loop with the controller in T and the plant in P, every step recorded in double.
 template <scalar T, scalar P = double>
 std::vector<closed_loop_sample> simulate(const mpc_problem& pb, const closed_loop_setup& setup) {
   std::vector<closed_loop_sample> out;
-  out.reserve(static_cast<std::size_t>(setup.steps));
-  run_closed_loop<T, P>(pb, setup, [&](const loop_step<T, P>& st) {
+  mpc_controller<T> ctrl(make_controller_data<T>(pb), detail::to_scalars<T>(setup.xm_prev),
+                         detail::to_scalars<T>(setup.u_prev));
+  const std::vector<T> r = detail::to_scalars<T>(setup.reference);
+  run_plant_loop<P>(pb, setup, [&](int, const vector<P>& xm, const vector<P>&, const vector<P>& y) {
+    const std::vector<T> xm_t = detail::to_scalars<T>(xm);
+    const controller_outcome<T> st = ctrl.step(xm_t.data(), r.data());
     closed_loop_sample s;
-    s.y = matrix_cast<double>(st.y);
-    s.u = matrix_cast<double>(st.ctrl.applied_input());
-    s.du = matrix_cast<double>(st.ctrl.applied_move());
-    s.dU = matrix_cast<double>(st.ctrl.workspace().dU);
-    s.lambda = matrix_cast<double>(st.ctrl.workspace().lambda);
-    s.status = st.result.status;
-    s.sweeps = st.result.sweeps;
-    s.last_dlambda2 = scalar_traits<T>::to_double(st.result.last_dlambda2);
-    s.projection_distance = scalar_traits<T>::to_double(st.result.projection_distance);
-    s.events = st.events;
+    s.y = matrix_cast<double>(y);
+    s.u = detail::to_double_vector<T>(ctrl.applied_input());
+    s.du = detail::to_double_vector<T>(ctrl.applied_move());
+    s.dU = detail::to_double_vector<T>(ctrl.workspace().dU);
+    s.lambda = detail::to_double_vector<T>(ctrl.workspace().lambda);
+    s.status = st.status;
+    s.sweeps = st.sweeps;
+    s.last_dlambda2 = scalar_traits<T>::to_double(st.last_dlambda2);
+    s.projection_distance = scalar_traits<T>::to_double(st.projection_distance);
     out.push_back(std::move(s));
+    vector<P> u(static_cast<Eigen::Index>(ctrl.applied_input().size()));
+    for (Eigen::Index j = 0; j < u.size(); ++j)
+      u(j) = scalar_cast<P, T>(ctrl.applied_input()[static_cast<std::size_t>(j)]);
+    return u;
   });
   return out;
 }

@@ -94,6 +94,13 @@ void require_well_posed(const Eigen::LLT<matrix<S>>& llt) {
                                std::to_string(rc) + ", below 1e-14)");
 }
 
+// Compiled once, in core/src/reference.cpp: the 50-digit instantiations are heavy.
+extern template qp_structure<reference> build_qp<reference>(const mpc_problem&);
+extern template qp_instance<reference> instantiate<reference>(const qp_structure<reference>&,
+                                                              const vector<reference>&,
+                                                              const vector<reference>&,
+                                                              const vector<reference>&);
+
 /// The augmented state x(k) = [xm(k) - xm(k-1); Cm xm(k)]   (2.5.11)
 template <class S>
 vector<S> augmented_state(const plant_model& m, const vector<S>& xm, const vector<S>& xm_prev) {

@@ -1,17 +1,33 @@
 #pragma once
-// Eigen integration of qmpc::fixed: NumTraits with the format's own epsilon, precision, range
-// and operation costs (nothing inherited from double). The math functions Eigen calls (abs,
-// sqrt, min, max, isfinite, ...) are found by argument-dependent lookup in namespace qmpc.
+// Host side: Eigen integration. NumTraits of qmpc::fixed with the format's own epsilon,
+// precision, range and operation costs (nothing inherited from double), and the traits of
+// Eigen's own narrow floats, Eigen::half (f16) and Eigen::bfloat16 (bf16). The math functions
+// Eigen calls on fixed (abs, sqrt, min, max, isfinite, ...) are found by argument-dependent
+// lookup in namespace qmpc.
 
-#include <qmpc/numerics/fixed.hpp>
+#include <qmpc/numerics/scalar_traits.hpp>
 
 #include <Eigen/Core>
 
+namespace qmpc {
+
+template <>
+struct scalar_traits<Eigen::half> : detail::float_traits_base<Eigen::half, 11> {
+  static constexpr const char* name() { return "f16"; }
+};
+
+template <>
+struct scalar_traits<Eigen::bfloat16> : detail::float_traits_base<Eigen::bfloat16, 8> {
+  static constexpr const char* name() { return "bf16"; }
+};
+
+} // namespace qmpc
+
 namespace Eigen {
 
-template <int I, int F, class R, class O>
-struct NumTraits<qmpc::fixed<I, F, R, O>> : GenericNumTraits<qmpc::fixed<I, F, R, O>> {
-  using T = qmpc::fixed<I, F, R, O>;
+template <int I, int F, class R, class O, class E>
+struct NumTraits<qmpc::fixed<I, F, R, O, E>> : GenericNumTraits<qmpc::fixed<I, F, R, O, E>> {
+  using T = qmpc::fixed<I, F, R, O, E>;
   using Real = T;
   using NonInteger = T;
   using Literal = T;

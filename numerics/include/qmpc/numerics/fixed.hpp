@@ -1,29 +1,30 @@
 #pragma once
-// qmpc::fixed<I, F, Rounding, Overflow>: a signed Q-format number.
+// qmpc::fixed<I, F, Rounding, Overflow, Events>: a signed Q-format number, the type that target
+// code runs.
 //
 // Value = raw * 2^-F with raw in [-2^(I+F), 2^(I+F) - 1]: I integer bits (sign not counted) and
 // F fractional bits. Storage is the smallest of int16/int32/int64 holding 1 + I + F bits; the
 // range is the format's, not the storage's. Every operation is an exact integer operation in a
-// wider type followed by one rounding (the Rounding policy) and one range decision (the Overflow
-// policy). Signed overflow never happens: products and quotients use a wider intermediate and
-// wrapping is done in unsigned arithmetic. Every saturation, wrap, division by zero and invalid
-// operation is counted per thread (fixed_events.hpp).
+// type twice as wide as the storage, followed by one rounding (the Rounding policy) and one range
+// decision (the Overflow policy). Signed overflow never happens: products and quotients use the
+// wide intermediate and wrapping is done in unsigned arithmetic.
+//
+// Portable: no heap, no exceptions, no I/O, no thread-local state. 16- and 32-bit storage need
+// nothing wider than 64 bits; only 64-bit storage needs a 128-bit intermediate (host compilers).
+// Events (saturation, wrap, division by zero, invalid operation) go to the Events policy: the
+// default `uncounted` compiles them out; `counted_events` (fixed_events.hpp, host) counts them.
 
-#include <qmpc/numerics/fixed_events.hpp>
+#include <qmpc/numerics/fixed_arith.hpp>
 
-#include <bit>
+#include <array>
 #include <cmath>
 #include <compare>
 #include <concepts>
 #include <cstdint>
 #include <limits>
-#include <string>
 #include <type_traits>
 
 namespace qmpc {
-
-__extension__ using int128 = __int128;
-__extension__ using uint128 = unsigned __int128;
 
 // ---- Rounding policies ---------------------------------------------------------------------
 /// Truncation toward minus infinity (an arithmetic shift right).
@@ -41,15 +42,16 @@ struct round_nearest_even {
 };
 
 // ---- Overflow policies ---------------------------------------------------------------------
-/// Clamp to the format's range; each clamp is counted.
+/// Clamp to the format's range.
 struct saturate {
   static constexpr const char* name = "saturate";
 };
-/// Two's-complement wrap modulo 2^(1+I+F); each wrap is counted.
+/// Two's-complement wrap modulo 2^(1+I+F).
 struct wrap {
   static constexpr const char* name = "wrap";
 };
-/// For tests: saturates like `saturate`, counts, and records the first overflow with operands.
+/// For tests: saturates like `saturate` and reports each overflow with its operands to the
+/// event policy (which must record: counted_events).
 struct checked {
   static constexpr const char* name = "checked";
 };
@@ -61,6 +63,42 @@ template <class O>
 concept overflow_policy =
     std::same_as<O, saturate> || std::same_as<O, wrap> || std::same_as<O, checked>;
 
+// ---- Event policies ------------------------------------------------------------------------
+/// An overflow under the `checked` policy, with its operands.
+struct overflow_event {
+  const char* format;    ///< e.g. "q3.4:checked"
+  const char* operation; ///< "+", "-", "*", "/", "neg", "from_double", "from_int", "convert", ...
+  double lhs;            ///< operands as doubles (0 where an operand is not a number of the format)
+  double rhs;
+  std::int64_t lhs_raw; ///< operands as raw integers (0 where an operand is not fixed)
+  std::int64_t rhs_raw;
+  double exact_result; ///< the mathematically exact result that did not fit
+};
+
+template <class E>
+concept event_policy = requires(const overflow_event& ev) {
+  { E::records } -> std::convertible_to<bool>;
+  E::saturation();
+  E::wrap();
+  E::division_by_zero();
+  E::invalid();
+  E::checked_overflow(ev);
+};
+
+/// No counting: what target code uses; every hook is empty and compiles away.
+struct uncounted {
+  static constexpr bool records = false;
+  static constexpr void saturation() noexcept {}
+  static constexpr void wrap() noexcept {}
+  static constexpr void division_by_zero() noexcept {}
+  static constexpr void invalid() noexcept {}
+  static constexpr void checked_overflow(const overflow_event&) noexcept {}
+};
+
+template <int I, int F, rounding_policy R = round_nearest, overflow_policy O = saturate,
+          event_policy E = uncounted>
+class fixed;
+
 namespace detail {
 
 template <int Bits>
@@ -68,131 +106,66 @@ using storage_for =
     std::conditional_t<(Bits <= 16), std::int16_t,
                        std::conditional_t<(Bits <= 32), std::int32_t, std::int64_t>>;
 
-template <class S>
-struct wider;
-template <>
-struct wider<std::int16_t> {
-  using type = std::int32_t;
-};
-template <>
-struct wider<std::int32_t> {
-  using type = std::int64_t;
-};
-template <>
-struct wider<std::int64_t> {
-  using type = int128;
-};
-
-// __int128 is not an integral type for the standard library in strict C++20 mode.
-template <class W>
-struct unsigned_of;
-template <>
-struct unsigned_of<std::int32_t> {
-  using type = std::uint32_t;
-};
-template <>
-struct unsigned_of<std::int64_t> {
-  using type = std::uint64_t;
-};
-template <>
-struct unsigned_of<int128> {
-  using type = uint128;
-};
-
-/// v / 2^s rounded per R (s >= 0). Right shift of a negative value is arithmetic in C++20.
-template <class R, class W>
-constexpr W round_shift(W v, int s) noexcept {
-  if (s <= 0) return v;
-  const W q = v >> s;
-  if constexpr (std::same_as<R, round_floor>) {
-    return q;
-  } else {
-    const W rem = v - static_cast<W>(q * (static_cast<W>(1) << s)); // in [0, 2^s)
-    const W half = static_cast<W>(1) << (s - 1);
-    if constexpr (std::same_as<R, round_nearest>) {
-      return rem >= half ? static_cast<W>(q + 1) : q;
-    } else {
-      const bool up = rem > half || (rem == half && (q & 1) != 0);
-      return up ? static_cast<W>(q + 1) : q;
+/// "q15.16", with non-default policies appended ("q15.16:floor:wrap"), as a constant.
+template <int I, int F, class R, class O>
+struct fixed_name {
+  static constexpr std::array<char, 32> text = [] {
+    std::array<char, 32> s{};
+    std::size_t n = 0;
+    const auto put_int = [&](int v) {
+      char digits[4] = {};
+      int k = 0;
+      do {
+        digits[k++] = static_cast<char>('0' + v % 10);
+        v /= 10;
+      } while (v > 0);
+      while (k > 0) s[n++] = digits[--k];
+    };
+    const auto put = [&](const char* t) {
+      while (*t != '\0') s[n++] = *t++;
+    };
+    s[n++] = 'q';
+    put_int(I);
+    s[n++] = '.';
+    put_int(F);
+    if (!std::same_as<R, round_nearest>) {
+      s[n++] = ':';
+      put(R::name);
     }
-  }
-}
-
-/// n / d rounded per R, for d != 0; n and d leave headroom for negation.
-template <class R, class W>
-constexpr W round_div(W n, W d) noexcept {
-  if (d < 0) {
-    n = static_cast<W>(-n);
-    d = static_cast<W>(-d);
-  }
-  W q = static_cast<W>(n / d);
-  W r = static_cast<W>(n % d);
-  if (r < 0) { // make q the floor and r the non-negative remainder
-    q = static_cast<W>(q - 1);
-    r = static_cast<W>(r + d);
-  }
-  if constexpr (std::same_as<R, round_floor>) {
-    return q;
-  } else if constexpr (std::same_as<R, round_nearest>) {
-    return static_cast<W>(2 * r) >= d ? static_cast<W>(q + 1) : q;
-  } else {
-    const W twice = static_cast<W>(2 * r);
-    const bool up = twice > d || (twice == d && (q & 1) != 0);
-    return up ? static_cast<W>(q + 1) : q;
-  }
-}
-
-/// floor(sqrt(x)) for x >= 0, digit by digit.
-constexpr uint128 isqrt(uint128 x) noexcept {
-  if (x == 0) return 0;
-  const auto hi = static_cast<std::uint64_t>(x >> 64);
-  const int width = hi != 0 ? 64 + static_cast<int>(std::bit_width(hi))
-                            : static_cast<int>(std::bit_width(static_cast<std::uint64_t>(x)));
-  uint128 bit = static_cast<uint128>(1) << ((width - 1) & ~1); // largest power of 4 <= x
-  uint128 r = 0;
-  while (bit != 0) {
-    if (x >= r + bit) {
-      x -= r + bit;
-      r = (r >> 1) + bit;
-    } else {
-      r >>= 1;
+    if (!std::same_as<O, saturate>) {
+      s[n++] = ':';
+      put(O::name);
     }
-    bit >>= 2;
-  }
-  return r;
-}
+    return s;
+  }();
+};
 
-inline void count_invalid() noexcept { ++tls_fixed_events.counts.invalid; }
-inline void count_division_by_zero() noexcept { ++tls_fixed_events.counts.divisions_by_zero; }
+template <class T, class U>
+inline constexpr bool dependent_false = false;
 
 } // namespace detail
 
-template <int I, int F, rounding_policy R = round_nearest, overflow_policy O = saturate>
-class fixed;
-
-template <class T>
-struct is_fixed : std::false_type {};
-template <int I, int F, class R, class O>
-struct is_fixed<fixed<I, F, R, O>> : std::true_type {};
-template <class T>
-inline constexpr bool is_fixed_v = is_fixed<T>::value;
-
-template <int I, int F, rounding_policy R, overflow_policy O>
+template <int I, int F, rounding_policy R, overflow_policy O, event_policy E>
 class fixed {
   static_assert(I >= 0, "fixed<I, F>: the integer bit count I must be >= 0");
   static_assert(F >= 0, "fixed<I, F>: the fractional bit count F must be >= 0");
   static_assert(1 + I + F <= 64, "fixed<I, F>: 1 + I + F bits must fit in 64-bit storage");
+  static_assert(!std::same_as<O, checked> || E::records,
+                "fixed<I, F, R, checked>: the checked overflow policy reports every overflow "
+                "with its operands; give it an event policy that records them "
+                "(qmpc::counted_events from <qmpc/numerics/fixed_events.hpp>)");
 
 public:
   using rep = detail::storage_for<1 + I + F>;
-  using wide = typename detail::wider<rep>::type;
+  using wide = detail::wider_t<rep>; // twice the storage: exact products and shifted dividends
   using rounding = R;
   using overflow = O;
+  using events = E;
   static constexpr int integer_bits = I;
   static constexpr int fraction_bits = F;
   static constexpr int total_bits = 1 + I + F;
-  static constexpr wide max_raw = (static_cast<wide>(1) << (I + F)) - 1;
-  static constexpr wide min_raw = -(static_cast<wide>(1) << (I + F));
+  static constexpr wide max_raw = static_cast<wide>((static_cast<wide>(1) << (I + F)) - 1);
+  static constexpr wide min_raw = static_cast<wide>(-(static_cast<wide>(1) << (I + F)));
 
   constexpr fixed() noexcept = default;
 
@@ -203,31 +176,47 @@ public:
   /// From an integer, exact when in range; otherwise follows O.
   template <std::integral Int>
   explicit constexpr fixed(Int x) noexcept {
-    if constexpr (std::is_unsigned_v<Int> && sizeof(Int) >= sizeof(std::int64_t)) {
-      if (x > static_cast<Int>(std::numeric_limits<std::int64_t>::max())) {
-        // Far out of range: wrap modulo 2^128 (a multiple of 2^(1+I+F)) or saturate.
-        const int128 v = std::same_as<O, wrap> ? static_cast<int128>(static_cast<uint128>(x) << F)
-                                               : static_cast<int128>(max_raw) + 1;
-        raw_ = finish(v, "from_int", static_cast<double>(x), 0.0, 0, 0, true);
-        return;
-      }
+    // in range iff -2^I <= x <= 2^I - 1
+    bool in_range = false;
+    if constexpr (std::is_signed_v<Int>) {
+      const auto v = static_cast<std::int64_t>(x);
+      in_range = I >= 63 || (v >= -(std::int64_t{1} << I) && v < (std::int64_t{1} << I));
+    } else {
+      const auto v = static_cast<std::uint64_t>(x);
+      in_range = I >= 64 || v < (std::uint64_t{1} << I);
     }
-    raw_ = finish(static_cast<int128>(x) * (static_cast<int128>(1) << F), "from_int",
-                  static_cast<double>(x), 0.0, 0, 0);
+    if (in_range) {
+      raw_ = static_cast<rep>(static_cast<wide>(static_cast<wide>(x) * (static_cast<wide>(1) << F)));
+      return;
+    }
+    const bool negative = x < Int{0};
+    // the exact value x 2^F modulo 2^64, for wrap (2^(1+I+F) divides 2^64)
+    const std::uint64_t modular = static_cast<std::uint64_t>(x) << F;
+    raw_ = out_of_range(negative, modular, "from_int", static_cast<double>(x), 0.0, 0, 0,
+                        static_cast<double>(x));
   }
 
   /// Explicit conversion from another format: rounded per this type's R, range per this type's O.
-  template <int I2, int F2, class R2, class O2>
-  requires(!std::same_as<fixed<I2, F2, R2, O2>, fixed>) explicit constexpr fixed(
-      const fixed<I2, F2, R2, O2>& other) noexcept {
-    const auto v = static_cast<int128>(other.raw());
-    int128 scaled = 0;
+  template <int I2, int F2, class R2, class O2, class E2>
+  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) explicit constexpr fixed(
+      const fixed<I2, F2, R2, O2, E2>& other) noexcept {
+    const auto v = static_cast<std::int64_t>(other.raw());
     if constexpr (F >= F2) {
-      scaled = v * (static_cast<int128>(1) << (F - F2)); // |v| < 2^63, F - F2 < 64: fits
+      constexpr int s = F - F2;
+      // exact when |v| 2^s fits the format: v >= min_raw / 2^s and v <= max_raw / 2^s
+      constexpr std::int64_t hi = static_cast<std::int64_t>(max_raw >> s);
+      constexpr std::int64_t lo = static_cast<std::int64_t>(min_raw >> s);
+      if (v >= lo && v <= hi) {
+        raw_ = static_cast<rep>(static_cast<std::uint64_t>(v) << s);
+      } else {
+        raw_ = out_of_range(v < 0, static_cast<std::uint64_t>(v) << s, "convert",
+                            static_cast<double>(other), 0.0, v, 0,
+                            std::ldexp(static_cast<double>(v), -F2));
+      }
     } else {
-      scaled = detail::round_shift<R>(v, F2 - F);
+      const std::int64_t r = detail::round_shift<R>(v, F2 - F);
+      raw_ = finish(r, "convert", static_cast<double>(other), 0.0, v, 0);
     }
-    raw_ = finish(scaled, "convert", static_cast<double>(other), 0.0, other.raw(), 0);
   }
 
   [[nodiscard]] static constexpr fixed from_raw(rep r) noexcept {
@@ -244,20 +233,15 @@ public:
     return from_raw(static_cast<rep>(max_raw));
   }
   [[nodiscard]] static constexpr fixed lsb() noexcept { return from_raw(1); }
-  [[nodiscard]] static constexpr double resolution() noexcept {
-    return 1.0 / static_cast<double>(static_cast<uint128>(1) << F);
+  [[nodiscard]] static double resolution() noexcept { return std::ldexp(1.0, -F); }
+  /// The canonical name, as the command line spells it: "q15.16", "q7.24:floor".
+  [[nodiscard]] static constexpr const char* format_name() noexcept {
+    return detail::fixed_name<I, F, R, O>::text.data();
   }
 
   /// To double: exact when 1 + I + F <= 53 bits, otherwise rounded to 53 bits per R.
   explicit operator double() const noexcept {
-    const auto v = static_cast<std::int64_t>(raw_);
-    const std::uint64_t mag = v < 0 ? static_cast<std::uint64_t>(0) - static_cast<std::uint64_t>(v)
-                                    : static_cast<std::uint64_t>(v);
-    const int width = static_cast<int>(std::bit_width(mag));
-    if (width <= 53) return std::ldexp(static_cast<double>(v), -F);
-    const int s = width - 53;
-    const auto m = detail::round_shift<R>(static_cast<int128>(v), s); // at most 54 bits
-    return std::ldexp(static_cast<double>(static_cast<std::int64_t>(m)), s - F);
+    return detail::raw_to_double<R>(static_cast<std::int64_t>(raw_), F);
   }
   explicit operator float() const noexcept {
     return static_cast<float>(static_cast<double>(*this));
@@ -268,22 +252,21 @@ public:
   [[nodiscard]] static fixed from_floating(const Fl& x) noexcept {
     using std::floor;
     using std::fmod;
+    using std::isinf;
     using std::isnan;
     using std::ldexp;
     if (isnan(x)) {
-      detail::count_invalid();
+      E::invalid();
       return fixed{};
     }
     const double xd = static_cast<double>(x);
-    using std::isinf;
     if (isinf(x)) { // infinity cannot wrap: it saturates under every policy, counted as O's event
       if constexpr (std::same_as<O, wrap>) {
-        ++detail::tls_fixed_events.counts.wraps;
+        E::wrap();
         return x > 0 ? highest() : lowest();
       } else {
-        return from_raw(
-            finish(x > 0 ? static_cast<int128>(max_raw) + 1 : static_cast<int128>(min_raw) - 1,
-                   "from_double", xd, 0.0, 0, 0, true));
+        return from_raw(finish(x > 0 ? static_cast<wide>(max_raw + 1) : static_cast<wide>(min_raw - 1),
+                               "from_double", xd, 0.0, 0, 0, true));
       }
     }
     // Far out of range: reduce in value units first (x 2^F may not even be finite). The
@@ -302,11 +285,17 @@ public:
     const Fl scaled = ldexp(xr, F);
     const Fl fl = floor(scaled);
     const Fl frac = scaled - fl;
-    // |fl| <= 2^64: split it so that each half converts exactly to int64.
-    const Fl hi = floor(ldexp(fl, -32));
-    const Fl lo = fl - ldexp(hi, 32);
-    int128 v = static_cast<int128>(static_cast<std::int64_t>(hi)) * (static_cast<int128>(1) << 32) +
-               static_cast<int128>(static_cast<std::int64_t>(lo));
+    wide v = 0;
+    if constexpr (total_bits <= 32) {
+      v = static_cast<wide>(static_cast<std::int64_t>(fl)); // |fl| <= 2^32: exact
+    } else {
+      // |fl| <= 2^64: split it so that each half converts exactly to int64
+      const Fl hi = floor(ldexp(fl, -32));
+      const Fl lo = fl - ldexp(hi, 32);
+      v = static_cast<wide>(static_cast<wide>(static_cast<std::int64_t>(hi)) *
+                                (static_cast<wide>(1) << 32) +
+                            static_cast<wide>(static_cast<std::int64_t>(lo)));
+    }
     if constexpr (std::same_as<R, round_nearest>) {
       if (frac >= Fl(0.5)) ++v;
     } else if constexpr (std::same_as<R, round_nearest_even>) {
@@ -319,80 +308,95 @@ public:
 
   // ---- arithmetic ----------------------------------------------------------------------------
   friend constexpr fixed operator+(fixed a, fixed b) noexcept {
-    return from_raw(finish(static_cast<int128>(a.raw_) + b.raw_, "+", a, b));
+    return from_raw(finish(static_cast<wide>(static_cast<wide>(a.raw_) + b.raw_), "+", a, b));
   }
   friend constexpr fixed operator-(fixed a, fixed b) noexcept {
-    return from_raw(finish(static_cast<int128>(a.raw_) - b.raw_, "-", a, b));
+    return from_raw(finish(static_cast<wide>(static_cast<wide>(a.raw_) - b.raw_), "-", a, b));
   }
   friend constexpr fixed operator*(fixed a, fixed b) noexcept {
     const wide p = static_cast<wide>(static_cast<wide>(a.raw_) * static_cast<wide>(b.raw_));
-    return from_raw(finish(static_cast<int128>(detail::round_shift<R>(p, F)), "*", a, b));
+    return from_raw(finish(detail::round_shift<R>(p, F), "*", a, b));
   }
   /// Division by zero saturates toward the sign of the dividend (0 / 0 = 0) and is counted.
-  friend fixed operator/(fixed a, fixed b) noexcept {
+  friend constexpr fixed operator/(fixed a, fixed b) noexcept {
     if (b.raw_ == 0) {
-      detail::count_division_by_zero();
+      E::division_by_zero();
       return a.raw_ > 0 ? highest() : (a.raw_ < 0 ? lowest() : fixed{});
     }
     // (a << F) needs 1 + I + 2F bits, which the wide type holds.
     const wide n = static_cast<wide>(static_cast<wide>(a.raw_) * (static_cast<wide>(1) << F));
-    return from_raw(
-        finish(static_cast<int128>(detail::round_div<R>(n, static_cast<wide>(b.raw_))), "/", a, b));
+    return from_raw(finish(detail::round_div<R>(n, static_cast<wide>(b.raw_)), "/", a, b));
   }
   constexpr fixed operator-() const noexcept {
-    return from_raw(finish(-static_cast<int128>(raw_), "neg", *this, fixed{}));
+    return from_raw(finish(static_cast<wide>(-static_cast<wide>(raw_)), "neg", *this, fixed{}));
   }
   constexpr fixed operator+() const noexcept { return *this; }
   constexpr fixed& operator+=(fixed b) noexcept { return *this = *this + b; }
   constexpr fixed& operator-=(fixed b) noexcept { return *this = *this - b; }
   constexpr fixed& operator*=(fixed b) noexcept { return *this = *this * b; }
-  fixed& operator/=(fixed b) noexcept { return *this = *this / b; }
+  constexpr fixed& operator/=(fixed b) noexcept { return *this = *this / b; }
 
   friend constexpr bool operator==(fixed a, fixed b) noexcept { return a.raw_ == b.raw_; }
   friend constexpr auto operator<=>(fixed a, fixed b) noexcept { return a.raw_ <=> b.raw_; }
 
+  // Operands of two different formats never mix implicitly: the result's format, rounding and
+  // range would be a silent choice. These overloads exist only to say so.
+  template <int I2, int F2, class R2, class O2, class E2>
+  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator+(
+      fixed, fixed<I2, F2, R2, O2, E2>) {
+    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
+                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                  "convert one explicitly, e.g. fixed<15, 16>(b)");
+  }
+  template <int I2, int F2, class R2, class O2, class E2>
+  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator-(
+      fixed, fixed<I2, F2, R2, O2, E2>) {
+    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
+                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                  "convert one explicitly, e.g. fixed<15, 16>(b)");
+  }
+  template <int I2, int F2, class R2, class O2, class E2>
+  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator*(
+      fixed, fixed<I2, F2, R2, O2, E2>) {
+    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
+                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                  "convert one explicitly, e.g. fixed<15, 16>(b)");
+  }
+  template <int I2, int F2, class R2, class O2, class E2>
+  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator/(
+      fixed, fixed<I2, F2, R2, O2, E2>) {
+    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
+                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                  "convert one explicitly, e.g. fixed<15, 16>(b)");
+  }
+
   /// Applies the overflow policy to an exact raw result v; `forced` marks a value already known
   /// to be out of range (reduced before it got here).
-  static constexpr rep finish(int128 v, const char* op, double lhs, double rhs,
-                              std::int64_t lhs_raw, std::int64_t rhs_raw,
-                              bool forced = false) noexcept {
+  /// W is any signed integer type at least as wide as the storage.
+  template <class W>
+  static constexpr rep finish(W v, const char* op, double lhs, double rhs, std::int64_t lhs_raw,
+                              std::int64_t rhs_raw, bool forced = false) noexcept {
+    static_assert(sizeof(W) >= sizeof(rep));
     if constexpr (std::same_as<O, wrap>) {
-      const auto mask = (static_cast<uint128>(1) << total_bits) - 1;
-      const auto sign = static_cast<uint128>(1) << (total_bits - 1);
-      const uint128 u = static_cast<uint128>(v) & mask;
-      const auto r = static_cast<int128>(u & (mask >> 1)) - static_cast<int128>(u & sign);
-      if (r != v || forced) ++detail::tls_fixed_events.counts.wraps;
+      const W r = detail::wrap_to_bits<W>(v, total_bits);
+      if (r != v || forced) E::wrap();
       return static_cast<rep>(r);
     } else {
-      if (v >= static_cast<int128>(min_raw) && v <= static_cast<int128>(max_raw) && !forced)
+      if (v >= static_cast<W>(min_raw) && v <= static_cast<W>(max_raw) && !forced)
         return static_cast<rep>(v);
       if constexpr (std::same_as<O, checked>) {
-        auto& ev = detail::tls_fixed_events;
-        ++ev.counts.checked_overflows;
-        if (!ev.first_overflow.present) {
-          ev.first_overflow = {
-              true, format_name(), op,      lhs,
-              rhs,  lhs_raw,       rhs_raw, std::ldexp(static_cast<double>(v), -F)};
-        }
+        E::checked_overflow({format_name(), op, lhs, rhs, lhs_raw, rhs_raw,
+                             detail::wide_to_double(v, F)});
       } else {
         (void)op, (void)lhs, (void)rhs, (void)lhs_raw, (void)rhs_raw;
-        ++detail::tls_fixed_events.counts.saturations;
+        E::saturation();
       }
       return static_cast<rep>(v > 0 ? max_raw : min_raw);
     }
   }
 
-  /// "q15.16", with non-default policies appended: "q15.16:floor:wrap".
-  [[nodiscard]] static std::string format_name() {
-    std::string s(1, 'q');
-    s.append(std::to_string(I)).append(1, '.').append(std::to_string(F));
-    if constexpr (!std::same_as<R, round_nearest>) s.append(1, ':').append(R::name);
-    if constexpr (!std::same_as<O, saturate>) s.append(1, ':').append(O::name);
-    return s;
-  }
-
 private:
-  static constexpr rep finish(int128 v, const char* op, fixed a, fixed b) noexcept {
+  static constexpr rep finish(wide v, const char* op, fixed a, fixed b) noexcept {
     if constexpr (std::same_as<O, checked>) {
       return finish(v, op, static_cast<double>(a), static_cast<double>(b), a.raw_, b.raw_);
     } else {
@@ -400,79 +404,103 @@ private:
     }
   }
 
+  /// A result known to be out of range: `modular` is its exact raw value modulo 2^64 (used by
+  /// wrap), `negative` its sign (used by saturation).
+  static constexpr rep out_of_range(bool negative, std::uint64_t modular, const char* op,
+                                    double lhs, double rhs, std::int64_t lhs_raw,
+                                    std::int64_t rhs_raw, double exact) noexcept {
+    if constexpr (std::same_as<O, wrap>) {
+      (void)negative, (void)op, (void)lhs, (void)rhs, (void)lhs_raw, (void)rhs_raw, (void)exact;
+      E::wrap();
+      return static_cast<rep>(
+          detail::wrap_to_bits<std::int64_t>(static_cast<std::int64_t>(modular), total_bits));
+    } else {
+      (void)modular;
+      if constexpr (std::same_as<O, checked>) {
+        E::checked_overflow({format_name(), op, lhs, rhs, lhs_raw, rhs_raw, exact});
+      } else {
+        (void)op, (void)lhs, (void)rhs, (void)lhs_raw, (void)rhs_raw, (void)exact;
+        E::saturation();
+      }
+      return static_cast<rep>(negative ? min_raw : max_raw);
+    }
+  }
+
   rep raw_ = 0;
 };
 
 // ---- functions found by argument-dependent lookup (Eigen uses these) -------------------------
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> abs(fixed<I, F, R, O> x) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> abs(fixed<I, F, R, O, E> x) noexcept {
   return x.raw() < 0 ? -x : x;
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> abs2(fixed<I, F, R, O> x) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> abs2(fixed<I, F, R, O, E> x) noexcept {
   return x * x;
 }
 /// sqrt rounded per R; a negative argument gives 0 and an `invalid` event.
-template <int I, int F, class R, class O>
-fixed<I, F, R, O> sqrt(fixed<I, F, R, O> x) noexcept {
-  using T = fixed<I, F, R, O>;
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> sqrt(fixed<I, F, R, O, E> x) noexcept {
+  using T = fixed<I, F, R, O, E>;
   if (x.raw() < 0) {
-    detail::count_invalid();
+    E::invalid();
     return T{};
   }
-  // sqrt(raw 2^-F) = sqrt(raw 2^F) 2^-F; raw 2^F needs at most 63 + 63 bits.
-  const uint128 n = static_cast<uint128>(x.raw()) << F;
-  uint128 r = detail::isqrt(n);
+  // sqrt(raw 2^-F) = sqrt(raw 2^F) 2^-F; raw 2^F needs at most 2 (1 + I + F) - 1 bits
+  using U = detail::unsigned_t<typename T::wide>;
+  const U n = static_cast<U>(static_cast<U>(x.raw()) << F);
+  U r = detail::isqrt(n);
   if constexpr (!std::same_as<R, round_floor>) {
     if (n - r * r > r) ++r; // n >= r^2 + r + 1 means sqrt(n) > r + 1/2 (no ties for integers)
   }
-  return T::from_raw(T::finish(static_cast<int128>(r), "sqrt", 0.0, 0.0, 0, 0));
+  return T::from_raw(T::finish(static_cast<typename T::wide>(r), "sqrt", 0.0, 0.0, 0, 0));
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> min(fixed<I, F, R, O> a, fixed<I, F, R, O> b) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> min(fixed<I, F, R, O, E> a, fixed<I, F, R, O, E> b) noexcept {
   return b < a ? b : a;
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> max(fixed<I, F, R, O> a, fixed<I, F, R, O> b) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> max(fixed<I, F, R, O, E> a, fixed<I, F, R, O, E> b) noexcept {
   return a < b ? b : a;
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> floor(fixed<I, F, R, O> x) noexcept {
-  using T = fixed<I, F, R, O>;
-  if constexpr (F == 0) return x;
-  return T::from_raw(
-      static_cast<typename T::rep>((x.raw() >> F) * (static_cast<std::int64_t>(1) << F)));
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> floor(fixed<I, F, R, O, E> x) noexcept {
+  using T = fixed<I, F, R, O, E>;
+  // (raw >> F) << F clears the fraction; the left shift of a negative value is exact (C++20)
+  return T::from_raw(static_cast<typename T::rep>(
+      static_cast<std::int64_t>(static_cast<std::uint64_t>(static_cast<std::int64_t>(x.raw()) >> F)
+                                << F)));
 }
-template <int I, int F, class R, class O>
-constexpr bool isfinite(fixed<I, F, R, O>) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr bool isfinite(fixed<I, F, R, O, E>) noexcept {
   return true;
 }
-template <int I, int F, class R, class O>
-constexpr bool isnan(fixed<I, F, R, O>) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr bool isnan(fixed<I, F, R, O, E>) noexcept {
   return false;
 }
-template <int I, int F, class R, class O>
-constexpr bool isinf(fixed<I, F, R, O>) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr bool isinf(fixed<I, F, R, O, E>) noexcept {
   return false;
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> real(fixed<I, F, R, O> x) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> real(fixed<I, F, R, O, E> x) noexcept {
   return x;
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> imag(fixed<I, F, R, O>) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> imag(fixed<I, F, R, O, E>) noexcept {
   return {};
 }
-template <int I, int F, class R, class O>
-constexpr fixed<I, F, R, O> conj(fixed<I, F, R, O> x) noexcept {
+template <int I, int F, class R, class O, class E>
+constexpr fixed<I, F, R, O, E> conj(fixed<I, F, R, O, E> x) noexcept {
   return x;
 }
 
 } // namespace qmpc
 
-template <int I, int F, class R, class O>
-class std::numeric_limits<qmpc::fixed<I, F, R, O>> {
-  using T = qmpc::fixed<I, F, R, O>;
+template <int I, int F, class R, class O, class E>
+class std::numeric_limits<qmpc::fixed<I, F, R, O, E>> {
+  using T = qmpc::fixed<I, F, R, O, E>;
 
 public:
   static constexpr bool is_specialized = true;

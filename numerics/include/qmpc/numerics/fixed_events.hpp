@@ -1,6 +1,10 @@
 #pragma once
-// Per-thread counters of every fixed-point event (saturation, wrap, division by zero, invalid
-// operation) so that verification can report them instead of hiding them.
+// Host side: per-thread counters of every fixed-point event (saturation, wrap, division by
+// zero, invalid operation) so that verification can report them instead of hiding them.
+// `counted_events` is the event policy of fixed<I, F, R, O, counted_events>; the run-time twin
+// (qvalue.hpp) counts into the same counters.
+
+#include <qmpc/numerics/fixed.hpp>
 
 #include <cstdint>
 #include <string>
@@ -11,7 +15,7 @@ namespace qmpc {
 struct overflow_record {
   bool present = false;
   std::string format;    ///< e.g. "q3.4:checked"
-  std::string operation; ///< "+", "-", "*", "/", "neg", "abs", "from_double", "convert", "mac"
+  std::string operation; ///< "+", "-", "*", "/", "neg", "from_double", "from_int", "convert", ...
   double lhs = 0.0;      ///< operands as doubles (rounded to nearest for 64-bit formats)
   double rhs = 0.0;
   std::int64_t lhs_raw = 0; ///< operands as raw integers (0 where an operand is not fixed)
@@ -37,6 +41,17 @@ struct fixed_event_counts {
     checked_overflows += o.checked_overflows;
     return *this;
   }
+  fixed_event_counts& operator-=(const fixed_event_counts& o) noexcept {
+    saturations -= o.saturations;
+    wraps -= o.wraps;
+    divisions_by_zero -= o.divisions_by_zero;
+    invalid -= o.invalid;
+    checked_overflows -= o.checked_overflows;
+    return *this;
+  }
+  friend fixed_event_counts operator-(fixed_event_counts a, const fixed_event_counts& b) noexcept {
+    return a -= b;
+  }
   friend bool operator==(const fixed_event_counts&, const fixed_event_counts&) = default;
 };
 
@@ -47,6 +62,26 @@ struct fixed_event_state {
 };
 inline thread_local fixed_event_state tls_fixed_events;
 } // namespace detail
+
+/// The event policy that counts, per thread (host analysis and tests).
+struct counted_events {
+  static constexpr bool records = true;
+  static void saturation() noexcept { ++detail::tls_fixed_events.counts.saturations; }
+  static void wrap() noexcept { ++detail::tls_fixed_events.counts.wraps; }
+  static void division_by_zero() noexcept { ++detail::tls_fixed_events.counts.divisions_by_zero; }
+  static void invalid() noexcept { ++detail::tls_fixed_events.counts.invalid; }
+  static void checked_overflow(const overflow_event& e) {
+    auto& ev = detail::tls_fixed_events;
+    ++ev.counts.checked_overflows;
+    if (!ev.first_overflow.present)
+      ev.first_overflow = {true,  e.format,  e.operation, e.lhs,         e.rhs,
+                           e.lhs_raw, e.rhs_raw, e.exact_result};
+  }
+};
+
+/// fixed<I, F, R, O> with its events counted.
+template <int I, int F, class R = round_nearest, class O = saturate>
+using counted_fixed = fixed<I, F, R, O, counted_events>;
 
 /// Counts of this thread's fixed-point events since the last reset.
 [[nodiscard]] inline fixed_event_counts fixed_events() noexcept {
@@ -65,12 +100,7 @@ inline void reset_fixed_events() noexcept { detail::tls_fixed_events = {}; }
 class fixed_event_scope {
 public:
   fixed_event_scope() noexcept : start_(fixed_events()) {}
-  [[nodiscard]] fixed_event_counts counts() const noexcept {
-    const fixed_event_counts now = fixed_events();
-    return {now.saturations - start_.saturations, now.wraps - start_.wraps,
-            now.divisions_by_zero - start_.divisions_by_zero, now.invalid - start_.invalid,
-            now.checked_overflows - start_.checked_overflows};
-  }
+  [[nodiscard]] fixed_event_counts counts() const noexcept { return fixed_events() - start_; }
 
 private:
   fixed_event_counts start_;

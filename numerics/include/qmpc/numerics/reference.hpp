@@ -1,14 +1,25 @@
 #pragma once
-// The reference scalar: 50 decimal digits (MPFR, 168-bit significand), expression templates off.
+// Host side. The reference scalar: 50 decimal digits (MPFR, 168-bit significand), expression
+// templates off, with its traits, and the exact conversions between it and every scalar
+// (to_reference, from_reference, scalar_cast, matrix_cast).
+//
 // MPFR with stack-allocated limbs was measured 1.7x faster than cpp_bin_float<50> on a 36x36
 // matrix-vector product (bench/bench_scalars.cpp has the comparison).
 //
 // Never construct a reference value from a double literal meant to be exact beyond double
 // precision: build it from integers, rationals or strings.
 
+#include <qmpc/numerics/scalar_traits.hpp>
+
 #include <boost/multiprecision/mpfr.hpp>
 
 #include <Eigen/Core>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
 
 namespace qmpc {
 
@@ -18,6 +29,97 @@ using reference =
     boost::multiprecision::number<boost::multiprecision::mpfr_float_backend<
                                       reference_digits10, boost::multiprecision::allocate_stack>,
                                   boost::multiprecision::et_off>;
+
+template <>
+struct scalar_traits<reference> {
+  using accumulator = reference;
+  static constexpr scalar_kind kind = scalar_kind::multiprecision;
+  static constexpr int precision_bits = std::numeric_limits<reference>::digits;
+
+  static const char* name() { return "mp50"; }
+  static reference from_double(double x) { return reference(x); }
+  static double to_double(const reference& x) { return mpfr_get_d(x.backend().data(), MPFR_RNDN); }
+  static double resolution() {
+    return static_cast<double>(std::numeric_limits<reference>::epsilon());
+  }
+  static double lowest() { return -std::numeric_limits<double>::infinity(); }
+  static double highest() { return std::numeric_limits<double>::infinity(); }
+  static double default_tolerance() { return 1e-7; }
+  static accumulator zero_accumulator() { return reference(0); }
+  static void mac(accumulator& acc, const reference& a, const reference& b) { acc += a * b; }
+  static reference round(const accumulator& acc) { return acc; }
+  static bool is_finite(const reference& x) { return boost::multiprecision::isfinite(x); }
+};
+
+namespace detail {
+
+/// Rounds x to double with round-to-odd, so that a second rounding to fewer than 52 bits
+/// (float, half, bfloat16) gives the correctly rounded result (no double-rounding error).
+inline double reference_to_double_odd(const reference& x) {
+  double d = mpfr_get_d(x.backend().data(), MPFR_RNDZ);
+  if (std::isfinite(d) && reference(d) != x) {
+    d = std::bit_cast<double>(std::bit_cast<std::uint64_t>(d) | 1U);
+  }
+  return d;
+}
+
+} // namespace detail
+
+/// x in reference precision, exactly (every scalar's values are exact in 50 digits).
+template <scalar T>
+reference to_reference(const T& x) {
+  using tr = scalar_traits<T>;
+  if constexpr (tr::kind == scalar_kind::multiprecision) {
+    return x;
+  } else if constexpr (tr::kind == scalar_kind::fixed_point) {
+    return ldexp(reference(static_cast<long long>(tr::to_raw(x))), -tr::fraction_bits());
+  } else {
+    return reference(tr::to_double(x)); // a binary float's double is exact
+  }
+}
+
+/// x rounded once, correctly, into T.
+template <scalar T>
+T from_reference(const reference& x) {
+  using tr = scalar_traits<T>;
+  if constexpr (tr::kind == scalar_kind::multiprecision) {
+    return x;
+  } else if constexpr (tr::kind == scalar_kind::fixed_point) {
+    return tr::template from_floating<reference>(x);
+  } else if constexpr (tr::precision_bits >= 53) {
+    return tr::from_double(mpfr_get_d(x.backend().data(), MPFR_RNDN));
+  } else {
+    return tr::from_double(detail::reference_to_double_odd(x));
+  }
+}
+
+/// Converts between scalar types with one correct rounding (through the reference when neither
+/// side is double).
+template <scalar To, scalar From>
+To scalar_cast(const From& x) {
+  if constexpr (std::same_as<To, From>) {
+    return x;
+  } else if constexpr (std::same_as<From, double>) {
+    return scalar_traits<To>::from_double(x);
+  } else if constexpr (std::same_as<To, double>) {
+    return scalar_traits<From>::to_double(x);
+  } else if constexpr (std::same_as<From, reference>) {
+    return from_reference<To>(x);
+  } else {
+    return from_reference<To>(to_reference(x));
+  }
+}
+
+/// Element-wise scalar_cast of a matrix or vector.
+template <scalar To, class Derived>
+Eigen::Matrix<To, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime>
+matrix_cast(const Eigen::MatrixBase<Derived>& m) {
+  using From = typename Derived::Scalar;
+  Eigen::Matrix<To, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out(m.rows(), m.cols());
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index j = 0; j < m.cols(); ++j) out(i, j) = scalar_cast<To, From>(m(i, j));
+  return out;
+}
 
 } // namespace qmpc
 

@@ -1,12 +1,15 @@
 #pragma once
-// Names of scalar formats, as the CLI and the scenario files spell them:
+// Host side. Names of scalar formats, as the CLI and the scenario files spell them:
 //   f64 f32 f16 bf16 mp50   and   qI.F[:floor|nearest|even][:saturate|wrap|checked]
 // e.g. "q15.16" (round to nearest, saturate: the defaults), "q7.24:floor", "q15.16:wrap".
+// Every name the parser accepts runs: Q formats through the run-time twin (qvalue.hpp).
 
 #include <charconv>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace qmpc {
 
@@ -16,13 +19,54 @@ public:
   using std::invalid_argument::invalid_argument;
 };
 
+enum class rounding_mode : std::uint8_t { floor, nearest, even };
+enum class overflow_mode : std::uint8_t { saturate, wrap, checked };
+
+inline const char* to_string(rounding_mode r) {
+  switch (r) {
+  case rounding_mode::floor: return "floor";
+  case rounding_mode::nearest: return "nearest";
+  case rounding_mode::even: return "even";
+  }
+  return "?";
+}
+inline const char* to_string(overflow_mode o) {
+  switch (o) {
+  case overflow_mode::saturate: return "saturate";
+  case overflow_mode::wrap: return "wrap";
+  case overflow_mode::checked: return "checked";
+  }
+  return "?";
+}
+
+/// A Q format described at run time: what fixed<I, F, R, O> fixes at compile time.
+struct qformat {
+  int integer_bits = 15;
+  int fraction_bits = 16;
+  rounding_mode rounding = rounding_mode::nearest;
+  overflow_mode overflow = overflow_mode::saturate;
+
+  [[nodiscard]] int total_bits() const { return 1 + integer_bits + fraction_bits; }
+  /// The storage fixed<I, F> uses: the smallest of 16, 32 and 64 bits holding total_bits().
+  [[nodiscard]] int storage_bits() const {
+    return total_bits() <= 16 ? 16 : (total_bits() <= 32 ? 32 : 64);
+  }
+  /// "q15.16", with non-default policies appended: "q15.16:floor:wrap".
+  [[nodiscard]] std::string name() const {
+    // appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "q" + std::string
+    std::string s(1, 'q');
+    s.append(std::to_string(integer_bits)).append(1, '.').append(std::to_string(fraction_bits));
+    if (rounding != rounding_mode::nearest) s.append(1, ':').append(to_string(rounding));
+    if (overflow != overflow_mode::saturate) s.append(1, ':').append(to_string(overflow));
+    return s;
+  }
+  friend bool operator==(const qformat&, const qformat&) = default;
+};
+
 struct scalar_spec {
   enum class family { f64, f32, f16, bf16, mp50, fixed };
   family kind = family::f64;
-  int integer_bits = 0;  ///< fixed only
-  int fraction_bits = 0; ///< fixed only
-  std::string rounding = "nearest";
-  std::string overflow = "saturate";
+  qformat format; ///< fixed only
 
   /// The one spelling scalar_traits<T>::name() gives for the same type.
   [[nodiscard]] std::string canonical_name() const {
@@ -34,10 +78,7 @@ struct scalar_spec {
     case family::mp50: return "mp50";
     case family::fixed: break;
     }
-    std::string s = "q" + std::to_string(integer_bits) + "." + std::to_string(fraction_bits);
-    if (rounding != "nearest") s += ":" + rounding;
-    if (overflow != "saturate") s += ":" + overflow;
-    return s;
+    return format.name();
   }
 };
 
@@ -89,19 +130,19 @@ inline scalar_spec parse_scalar_name(std::string_view name) {
     return fail("expected " + std::string(scalar_name_grammar));
 
   spec.kind = scalar_spec::family::fixed;
+  qformat& f = spec.format;
   std::string_view rest = name.substr(1);
   const auto colon = rest.find(':');
   const std::string_view bits = rest.substr(0, colon);
   const auto dot = bits.find('.');
   if (dot == std::string_view::npos)
     return fail("expected qI.F with integer bits I and fractional bits F, for example q15.16");
-  if (!detail::parse_bits(bits.substr(0, dot), spec.integer_bits) ||
-      !detail::parse_bits(bits.substr(dot + 1), spec.fraction_bits))
+  if (!detail::parse_bits(bits.substr(0, dot), f.integer_bits) ||
+      !detail::parse_bits(bits.substr(dot + 1), f.fraction_bits))
     return fail("I and F must be non-negative integers, for example q15.16");
-  const int total = 1 + spec.integer_bits + spec.fraction_bits;
-  if (total > 64)
-    return fail("1 + " + std::to_string(spec.integer_bits) + " + " +
-                std::to_string(spec.fraction_bits) + " = " + std::to_string(total) +
+  if (f.total_bits() > 64)
+    return fail("1 + " + std::to_string(f.integer_bits) + " + " +
+                std::to_string(f.fraction_bits) + " = " + std::to_string(f.total_bits()) +
                 " bits do not fit in the largest (64-bit) storage");
 
   bool seen_rounding = false;
@@ -110,15 +151,29 @@ inline scalar_spec parse_scalar_name(std::string_view name) {
     rest = rest.substr(rest.find(':') + 1);
     const auto next = rest.find(':');
     const std::string_view policy = rest.substr(0, next);
-    if (policy == "floor" || policy == "nearest" || policy == "even") {
+    const auto rounding = [&](rounding_mode r) {
       if (seen_rounding || seen_overflow)
-        return fail("the rounding policy comes once, before the overflow policy");
-      spec.rounding = std::string(policy);
+        fail("the rounding policy comes once, before the overflow policy");
+      f.rounding = r;
       seen_rounding = true;
-    } else if (policy == "saturate" || policy == "wrap" || policy == "checked") {
-      if (seen_overflow) return fail("the overflow policy comes once");
-      spec.overflow = std::string(policy);
+    };
+    const auto overflow = [&](overflow_mode o) {
+      if (seen_overflow) fail("the overflow policy comes once");
+      f.overflow = o;
       seen_overflow = true;
+    };
+    if (policy == "floor") {
+      rounding(rounding_mode::floor);
+    } else if (policy == "nearest") {
+      rounding(rounding_mode::nearest);
+    } else if (policy == "even") {
+      rounding(rounding_mode::even);
+    } else if (policy == "saturate") {
+      overflow(overflow_mode::saturate);
+    } else if (policy == "wrap") {
+      overflow(overflow_mode::wrap);
+    } else if (policy == "checked") {
+      overflow(overflow_mode::checked);
     } else {
       return fail("unknown policy '" + printable(policy) +
                   "': expected floor, nearest or even (rounding), then saturate, wrap or "
@@ -127,6 +182,16 @@ inline scalar_spec parse_scalar_name(std::string_view name) {
     if (next == std::string_view::npos) break;
   }
   return spec;
+}
+
+/// Every split of a word of `word_bits` bits (16, 32 or 64) into integer and fraction bits,
+/// from q(W-1).0 to q0.(W-1), with the default policies.
+inline std::vector<std::string> word_splits(int word_bits) {
+  std::vector<std::string> names;
+  for (int f = 0; f < word_bits; ++f)
+    names.push_back(qformat{word_bits - 1 - f, f, rounding_mode::nearest, overflow_mode::saturate}
+                        .name());
+  return names;
 }
 
 } // namespace qmpc

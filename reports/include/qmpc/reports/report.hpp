@@ -8,7 +8,7 @@
 // alone.
 
 #include <qmpc/core/scenario.hpp>
-#include <qmpc/reports/check.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -33,7 +33,7 @@ struct shard_spec {
 /// Parses "K/N" (1 <= K <= N <= 100000); throws std::invalid_argument naming what was expected.
 shard_spec parse_shard(const std::string& text);
 
-/// The fixed-point formats of the precision sweep: 32-bit words, fraction bits 8 to 28.
+/// The fixed-point formats of the default precision sweep: every split of a 32-bit word.
 std::vector<std::string> default_precision_sweep();
 
 struct report_settings {
@@ -42,8 +42,8 @@ struct report_settings {
   int monte_carlo = 0;    ///< samples drawn from each scenario's envelope (0: none)
   std::uint64_t seed = 1; ///< Monte-Carlo seed
   std::vector<std::string> precision_sweep = default_precision_sweep(); ///< empty: no sweep
-  int sweep_cap = 20000;                                                ///< see check_settings
-  double accuracy = 0.01;                                               ///< see check_settings
+  int sweep_cap = 20000;   ///< see verify::check_settings
+  double accuracy = 0.01;  ///< see verify::check_settings
   int threads = 0; ///< worker threads for Monte Carlo; 0: one per core
   shard_spec shard;
   /// Called after each unit of work (done, total), from the calling thread; may be empty.

@@ -1,37 +1,35 @@
 #pragma once
-// `qmpc check`: how right the controller is in each representation, against ground truth.
+// The verification engine: how right the controller is in each representation, against ground
+// truth. `qmpc solve`, `check`, `report` and the gate all call it.
 //
 // Ground truth per step is the exact optimum of the QP at the plant's true state, from the
 // active-set solver in reference precision; the arithmetic alone is judged against the same
 // procedure (same budget, same QP) run in reference precision; the closed loop is judged
 // against the whole loop run in reference precision. All metrics are evaluated in reference
-// precision on the exact QP.
+// precision on the exact QP. Each representation's run is traced by its runner (runner.hpp);
+// what follows here is compiled once, whatever the scalar.
 
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/fixed_events.hpp>
-#include <qmpc/numerics/instrumented.hpp>
+#include <qmpc/verify/runner.hpp>
+#include <qmpc/verify/verdict.hpp>
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
-namespace qmpc::reports {
+namespace qmpc::verify {
 
 struct check_settings {
   std::vector<std::string> scalars = {"f64", "f32", "q15.16", "q7.24"};
   int steps = -1;         ///< closed-loop steps; -1: the scenario's; 0: the single QP at its state
   int sweep_cap = 20000;  ///< limit of the run-on that counts the sweeps the method needs
   double accuracy = 0.01; ///< stated accuracy: applied move within this fraction of its limit
-};
-
-/// The thresholds behind a verdict, shown with it.
-struct verdict_thresholds {
-  double fail_divergence = 0.01; ///< applied u differs from the reference loop by > 1% of range
-  double fail_extra_violation = 0.01; ///< violates a limit by > 1% more than the reference does
-  double warn_divergence = 0.001;     ///< > 0.1% of range
-  double warn_violation = 0.01;       ///< applied move beyond a limit by > 1% of the limit
 };
 
 /// The worst violation of a limit by an applied move.
@@ -45,7 +43,7 @@ struct limit_violation {
 /// One representation at one step.
 struct step_metrics {
   int k = 0;
-  std::string status;
+  hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
   double last_dlambda2 = 0;
   std::vector<double> dlambda2;                       ///< per sweep
@@ -84,13 +82,23 @@ struct range_entry {
   double headroom_bits = 0; ///< log2(format limit / max |value|); +inf for unbounded formats
 };
 
+/// Why a format cannot run the controller at all: a value of the offline data it cannot hold.
+struct unfit_data {
+  std::string matrix; ///< e.g. "1 / T_ii"
+  int row = 0, col = 0; ///< from 1
+  double value = 0;
+  double lowest = 0, highest = 0; ///< the format's range
+  std::string message;            ///< the whole sentence
+};
+
 struct representation_check {
   std::string scalar;
   double format_lowest = 0, format_highest = 0; ///< the format's range (+-inf: unbounded)
   double format_resolution = 0;                 ///< spacing at 1 (float) or LSB (fixed)
-  std::string verdict;                          ///< "pass", "warn" or "fail"
-  std::vector<std::string> reasons;
+  verdict result = verdict::pass;
+  std::vector<finding> findings; ///< failures first, then warnings
   std::vector<std::string> warnings;
+  std::optional<unfit_data> unfit; ///< set when the format cannot hold the offline data
   double tolerance_in_type = 0;
   int steps = 0;
   int budget_hits = 0;
@@ -99,6 +107,7 @@ struct representation_check {
   double worst_distance_to_optimum = 0;
   double worst_objective_gap = 0;
   limit_violation worst_du, worst_u;
+  bool extra_violation = false; ///< some step breaks a limit beyond the reference's threshold
   double worst_divergence_dU = 0, worst_divergence_lambda = 0;
   int first_active_set_departure = -1; ///< sweep, over all steps (-1: never)
   int first_departure_step = -1;
@@ -130,11 +139,85 @@ struct check_report {
   std::vector<representation_check> representations;
 };
 
-check_report run_check(const scenario& sc, const check_settings& settings);
+/// One scenario's check in two phases: the shared part (the exact QP structure, the offline
+/// data every representation is rounded from, and the reference loop in 50 digits), computed
+/// once at construction; then any number of representations, each independent of the others
+/// (check() may run on several threads at once).
+class check_session {
+public:
+  /// Throws setup_error when the problem itself cannot be set up.
+  check_session(const scenario& sc, const check_settings& settings);
+  ~check_session();
+  check_session(const check_session&) = delete;
+  check_session& operator=(const check_session&) = delete;
+
+  /// One representation's closed loop, every step judged. A format that cannot hold the
+  /// offline data gives a fail verdict naming the value, not an exception.
+  [[nodiscard]] representation_check check(const std::string& scalar) const;
+  /// The report with the representations given (in the order given).
+  [[nodiscard]] check_report report(std::vector<representation_check> representations) const;
+
+private:
+  struct shared;
+  std::unique_ptr<shared> shared_;
+  check_report base_;
+};
+
+/// Runs the check of a scenario, the representations on `threads` threads (the result does not
+/// depend on the count). Throws scalar_name_error for a name that is not a format and
+/// setup_error when the problem itself cannot be set up.
+check_report run_check(const scenario& sc, const check_settings& settings, int threads = 1);
+
+/// Runs job(i) for i = 0..n-1 on `threads` workers; progress(done, n) is called from the
+/// calling thread after each; the first exception a job throws is rethrown once all stop.
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& job,
+                  const std::function<void(std::size_t, std::size_t)>& progress = {});
+
 nlohmann::json to_json(const check_report& r);
 nlohmann::json to_json(const divergence& d);
+nlohmann::json to_json(const fixed_event_counts& e);
 /// JSON has no infinity: a non-finite value is written as null.
 nlohmann::json finite_or_null(double v);
-std::string to_text(const check_report& r);
 
-} // namespace qmpc::reports
+// ---- one QP (qmpc solve) ---------------------------------------------------------------------
+
+struct solve_result {
+  std::string scalar;
+  hildreth_status status = hildreth_status::unconstrained_optimal;
+  bool converged = false; ///< the stop test passed, or the unconstrained optimum was feasible
+  int sweeps = 0;
+  double last_dlambda2 = 0;
+  double tolerance_in_type = 0; ///< the solver tolerance after rounding into the type
+  std::vector<double> dU;
+  std::vector<double> lambda;
+  kkt_residuals<double> kkt{};
+  std::string worst_row; ///< the row with the largest primal violation, if any
+  fixed_event_counts events;
+  std::vector<std::string> warnings;
+  std::optional<unfit_data> unfit; ///< set when the format cannot hold the offline data
+};
+
+struct exact_qp {
+  matrix<double> E;
+  vector<double> F;
+  matrix<double> M;
+  vector<double> gamma;
+  std::vector<std::string> row_names;
+};
+
+struct solve_report {
+  std::string file;
+  std::string name;
+  Eigen::Index inputs = 0;
+  std::vector<std::string> options; ///< options beyond the seed that are in force, named
+  exact_qp qp;
+  std::vector<solve_result> results;
+};
+
+/// Solves the scenario's QP at its state in each scalar, each answer judged on the exact QP.
+solve_report run_solve(const scenario& sc, const std::vector<std::string>& scalars);
+
+/// The tolerance as the type holds it, in words when that defeats the stop test.
+std::vector<std::string> tolerance_warnings(const representation_info& info, double tolerance);
+
+} // namespace qmpc::verify

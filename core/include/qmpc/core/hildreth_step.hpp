@@ -1,0 +1,183 @@
+#pragma once
+// The online step, the hot loop: Hildreth's procedure (2.5.46-2.5.58, Algorithm 1 completed as
+// in Wang) on the QP at state x(k), reference r(k) and input u(k-1), in the scalar type T.
+//
+// Everything that depends only on model, weights and constraints was computed offline in
+// reference precision and rounded once into T (hildreth_view points at it: row-major arrays,
+// in RAM on the host, constant arrays in flash on a target). The step is matrix-vector work
+// and the sweeps: no division, no allocation, no exceptions, no I/O. Portable.
+//
+// Diagnostics are a policy: `Trace` sees every named quantity as it is computed and the
+// multipliers after every sweep. The default, no_trace, does nothing and compiles away, so the
+// step a target runs is the step the host verifies, bit for bit.
+
+#include <qmpc/core/quantity.hpp>
+#include <qmpc/numerics/scalar_traits.hpp>
+
+#include <cstdint>
+
+namespace qmpc {
+
+enum class hildreth_status : std::uint8_t {
+  unconstrained_optimal, ///< the unconstrained optimum -E^-1 F satisfies every row
+  converged,             ///< ||lambda - lambda_prev||^2 < tolerance within the budget
+  budget_exhausted       ///< max_sweeps sweeps without meeting the stop test
+};
+
+constexpr const char* to_string(hildreth_status s) {
+  switch (s) {
+  case hildreth_status::unconstrained_optimal: return "unconstrained_optimal";
+  case hildreth_status::converged: return "converged";
+  case hildreth_status::budget_exhausted: return "budget_exhausted";
+  }
+  return "?";
+}
+
+/// Sizes: n plant states, q outputs, p inputs, nu = N_c p decision variables, m constraint rows.
+struct step_dims {
+  int n = 0;
+  int q = 0;
+  int p = 0;
+  int nu = 0;
+  int m = 0;
+  [[nodiscard]] constexpr int nx() const { return n + q; } ///< augmented state size
+};
+
+/// The offline data the step reads, row-major.
+template <class T>
+struct hildreth_view {
+  step_dims dims;
+  const T* Kx;       // nu x nx: unconstrained optimum gain on x(k), -E^-1 Fx
+  const T* Kr;       // nu x q: gain on r(k), -E^-1 Fr
+  const T* M;        // m x nu
+  const T* g0;       // m: gamma = g0 + Gu u(k-1) + Gx x(k)
+  const T* Gu;       // m x p
+  const T* Gx;       // m x nx
+  const T* Tdual;    // m x m: M E^-1 M', (2.5.56)
+  const T* neg_diag; // m: -T_ii
+  const T* inv_diag; // m: 1 / T_ii (the online step never divides)
+  const T* EinvMt;   // nu x m: E^-1 M'
+  T tolerance;       // the stop test's tolerance, rounded into T
+  int max_sweeps;    // the budget (the seed: 40)
+};
+
+/// The buffers the step writes.
+template <class T>
+struct hildreth_buffers {
+  T* x_unc;       // nu: -E^-1 F
+  T* K;           // m: gamma + M E^-1 F = gamma - M x_unc
+  T* lambda;      // m (kept between calls for a warm start)
+  T* lambda_prev; // m
+  T* dU;          // nu: the move sequence
+};
+
+template <class T>
+struct hildreth_outcome {
+  hildreth_status status;
+  int sweeps;
+  T last_dlambda2; ///< ||lambda - lambda_prev||^2 of the last sweep
+};
+
+/// The trace policy that records nothing.
+struct no_trace {
+  template <class T>
+  constexpr void value(quantity, const T&) noexcept {}
+  template <class T>
+  constexpr void sweep_done(int, const T*, int, const T&) noexcept {}
+};
+
+/// One QP: Hildreth's sweeps from lambda = 0 (or, with warm_start, from the buffers' lambda).
+template <class T, class Trace>
+hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buffers<T>& b,
+                                  const T* x, const T* r, const T* u_prev, bool warm_start,
+                                  Trace& trace) {
+  static_assert(has_scalar_traits<T>,
+                "qmpc: the controller runs on a type with a qmpc::scalar_traits<T> "
+                "specialisation (see numerics/scalar_traits.hpp); this type has none");
+  static_assert(scalar<T>, "qmpc: scalar_traits<T> lacks a member the `scalar` concept requires "
+                           "(see numerics/scalar_traits.hpp)");
+  const int nu = d.dims.nu;
+  const int m = d.dims.m;
+  const int nx = d.dims.nx();
+  const int q = d.dims.q;
+  const int p = d.dims.p;
+  const T zero = T(0);
+
+  // x_unc = Kx x + Kr r = -E^-1 F, (2.5.54) with lambda = 0
+  for (int i = 0; i < nu; ++i) {
+    b.x_unc[i] = dot_accumulator<T>().add(d.Kx + i * nx, x, nx).add(d.Kr + i * q, r, q).result();
+    trace.value(quantity::x_unc, b.x_unc[i]);
+  }
+  // K = gamma - M x_unc, (2.5.57): row i is violated by the unconstrained optimum exactly when
+  // K_i < 0
+  bool violated = false;
+  for (int i = 0; i < m; ++i) {
+    const T gamma_i =
+        dot_accumulator<T>().add(d.Gu + i * p, u_prev, p).add(d.Gx + i * nx, x, nx).result() +
+        d.g0[i];
+    trace.value(quantity::gamma, gamma_i);
+    const T m_x = dot(d.M + i * nu, b.x_unc, nu);
+    trace.value(quantity::m_x_unc, m_x);
+    b.K[i] = gamma_i - m_x;
+    trace.value(quantity::K, b.K[i]);
+    if (b.K[i] < zero) violated = true;
+  }
+  if (!violated) {
+    for (int i = 0; i < nu; ++i) {
+      b.dU[i] = b.x_unc[i];
+      trace.value(quantity::dU, b.dU[i]);
+    }
+    for (int i = 0; i < m; ++i) b.lambda[i] = zero;
+    return {hildreth_status::unconstrained_optimal, 0, zero};
+  }
+  if (!warm_start)
+    for (int i = 0; i < m; ++i) b.lambda[i] = zero;
+
+  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero};
+  for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
+    for (int i = 0; i < m; ++i) b.lambda_prev[i] = b.lambda[i];
+    for (int i = 0; i < m; ++i) {
+      // w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
+      const T w = dot_accumulator<T>()
+                      .add(d.Tdual + i * m, b.lambda, m)
+                      .add_product(d.neg_diag[i], b.lambda[i])
+                      .result() +
+                  b.K[i];
+      trace.value(quantity::w, w);
+      const T candidate = -(w * d.inv_diag[i]);
+      b.lambda[i] = zero < candidate ? candidate : zero;
+      trace.value(quantity::lambda, b.lambda[i]);
+    }
+    dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2
+    for (int i = 0; i < m; ++i) {
+      const T diff = b.lambda[i] - b.lambda_prev[i];
+      norm2.add_product(diff, diff);
+    }
+    out.last_dlambda2 = norm2.result();
+    out.sweeps = sweep;
+    trace.value(quantity::dlambda2, out.last_dlambda2);
+    trace.sweep_done(sweep, b.lambda, m, out.last_dlambda2);
+    if (out.last_dlambda2 < d.tolerance) {
+      out.status = hildreth_status::converged;
+      break;
+    }
+  }
+  // dU = -E^-1 F - E^-1 M' lambda, (2.5.54)
+  for (int i = 0; i < nu; ++i) {
+    const T correction = dot(d.EinvMt + i * m, b.lambda, m);
+    trace.value(quantity::correction, correction);
+    b.dU[i] = b.x_unc[i] - correction;
+    trace.value(quantity::dU, b.dU[i]);
+  }
+  return out;
+}
+
+/// The step without diagnostics: what a target runs.
+template <class T>
+hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buffers<T>& b,
+                                  const T* x, const T* r, const T* u_prev, bool warm_start) {
+  no_trace none;
+  return hildreth_step(d, b, x, r, u_prev, warm_start, none);
+}
+
+} // namespace qmpc

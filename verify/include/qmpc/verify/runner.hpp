@@ -1,0 +1,85 @@
+#pragma once
+// The part of verification that depends on the scalar, behind one interface: a controller in
+// one representation that runs a closed loop (or one QP) and records, exactly, what the judge
+// needs. Everything else (exact optimum, KKT, violations, divergence, verdicts) is ordinary
+// code compiled once (check.hpp).
+//
+// Every name the parser accepts gets a runner: f64, f32, f16, bf16 and mp50 as their own types,
+// every Q format through the run-time twin qvalue (bit-identical to fixed<I, F, R, O>).
+
+#include <qmpc/core/controller.hpp>
+#include <qmpc/core/quantity.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
+#include <qmpc/numerics/scalar_names.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace qmpc::verify {
+
+using R = reference;
+
+/// What a representation is: its name and range, and the scenario's tolerance rounded into it.
+struct representation_info {
+  std::string name; ///< canonical, e.g. "q15.16"
+  scalar_spec spec;
+  scalar_kind kind = scalar_kind::binary_float;
+  double lowest = 0, highest = 0; ///< the format's range (+-inf: unbounded)
+  double resolution = 0;          ///< spacing at 1 (float) or LSB (fixed)
+  double tolerance_in_type = 0;   ///< the solver's tolerance after rounding into the type
+};
+
+/// One controller step (or one QP), recorded exactly.
+struct step_record {
+  hildreth_status status = hildreth_status::unconstrained_optimal;
+  int sweeps = 0;
+  double last_dlambda2 = 0;
+  double projection_distance = 0;
+  std::vector<double> dlambda2;                   ///< ||dlambda||^2 after each sweep
+  std::vector<std::uint64_t> active_fingerprint;  ///< after each sweep: hash of rows with lambda > 0
+  vector<R> u_prev;                               ///< u(k-1) as the step had it, in the type
+  vector<R> dU, lambda;                           ///< the solver's answer
+  vector<R> u, du;                                ///< applied input and move (controller steps)
+  fixed_event_counts events;                      ///< fixed-point events during the step
+};
+
+/// The values a named quantity took, and the fixed-point events while computing it.
+struct quantity_range {
+  std::string name;
+  double min = 0, max = 0; ///< +inf / -inf before the first finite value
+  std::uint64_t count = 0;
+  std::uint64_t non_finite = 0;
+  fixed_event_counts events; ///< events since the previous observation, attributed to this one
+};
+
+/// A controller in one representation.
+class controller_runner {
+public:
+  virtual ~controller_runner() = default;
+  [[nodiscard]] virtual const representation_info& info() const = 0;
+  /// Starts a closed loop at xm(-1) and u(-1) with reference r (rounded into the type here).
+  virtual void start(const vector<R>& xm_prev, const vector<R>& u_prev, const vector<R>& r) = 0;
+  /// One step at the plant state xm(k) (rounded into the type first).
+  virtual void step(const vector<R>& xm, step_record& out) = 0;
+  /// One QP at the augmented state x, reference r and u(k-1), without the controller.
+  virtual void solve(const vector<R>& x, const vector<R>& r, const vector<R>& u_prev,
+                     step_record& out) = 0;
+  /// The ranges of the named quantities since the runner was made, in order of first sight.
+  [[nodiscard]] virtual std::vector<quantity_range> ranges() const = 0;
+};
+
+struct runner_options {
+  bool record_ranges = true; ///< trace every named quantity (off for the reference loop)
+  bool record_sweeps = true; ///< the per-sweep history (dlambda2, active-set fingerprints)
+};
+
+/// A runner for the named representation over the offline data. Throws format_range_error when
+/// the format cannot hold the offline data, scalar_name_error for a name that is not a format.
+std::unique_ptr<controller_runner> make_runner(const scalar_spec& spec,
+                                               const controller_offline& off,
+                                               const runner_options& options = {});
+
+} // namespace qmpc::verify

@@ -1,0 +1,192 @@
+#pragma once
+// The runner of one scalar type T: the controller step (controller_step.hpp, the code a target
+// runs) with a recording trace policy, its inputs rounded into T and its outputs converted back
+// exactly. Header-only so that tests can run the typed fixed<...> beside its run-time twin; the
+// tool instantiates it for its few types in verify/src.
+
+#include <qmpc/core/controller.hpp>
+#include <qmpc/numerics/qvalue.hpp>
+#include <qmpc/verify/fingerprint.hpp>
+#include <qmpc/verify/runner.hpp>
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace qmpc::verify {
+
+/// The trace policy of verification: per named quantity the range of its values and the
+/// fixed-point events while computing it; per sweep the change of the multipliers and the
+/// active set.
+template <class T>
+class recording_trace {
+public:
+  explicit recording_trace(const runner_options& o) : options_(o) {
+    for (auto& e : table_) {
+      e.min = std::numeric_limits<double>::infinity();
+      e.max = -std::numeric_limits<double>::infinity();
+    }
+    sync_events();
+  }
+
+  void value(quantity q, const T& v) {
+    if (!options_.record_ranges) return;
+    quantity_range& e = table_[static_cast<std::size_t>(q)];
+    if (e.count == 0 && e.non_finite == 0) order_.push_back(q);
+    ++e.count;
+    const double d = scalar_traits<T>::to_double(v);
+    if (!std::isfinite(d)) {
+      ++e.non_finite;
+    } else {
+      e.min = std::min(e.min, d);
+      e.max = std::max(e.max, d);
+    }
+    if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point) {
+      const fixed_event_counts now = fixed_events();
+      e.events += now - last_;
+      last_ = now;
+    }
+  }
+
+  void sweep_done(int, const T* lambda, int m, const T& dlambda2) {
+    if (!options_.record_sweeps || record_ == nullptr) return;
+    fnv1a h;
+    for (int i = 0; i < m; ++i)
+      if (T(0) < lambda[i]) h.add(static_cast<std::uint64_t>(i + 1));
+    record_->active_fingerprint.push_back(h.value());
+    record_->dlambda2.push_back(scalar_traits<T>::to_double(dlambda2));
+  }
+
+  /// Attributes events from now on (earlier ones are not any quantity's).
+  void sync_events() { last_ = fixed_events(); }
+  void record_into(step_record* r) { record_ = r; }
+
+  [[nodiscard]] std::vector<quantity_range> ranges() const {
+    std::vector<quantity_range> out;
+    for (const quantity q : order_) {
+      quantity_range e = table_[static_cast<std::size_t>(q)];
+      e.name = to_string(q);
+      out.push_back(std::move(e));
+    }
+    return out;
+  }
+
+private:
+  runner_options options_;
+  std::array<quantity_range, quantity_count> table_{};
+  std::vector<quantity> order_;
+  fixed_event_counts last_;
+  step_record* record_ = nullptr;
+};
+
+/// No format to install: every type but the run-time Q format carries its format in the type.
+struct no_context {};
+inline int enter(const no_context&) { return 0; }
+inline qformat_scope enter(const qformat_context& c) { return qformat_scope(c); }
+
+template <scalar T, class Context = no_context>
+class runner_impl final : public controller_runner {
+public:
+  runner_impl(const controller_offline& off, scalar_spec spec, const runner_options& options,
+              Context context = {})
+      : context_(std::move(context)), trace_(options), data_(make_data(off)),
+        ws_(data_.solver.dims), x_(size(data_.solver.dims.nx())), xm_(size(data_.solver.dims.n)),
+        xm_prev_(xm_.size()), u_prev_(size(data_.solver.dims.p)), u_(u_prev_.size()),
+        du_(u_prev_.size()), r_(size(data_.solver.dims.q)) {
+    [[maybe_unused]] const auto scope = enter(context_);
+    using tr = scalar_traits<T>;
+    info_.name = std::string(tr::name());
+    info_.spec = spec;
+    info_.kind = tr::kind;
+    info_.lowest = tr::lowest();
+    info_.highest = tr::highest();
+    info_.resolution = tr::resolution();
+    info_.tolerance_in_type = tr::to_double(tr::from_double(off.settings.tolerance));
+  }
+
+  [[nodiscard]] const representation_info& info() const override { return info_; }
+
+  void start(const vector<R>& xm_prev, const vector<R>& u_prev, const vector<R>& r) override {
+    [[maybe_unused]] const auto scope = enter(context_);
+    round_into(xm_prev, xm_prev_);
+    round_into(u_prev, u_prev_);
+    round_into(r, r_);
+  }
+
+  void step(const vector<R>& xm, step_record& out) override {
+    [[maybe_unused]] const auto scope = enter(context_);
+    round_into(xm, xm_);
+    begin(out);
+    out.u_prev = exact(u_prev_);
+    const fixed_event_scope events;
+    const controller_buffers<T> b{ws_.buffers(), x_.data(), xm_prev_.data(), u_prev_.data(),
+                                  u_.data(), du_.data()};
+    const controller_outcome<T> o = controller_step(data_.view(), b, xm_.data(), r_.data(), trace_);
+    out.events = events.counts();
+    trace_.record_into(nullptr);
+    out.status = o.status;
+    out.sweeps = o.sweeps;
+    out.last_dlambda2 = scalar_traits<T>::to_double(o.last_dlambda2);
+    out.projection_distance = scalar_traits<T>::to_double(o.projection_distance);
+    out.dU = exact(ws_.dU);
+    out.lambda = exact(ws_.lambda);
+    out.u = exact(u_);
+    out.du = exact(du_);
+  }
+
+  void solve(const vector<R>& x, const vector<R>& r, const vector<R>& u_prev,
+             step_record& out) override {
+    [[maybe_unused]] const auto scope = enter(context_);
+    const fixed_event_scope events;
+    std::vector<T> xt(size(static_cast<int>(x.size()))), rt(size(static_cast<int>(r.size())));
+    std::vector<T> ut(size(static_cast<int>(u_prev.size())));
+    round_into(x, xt);
+    round_into(r, rt);
+    round_into(u_prev, ut);
+    begin(out);
+    out.u_prev = exact(ut);
+    const hildreth_outcome<T> o = hildreth_step(data_.solver.view(), ws_.buffers(), xt.data(),
+                                                rt.data(), ut.data(), false, trace_);
+    out.events = events.counts();
+    trace_.record_into(nullptr);
+    out.status = o.status;
+    out.sweeps = o.sweeps;
+    out.last_dlambda2 = scalar_traits<T>::to_double(o.last_dlambda2);
+    out.dU = exact(ws_.dU);
+    out.lambda = exact(ws_.lambda);
+  }
+
+  [[nodiscard]] std::vector<quantity_range> ranges() const override { return trace_.ranges(); }
+
+private:
+  static std::size_t size(int n) { return static_cast<std::size_t>(n); }
+
+  controller_data<T> make_data(const controller_offline& off) {
+    [[maybe_unused]] const auto scope = enter(context_);
+    return make_controller_data<T>(off);
+  }
+  static void round_into(const vector<R>& from, std::vector<T>& to) {
+    to.resize(static_cast<std::size_t>(from.size()));
+    for (Eigen::Index i = 0; i < from.size(); ++i)
+      to[static_cast<std::size_t>(i)] = from_reference<T>(from(i));
+  }
+  static vector<R> exact(const std::vector<T>& v) {
+    vector<R> out(static_cast<Eigen::Index>(v.size()));
+    for (Eigen::Index i = 0; i < out.size(); ++i) out(i) = to_reference(v[static_cast<std::size_t>(i)]);
+    return out;
+  }
+  void begin(step_record& out) {
+    out.dlambda2.clear();
+    out.active_fingerprint.clear();
+    trace_.record_into(&out);
+  }
+
+  Context context_;
+  representation_info info_;
+  recording_trace<T> trace_;
+  controller_data<T> data_;
+  hildreth_workspace<T> ws_;
+  std::vector<T> x_, xm_, xm_prev_, u_prev_, u_, du_, r_;
+};
+
+} // namespace qmpc::verify
