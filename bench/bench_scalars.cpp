@@ -3,7 +3,8 @@
 //   build/release/bench/bench_scalars --benchmark_min_time=0.2
 // The last two benchmarks compare the reference backend (MPFR) with cpp_bin_float<50>.
 
-#include <qmpc/numerics/scalar_traits.hpp>
+#include <qmpc/numerics/eigen.hpp>
+#include <qmpc/numerics/reference.hpp>
 
 #include <benchmark/benchmark.h>
 #include <boost/multiprecision/cpp_bin_float.hpp>

@@ -15,7 +15,9 @@
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/core/model.hpp>
 #include <qmpc/numerics/error_metrics.hpp>
-#include <qmpc/reports/check.hpp>
+#include <qmpc/numerics/eigen.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -96,19 +98,20 @@ generated build(byte_reader& in) {
 double d(const R& v) { return scalar_traits<R>::to_double(v); }
 
 template <scalar T>
-void run_in(const generated& g, const qp_structure<R>& s, const qp_instance<R>& exact,
+void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>& exact,
             const hildreth_workspace<R>& ref) {
-  const std::string name = scalar_traits<T>::name();
+  const std::string name(scalar_traits<T>::name());
   hildreth_data<T> data;
   try {
-    data = make_hildreth_data<T>(s, g.pb.solver);
-  } catch (const setup_error&) {
+    data = make_hildreth_data<T>(h, g.pb.solver);
+  } catch (const format_range_error&) {
     return; // the data do not fit this format: refused, as it should be
   }
-  hildreth_workspace<T> ws(data);
+  hildreth_workspace<T> ws(data.dims);
   const fixed_event_scope events;
   const hildreth_status st = hildreth_online(data, ws, matrix_cast<T>(g.x), matrix_cast<T>(g.r),
-                                             matrix_cast<T>(g.u_prev), false);
+                                             matrix_cast<T>(g.u_prev), false)
+                                 .status;
   const vector<double> dU = matrix_cast<double>(ws.dU);
   const bool finite = dU.allFinite() && matrix_cast<double>(ws.lambda).allFinite();
   if (scalar_traits<T>::kind == scalar_kind::binary_float &&
@@ -140,23 +143,25 @@ void check_problem(const generated& g) {
   const qp_structure<R> s = build_qp<R>(g.pb);
   const qp_instance<R> exact =
       instantiate(s, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev));
-  const auto ref_data = make_hildreth_data<R>(s, g.pb.solver);
-  hildreth_workspace<R> ref(ref_data);
+  const hildreth_matrices h = make_hildreth_matrices(s);
+  const auto ref_data = make_hildreth_data<R>(h, g.pb.solver);
+  hildreth_workspace<R> ref(ref_data.dims);
   hildreth_online(ref_data, ref, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev),
                   false);
-  run_in<double>(g, s, exact, ref);
-  run_in<float>(g, s, exact, ref);
-  run_in<Eigen::half>(g, s, exact, ref);
-  run_in<fixed<15, 16>>(g, s, exact, ref);
-  run_in<fixed<7, 24, round_floor>>(g, s, exact, ref);
-  run_in<fixed<15, 16, round_nearest, wrap>>(g, s, exact, ref);
-  run_in<fixed<31, 32>>(g, s, exact, ref);
+  run_in<double>(g, h, exact, ref);
+  run_in<float>(g, h, exact, ref);
+  run_in<Eigen::half>(g, h, exact, ref);
+  run_in<counted_fixed<15, 16>>(g, h, exact, ref);
+  run_in<counted_fixed<7, 24, round_floor>>(g, h, exact, ref);
+  run_in<counted_fixed<15, 16, round_nearest, wrap>>(g, h, exact, ref);
+  run_in<counted_fixed<31, 32>>(g, h, exact, ref);
 
   // the converged double answer is within the bound its tolerance implies (see the property
   // tests for the derivation), judged against the exact optimum
-  const auto d64 = make_hildreth_data<double>(s, g.pb.solver);
-  hildreth_workspace<double> w64(d64);
-  if (hildreth_online(d64, w64, g.x, g.r, g.u_prev, false) == hildreth_status::converged) {
+  const auto d64 = make_hildreth_data<double>(h, g.pb.solver);
+  hildreth_workspace<double> w64(d64.dims);
+  if (hildreth_online(d64, w64, g.x, g.r, g.u_prev, false).status ==
+      hildreth_status::converged) {
     const active_set_data<R> ad(exact.E, exact.M);
     const auto opt = solve_active_set(ad, exact.F, exact.gamma, R(1e-30));
     if (opt.status == active_set_status::optimal) {
@@ -174,28 +179,29 @@ void check_problem(const generated& g) {
 
   // what `qmpc check` reports for this step is what the controller computes here
   const scenario sc = make_scenario(g.pb, g.x, g.u_prev, g.r, g.xm, g.xm_prev);
-  reports::check_settings settings;
+  verify::check_settings settings;
   settings.scalars = {"q15.16"};
   settings.steps = 0;
   settings.sweep_cap = 50;
   using q = fixed<15, 16>;
   try {
-    const auto rep = reports::run_check(sc, settings);
+    const auto rep = verify::run_check(sc, settings);
+    if (rep.representations.at(0).unfit) return; // the data do not fit q15.16: a finding
     const auto& m = rep.representations.at(0).per_step.at(0);
     mpc_controller<q> ctrl(make_controller_data<q>(g.pb), matrix_cast<q>(g.xm_prev),
                            matrix_cast<q>(g.u_prev));
-    ctrl.step(matrix_cast<q>(g.xm), matrix_cast<q>(g.r));
+    const auto outcome = ctrl.step(matrix_cast<q>(g.xm), matrix_cast<q>(g.r));
     const vector<R> x_exact =
         augmented_state<R>(g.pb.model, matrix_cast<R>(g.xm), matrix_cast<R>(g.xm_prev));
-    hildreth_workspace<R> same(ref_data);
+    hildreth_workspace<R> same(ref_data.dims);
     // the check judges the QP at the input the controller really had: u(k-1) rounded into q15.16
     hildreth_online(ref_data, same, x_exact, matrix_cast<R>(g.r),
                     matrix_cast<R>(matrix_cast<q>(g.u_prev)), false);
     const double div = d(max_abs_diff(matrix_cast<R>(ctrl.workspace().dU), same.dU));
     if (std::fabs(m.divergence_dU - div) > 1e-12 * (1 + div))
       fail("check reports another divergence", "q15.16");
-    if (m.sweeps != ctrl.workspace().sweeps) fail("check reports other sweeps", "q15.16");
-  } catch (const setup_error&) { // the data do not fit q15.16
+    if (m.sweeps != outcome.sweeps) fail("check reports other sweeps", "q15.16");
+  } catch (const setup_error&) { // refused by the controller's own setup
   }
 }
 } // namespace

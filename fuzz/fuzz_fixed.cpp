@@ -1,12 +1,14 @@
 // Fuzz harness 1: fixed-point arithmetic against the exact reference (cpp_int), for fuzzed
 // formats, policies, operations and operands, including conversions from any double (NaN,
-// infinities, subnormals). Any mismatch or miscounted event aborts.
+// infinities, subnormals), and the run-time twin qvalue against the typed format on the same
+// operands (same bits, same events). Any mismatch or miscounted event aborts.
 //
 // Input: [format selector][operation][8 bytes a][8 bytes b]...
 
 #include "support/exact_fixed.hpp"
 
-#include <qmpc/numerics/scalar_traits.hpp>
+#include <qmpc/numerics/qvalue.hpp>
+#include <qmpc/numerics/reference.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -51,6 +53,8 @@ void check_format(const std::uint8_t* data, std::size_t size) {
     if (bits == 64) return s;
     return static_cast<std::int64_t>(s << (64 - bits)) >> (64 - bits);
   };
+  static const qformat_context twin_format(format_of<T>());
+  const qformat_scope twin_scope(twin_format); // the typed operations do not see it
   while (size >= 17) {
     const std::uint8_t op = data[0] % 6;
     std::uint64_t ua = 0;
@@ -64,6 +68,7 @@ void check_format(const std::uint8_t* data, std::size_t size) {
     if (a < lo || a > hi || b < lo || b > hi) fail("operand mapping", T::format_name(), a, b);
     const T x = T::from_raw(static_cast<typename T::rep>(a));
     const T y = T::from_raw(static_cast<typename T::rep>(b));
+    double v = 0; // the operand of a conversion
     const big A = a;
     const big B = b;
     const big scale = test::pow2<big>(T::fraction_bits);
@@ -97,12 +102,12 @@ void check_format(const std::uint8_t* data, std::size_t size) {
       }
       break;
     case 4: { // from any double (the 8 bytes of a, reinterpreted)
-      double v = 0;
       std::memcpy(&v, &ua, 8);
       got = T(v);
       if (std::isnan(v)) {
         if (got.raw() != 0 || fixed_events().invalid != before.invalid + 1)
           fail("NaN conversion", T::format_name(), a, 0);
+        if (qvalue(v).raw() != 0) fail("NaN conversion in the twin", T::format_name(), a, 0);
         continue;
       }
       if (std::isinf(v)) {
@@ -119,8 +124,8 @@ void check_format(const std::uint8_t* data, std::size_t size) {
       break;
     }
     default: { // to double and back through the reference: exact
-      const reference r = scalar_traits<T>::to_reference(x);
-      if (scalar_traits<T>::from_reference(r) != x)
+      const reference r = to_reference(x);
+      if (from_reference<T>(r) != x)
         fail("reference round trip", T::format_name(), a, b);
       if (bits <= 53 && T(static_cast<double>(x)) != x)
         fail("double round trip", T::format_name(), a, b);
@@ -134,27 +139,40 @@ void check_format(const std::uint8_t* data, std::size_t size) {
     if (events != (want.event ? 1U : 0U)) fail("event count", T::format_name(), a, b);
     if ((after.divisions_by_zero - before.divisions_by_zero) != (dz ? 1U : 0U))
       fail("division by zero count", T::format_name(), a, b);
+    // the run-time twin: the same bits and the same events
+    const qvalue qx = qvalue::from_raw(a);
+    const qvalue qy = qvalue::from_raw(b);
+    const fixed_event_counts twin_before = fixed_events();
+    const qvalue tw = op == 0 ? qx + qy
+                      : op == 1 ? qx - qy
+                      : op == 2 ? qx * qy
+                      : op == 3 ? qx / qy
+                                : qvalue(v);
+    if (tw.raw() != static_cast<std::int64_t>(got.raw()))
+      fail("run-time twin value", T::format_name(), a, b);
+    if (fixed_events() - twin_before != after - before)
+      fail("run-time twin events", T::format_name(), a, b);
   }
 }
 
 using check_fn = void (*)(const std::uint8_t*, std::size_t);
 constexpr check_fn formats[] = {
-    check_format<fixed<3, 4>>,
-    check_format<fixed<3, 4, round_floor, wrap>>,
-    check_format<fixed<7, 8, round_nearest_even, checked>>,
-    check_format<fixed<0, 15, round_nearest, wrap>>,
-    check_format<fixed<15, 16>>,
-    check_format<fixed<15, 16, round_floor>>,
-    check_format<fixed<15, 16, round_nearest_even, wrap>>,
-    check_format<fixed<7, 24, round_floor, checked>>,
-    check_format<fixed<0, 31>>,
-    check_format<fixed<31, 32>>,
-    check_format<fixed<31, 32, round_floor, wrap>>,
-    check_format<fixed<15, 48, round_nearest_even>>,
-    check_format<fixed<0, 63, round_nearest, wrap>>,
-    check_format<fixed<63, 0, round_floor, checked>>,
-    check_format<fixed<40, 23>>,
-    check_format<fixed<1, 62, round_nearest_even, checked>>,
+    check_format<counted_fixed<3, 4>>,
+    check_format<counted_fixed<3, 4, round_floor, wrap>>,
+    check_format<counted_fixed<7, 8, round_nearest_even, checked>>,
+    check_format<counted_fixed<0, 15, round_nearest, wrap>>,
+    check_format<counted_fixed<15, 16>>,
+    check_format<counted_fixed<15, 16, round_floor>>,
+    check_format<counted_fixed<15, 16, round_nearest_even, wrap>>,
+    check_format<counted_fixed<7, 24, round_floor, checked>>,
+    check_format<counted_fixed<0, 31>>,
+    check_format<counted_fixed<31, 32>>,
+    check_format<counted_fixed<31, 32, round_floor, wrap>>,
+    check_format<counted_fixed<15, 48, round_nearest_even>>,
+    check_format<counted_fixed<0, 63, round_nearest, wrap>>,
+    check_format<counted_fixed<63, 0, round_floor, checked>>,
+    check_format<counted_fixed<40, 23>>,
+    check_format<counted_fixed<1, 62, round_nearest_even, checked>>,
 };
 
 } // namespace

@@ -11,10 +11,9 @@
 // exit code 2 with one line on stderr from the program.
 
 #include "app.hpp"
-#include "solve.hpp"
 
-#include <qmpc/numerics/builtin_scalars.hpp>
-#include <qmpc/reports/check.hpp>
+#include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <cstdint>
 #include <cstdio>
@@ -43,22 +42,41 @@ void scenario_path(const std::string& text) {
   const auto& pb = sc.problem;
   if (pb.control_horizon * pb.model.inputs() > 12 || pb.prediction_horizon > 30) return;
   try {
-    (void)qmpc::cli::run_solve(sc, {"f64", "q15.16"});
-    qmpc::reports::check_settings settings;
+    (void)qmpc::verify::run_solve(sc, {"f64", "q15.16"});
+    qmpc::verify::check_settings settings;
     settings.scalars = {"f32"};
     settings.steps = 1;
     settings.sweep_cap = 20;
-    (void)qmpc::reports::run_check(sc, settings);
+    (void)qmpc::verify::run_check(sc, settings);
   } catch (const qmpc::setup_error&) {
   } catch (const qmpc::scenario_error&) {
   }
 }
 
+/// Every name the parser accepts runs: its canonical spelling parses back to it, and a
+/// controller in it takes a step (or says that the data do not fit).
 void scalar_path(const std::string& name) {
+  qmpc::scalar_spec spec;
   try {
-    qmpc::visit_scalar(name, []<class T>() {});
+    spec = qmpc::parse_scalar_name(name);
   } catch (const qmpc::scalar_name_error& e) {
     if (std::string(e.what()).find('\n') != std::string::npos) fail("a multi-line name error");
+    return;
+  }
+  if (qmpc::parse_scalar_name(spec.canonical_name()).canonical_name() != spec.canonical_name())
+    fail("a canonical name that does not parse back to itself: " + spec.canonical_name());
+  static const qmpc::scenario sc = qmpc::load_scenario(QMPC_FUZZ_SCENARIO);
+  static const qmpc::controller_offline off = qmpc::prepare_controller(sc.problem);
+  try {
+    const auto runner = qmpc::verify::make_runner(spec, off);
+    if (runner->info().name != spec.canonical_name())
+      fail("a runner that names itself otherwise: " + runner->info().name);
+    const qmpc::vector<qmpc::reference> zero = qmpc::vector<qmpc::reference>::Zero(1);
+    runner->start(zero, zero, qmpc::vector<qmpc::reference>::Ones(1));
+    qmpc::verify::step_record rec;
+    runner->step(zero, rec);
+    if (rec.u.size() != 1) fail("a step without an input");
+  } catch (const qmpc::format_range_error&) { // the data do not fit this format: a finding
   }
 }
 

@@ -147,9 +147,21 @@ TEST_P(BadInput, SingularE) {
     "state": {"xm": [0, 0], "u_prev": [0]}, "reference": [1]})";
   expect_refused(file("a.json", text), "E: the Hessian");
 }
-TEST_P(BadInput, FormatTooNarrowForTheOfflineMatrices) {
-  expect_refused(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json",
-                 "does not fit q7.24", {"--scalar", "q7.24"});
+// Not bad input: a format that cannot hold the offline data is a finding about that format,
+// reported with the matrix and the entry, while the other representations run as usual.
+TEST_P(BadInput, FormatTooNarrowIsAFindingNotAnError) {
+  const std::string command = GetParam();
+  const std::string out = (dir_ / "out").string();
+  const outcome o =
+      run(args_for(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json",
+                   {"--scalar", "f64", "--scalar", "q7.24",
+                    command == "report" ? "--out" : "--output", out}));
+  ASSERT_EQ(o.code, 0) << o.err;
+  std::ifstream in(command == "report" ? out + "/report.md" : out);
+  std::stringstream text;
+  text << in.rdbuf();
+  for (const char* want : {"entry (12, 1) = 6129.28", "does not fit q7.24"})
+    EXPECT_NE(text.str().find(want), std::string::npos) << want << " in " << text.str();
 }
 TEST_P(BadInput, UnknownScalarName) {
   expect_refused(file("a.json", valid), "--scalar: 'q15.99' is not a valid scalar format",

@@ -1,10 +1,9 @@
 // The qmpc program as a user runs it: `solve --json` reads back exactly, errors are one line
 // with exit code 2.
 
-#include "solve.hpp"
-
-#include <qmpc/core/qp.hpp>
-#include <qmpc/numerics/scalar_traits.hpp>
+#include <qmpc/core/kkt.hpp>
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -51,26 +50,24 @@ run_result run(const std::string& args, std::string* err = nullptr) {
 const std::string quad = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
 const std::string narrow = std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json";
 
-TEST(Cli, SolveJsonHasEveryKeyAndReadsBackExactly) {
+// The numbers read back exactly, and they are right: the KKT residuals printed are those an
+// independent evaluation of the printed dU and lambda on the exact QP gives.
+TEST(Cli, SolveJsonReadsBackExactlyAndAgreesWithAnIndependentEvaluation) {
   const run_result r = run("solve " + quad + " --json");
   ASSERT_EQ(r.exit_code, 0);
   const nlohmann::json doc = nlohmann::json::parse(r.out);
   ASSERT_TRUE(doc.is_array());
   ASSERT_EQ(doc.size(), 3U);
   const scenario sc = load_scenario(quad);
-  const cli::solve_report rep = cli::run_solve(sc, {"f64", "f32", "q15.16"});
+  const verify::solve_report rep = verify::run_solve(sc, {"f64", "f32", "q15.16"});
+  const auto s = build_qp<reference>(sc.problem);
+  const qp_instance<reference> exact =
+      instantiate(s, matrix_cast<reference>(sc.x), matrix_cast<reference>(sc.reference),
+                  matrix_cast<reference>(sc.u_prev));
   const char* names[] = {"f64", "f32", "q15.16"};
   for (std::size_t i = 0; i < 3; ++i) {
     const auto& o = doc[i];
     EXPECT_EQ(o.at("scalar"), names[i]);
-    for (const char* key :
-         {"qp", "dU", "lambda", "sweeps", "status", "converged", "last_dlambda2", "kkt"})
-      EXPECT_TRUE(o.contains(key)) << key;
-    for (const char* key : {"E", "F", "M", "gamma", "row_names"})
-      EXPECT_TRUE(o.at("qp").contains(key)) << key;
-    for (const char* key :
-         {"stationarity", "primal_violation", "dual_violation", "complementarity"})
-      EXPECT_TRUE(o.at("kkt").contains(key)) << key;
     // printed numbers read back to the very same doubles
     const auto& want = rep.results[i];
     EXPECT_EQ(o.at("dU").get<std::vector<double>>(), want.dU);
@@ -78,9 +75,24 @@ TEST(Cli, SolveJsonHasEveryKeyAndReadsBackExactly) {
     EXPECT_EQ(o.at("last_dlambda2").get<double>(), want.last_dlambda2);
     EXPECT_EQ(o.at("kkt").at("primal_violation").get<double>(), want.kkt.primal_violation);
     EXPECT_EQ(o.at("sweeps").get<int>(), want.sweeps);
+    EXPECT_EQ(o.at("status"), "budget_exhausted"); // the quadcopter's first QP needs ~570
+    EXPECT_FALSE(o.at("converged").get<bool>());
+    // the printed answer, judged again here on the exact QP
+    const auto dU = o.at("dU").get<std::vector<double>>();
+    const auto lambda = o.at("lambda").get<std::vector<double>>();
+    vector<reference> dUr(static_cast<Eigen::Index>(dU.size()));
+    vector<reference> lr(static_cast<Eigen::Index>(lambda.size()));
+    for (std::size_t j = 0; j < dU.size(); ++j) dUr(static_cast<Eigen::Index>(j)) = dU[j];
+    for (std::size_t j = 0; j < lambda.size(); ++j) lr(static_cast<Eigen::Index>(j)) = lambda[j];
+    const kkt_residuals<reference> k = kkt(exact, dUr, lr);
+    const auto& kj = o.at("kkt");
+    EXPECT_EQ(kj.at("stationarity").get<double>(), static_cast<double>(k.stationarity));
+    EXPECT_EQ(kj.at("primal_violation").get<double>(), static_cast<double>(k.primal_violation));
+    EXPECT_EQ(kj.at("dual_violation").get<double>(), static_cast<double>(k.dual_violation));
+    EXPECT_EQ(kj.at("complementarity").get<double>(), static_cast<double>(k.complementarity));
+    EXPECT_GT(kj.at("primal_violation").get<double>(), 0.1); // 40 sweeps leave it infeasible
   }
   // the qp is the exact one: E read back equals the reference E rounded to double
-  const auto s = build_qp<reference>(sc.problem);
   const matrix<double> E = matrix_cast<double>(s.E);
   const auto rowsE = doc[0].at("qp").at("E");
   for (Eigen::Index i = 0; i < E.rows(); ++i)
@@ -104,8 +116,7 @@ TEST(Cli, ErrorsAreOneLineWithExitCode2) {
                                           "solve /nonexistent.json",
                                           "solve",
                                           "frobnicate",
-                                          "solve " + quad + " --scalar q20.20",
-                                          "solve " + narrow + " --scalar q7.24"};
+                                          "solve " + quad + " --scalar q40.40"};
   for (const std::string& args : cases) {
     const run_result r = run(args, &err);
     EXPECT_EQ(r.exit_code, 2) << args;
@@ -114,8 +125,25 @@ TEST(Cli, ErrorsAreOneLineWithExitCode2) {
     EXPECT_EQ(err.find('\n'), err.size() - 1) << args << ": " << err;
     EXPECT_EQ(err.rfind("qmpc: ", 0), 0U) << err;
   }
-  run("solve " + narrow + " --scalar q7.24", &err); // 1 / T_ii reaches about 6129
-  EXPECT_NE(err.find("does not fit q7.24"), std::string::npos) << err;
+}
+
+// A format that cannot hold the offline data is a finding about that format, not an input
+// error: the others are solved as usual.
+TEST(Cli, DataThatDoesNotFitIsAFinding) {
+  std::string err;
+  const run_result r = run("solve " + narrow + " --scalar f64 --scalar q7.24", &err);
+  EXPECT_EQ(r.exit_code, 0) << err;
+  EXPECT_NE(r.out.find("q7.24          data does not fit"), std::string::npos) << r.out;
+  // 1 / T_ii reaches about 6129
+  EXPECT_NE(r.out.find("1 / T_ii: entry (12, 1) = 6129.28"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("does not fit q7.24"), std::string::npos) << r.out;
+  const run_result any = run("solve " + quad + " --scalar q20.20 --scalar q1.14 --json", &err);
+  EXPECT_EQ(any.exit_code, 0) << err;
+  const nlohmann::json doc = nlohmann::json::parse(any.out);
+  EXPECT_EQ(doc[0].at("scalar"), "q20.20");
+  EXPECT_TRUE(doc[0].at("unfit").is_null());
+  EXPECT_EQ(doc[1].at("status"), "data_does_not_fit");
+  EXPECT_EQ(doc[1].at("unfit").at("matrix"), "unconstrained gain -E^-1 Fx");
 }
 
 TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {
@@ -134,7 +162,8 @@ TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {
   std::size_t n = 0;
   while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) shown.append(buf.data(), n);
   EXPECT_EQ(pclose(pipe), 0) << shown;
-  EXPECT_NE(shown.find("] 4/4 runs"), std::string::npos) << shown; // nominal + 3 samples
+  // the reference loop, 3 samples, then the one representation
+  EXPECT_NE(shown.find("] 5/5 runs"), std::string::npos) << shown;
   std::string err;
   const run_result r = run(report, &err);
   EXPECT_EQ(r.exit_code, 0) << err;

@@ -159,18 +159,20 @@ TEST(Hildreth, LiteralAndOnlineAgreeInDouble) {
     const auto s_ref = build_qp<reference>(pb);
     const auto s = build_qp<double>(pb);
     const auto data = make_hildreth_data<double>(s_ref, pb.solver);
-    hildreth_workspace<double> ws(data);
+    hildreth_workspace<double> ws(data.dims);
     vector<double> x(s.model.A.rows());
     for (auto& v : x) v = g(rng) * 2.0;
     const vector<double> r = vector<double>::Constant(2, g(rng));
     const vector<double> u_prev = vector<double>::Zero(2);
     const auto lit = hildreth_literal(instantiate(s, x, r, u_prev), pb.solver);
     const auto st = hildreth_online(data, ws, x, r, u_prev, false);
-    EXPECT_EQ(st, lit.status) << "trial " << trial;
-    EXPECT_EQ(ws.sweeps, lit.sweeps) << "trial " << trial;
+    EXPECT_EQ(st.status, lit.status) << "trial " << trial;
+    EXPECT_EQ(st.sweeps, lit.sweeps) << "trial " << trial;
+    const vector<double>& dU = ws.dU;
+    const vector<double>& lambda = ws.lambda;
     const double scale = 1.0 + lit.dU.lpNorm<Eigen::Infinity>();
-    EXPECT_LT((ws.dU - lit.dU).lpNorm<Eigen::Infinity>(), 1e-9 * scale) << "trial " << trial;
-    EXPECT_LT((ws.lambda - lit.lambda).lpNorm<Eigen::Infinity>(),
+    EXPECT_LT((dU - lit.dU).lpNorm<Eigen::Infinity>(), 1e-9 * scale) << "trial " << trial;
+    EXPECT_LT((lambda - lit.lambda).lpNorm<Eigen::Infinity>(),
               1e-9 * (1.0 + lit.lambda.lpNorm<Eigen::Infinity>()))
         << "trial " << trial;
     if (lit.status != hildreth_status::unconstrained_optimal) ++constrained;
@@ -274,9 +276,11 @@ TEST(Controller, FixedPointControllerOnAReferencePlant) {
   setup.u_prev = vector<double>::Zero(1);
   setup.reference = vector<double>::Ones(1);
   setup.steps = 80;
-  const auto run = simulate<fixed<15, 16>, reference>(pb, setup);
+  const auto run = simulate<counted_fixed<15, 16>, reference>(pb, setup);
   EXPECT_NEAR(run.back().y(0), 1.0, 1e-3);
-  EXPECT_EQ(run.back().events.total(), 0U);
+  fixed_event_counts events;
+  for (const auto& s : run) events += s.events;
+  EXPECT_EQ(events.total(), 0U);
 }
 
 // Projection clips the applied move to the rate limit and reports how far it moved it.

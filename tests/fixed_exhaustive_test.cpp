@@ -20,7 +20,7 @@ namespace {
 
 template <int I_, int F_, class R_, class O_, class Int_>
 struct format_case {
-  using T = fixed<I_, F_, R_, O_>;
+  using T = counted_fixed<I_, F_, R_, O_>;
   using Int = Int_;
   static constexpr int I = I_;
   static constexpr int F = F_;
@@ -51,7 +51,7 @@ class case_names {
 public:
   template <class Case>
   static std::string GetName(int) {
-    return test_name(Case::T::format_name()) +
+    return test_name(std::string(Case::T::format_name())) +
            (std::is_same_v<typename Case::Int, big> ? "_cpp_int" : "_int64");
   }
 };
@@ -226,7 +226,7 @@ TEST(ExactReference, Int64AgreesWithCppInt) {
 }
 
 TEST(CheckedPolicy, RecordsTheFirstOverflowWithItsOperands) {
-  using T = fixed<3, 4, round_nearest, checked>;
+  using T = counted_fixed<3, 4, round_nearest, checked>;
   reset_fixed_events();
   const T a(7.5);
   const T b(2.0);
@@ -249,7 +249,7 @@ TEST(CheckedPolicy, RecordsTheFirstOverflowWithItsOperands) {
 }
 
 TEST(FixedEvents, AreCountedPerThreadAndScoped) {
-  using T = fixed<3, 4>;
+  using T = counted_fixed<3, 4>;
   reset_fixed_events();
   const fixed_event_scope scope;
   (void)(T(7.0) + T(7.0));

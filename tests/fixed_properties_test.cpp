@@ -5,7 +5,7 @@
 #include "support/exact_fixed.hpp"
 
 #include <qmpc/numerics/io.hpp>
-#include <qmpc/numerics/scalar_traits.hpp>
+#include <qmpc/numerics/reference.hpp>
 
 #include <gtest/gtest.h>
 #include <rapidcheck.h>
@@ -30,7 +30,7 @@ void round_trip() {
   const T x = *any_fixed<T>();
   // exact through the reference; through double only while 1 + I + F <= 53 bits, beyond that
   // within the 2^(bits - 53) LSB that double's 53-bit significand can hold
-  RC_ASSERT(scalar_traits<T>::from_reference(scalar_traits<T>::to_reference(x)) == x);
+  RC_ASSERT(from_reference<T>(to_reference(x)) == x);
   const T back(static_cast<double>(x));
   const std::int64_t allowed = T::total_bits <= 53 ? 0 : std::int64_t{1} << (T::total_bits - 53);
   const auto diff = static_cast<double>(back.raw()) - static_cast<double>(x.raw());
@@ -98,9 +98,9 @@ void events_counted_once() {
   RC_ASSERT(event_count<O>(scope.counts()) == expected);
 }
 RC_GTEST_PROP(FixedProperties, EventsCountedOnceQ3_4Wrap, ()) {
-  events_counted_once<fixed<3, 4, round_floor, wrap>>();
+  events_counted_once<counted_fixed<3, 4, round_floor, wrap>>();
 }
-RC_GTEST_PROP(FixedProperties, EventsCountedOnceQ7_8, ()) { events_counted_once<fixed<7, 8>>(); }
+RC_GTEST_PROP(FixedProperties, EventsCountedOnceQ7_8, ()) { events_counted_once<counted_fixed<7, 8>>(); }
 
 } // namespace
 } // namespace qmpc::test

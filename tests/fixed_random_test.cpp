@@ -20,16 +20,16 @@ template <class T>
 class FixedRandom : public ::testing::Test {};
 
 using wide_formats =
-    ::testing::Types<fixed<7, 8>, fixed<0, 15, round_floor, wrap>, fixed<15, 16>,
-                     fixed<15, 16, round_nearest_even, checked>, fixed<0, 31, round_floor>,
-                     fixed<20, 11, round_nearest, wrap>, fixed<31, 32>,
-                     fixed<31, 32, round_floor, wrap>, fixed<0, 63, round_nearest_even>,
-                     fixed<40, 23, round_nearest, checked>, fixed<63, 0>>;
+    ::testing::Types<counted_fixed<7, 8>, counted_fixed<0, 15, round_floor, wrap>, counted_fixed<15, 16>,
+                     counted_fixed<15, 16, round_nearest_even, checked>, counted_fixed<0, 31, round_floor>,
+                     counted_fixed<20, 11, round_nearest, wrap>, counted_fixed<31, 32>,
+                     counted_fixed<31, 32, round_floor, wrap>, counted_fixed<0, 63, round_nearest_even>,
+                     counted_fixed<40, 23, round_nearest, checked>, counted_fixed<63, 0>>;
 class format_names {
 public:
   template <class T>
   static std::string GetName(int) {
-    return test_name(T::format_name());
+    return test_name(std::string(T::format_name()));
   }
 };
 TYPED_TEST_SUITE(FixedRandom, wide_formats, format_names);
@@ -57,7 +57,7 @@ TYPED_TEST(FixedRandom, ArithmeticMatchesExactReference) {
   using T = TypeParam;
   using R = typename T::rounding;
   using O = typename T::overflow;
-  std::mt19937_64 rng(test_seed("FixedRandom." + T::format_name()));
+  std::mt19937_64 rng(test_seed(std::string("FixedRandom.") + T::format_name()));
   const auto xs = operands<T>(rng, 160);
   const big scale = pow2<big>(T::fraction_bits);
   for (const std::int64_t a : xs) {
@@ -101,7 +101,7 @@ TYPED_TEST(FixedRandom, ArithmeticMatchesExactReference) {
 TYPED_TEST(FixedRandom, ToDoubleRoundsPerPolicy) {
   using T = TypeParam;
   using R = typename T::rounding;
-  std::mt19937_64 rng(test_seed("FixedRandom.ToDouble." + T::format_name()));
+  std::mt19937_64 rng(test_seed(std::string("FixedRandom.ToDouble.") + T::format_name()));
   for (const std::int64_t a : operands<T>(rng, 4000)) {
     const big A = a;
     const big mag = A < 0 ? big(-A) : A;
@@ -126,7 +126,7 @@ TYPED_TEST(FixedRandom, DivisionByZeroSaturatesAndIsCounted) {
 TYPED_TEST(FixedRandom, SqrtIsCorrectlyRounded) {
   using T = TypeParam;
   using R = typename T::rounding;
-  std::mt19937_64 rng(test_seed("FixedRandom.Sqrt." + T::format_name()));
+  std::mt19937_64 rng(test_seed(std::string("FixedRandom.Sqrt.") + T::format_name()));
   for (std::int64_t a : operands<T>(rng, 2000)) {
     if (a < 0) a = a == static_cast<std::int64_t>(T::min_raw) ? 0 : -a;
     const big n = big(a) * pow2<big>(T::fraction_bits); // sqrt(a 2^F) in LSB units

@@ -5,7 +5,8 @@
 #include "support/problems.hpp"
 #include "support/seed.hpp"
 
-#include <qmpc/core/hildreth.hpp>
+#include <qmpc/core/controller.hpp>
+#include <qmpc/numerics/eigen.hpp>
 #include <qmpc/numerics/io.hpp>
 
 #include <gtest/gtest.h>
@@ -22,7 +23,7 @@ class names {
 public:
   template <class T>
   static std::string GetName(int) {
-    return test_name(scalar_traits<T>::name());
+    return test_name(std::string(scalar_traits<T>::name()));
   }
 };
 TYPED_TEST_SUITE(HildrethTyped, solver_scalars, names);
@@ -59,35 +60,29 @@ TYPED_TEST(HildrethTyped, AgreesWithReferenceWithinTypeBound) {
   for (const bool di : {false, true}) {
     const mpc_problem pb = constrained_example(di);
     const auto s = build_qp<reference>(pb);
-    const auto ref = make_hildreth_data<reference>(s, pb.solver);
+    const hildreth_matrices h = make_hildreth_matrices(s);
     // The largest offline entry decides whether T can hold the data at all (the double
     // integrator's 1 / T_ii reaches about 6129, beyond Q7.24): then setup must refuse it.
     double largest = 0;
-    for (const matrix<reference>* m :
-         {&ref.Kx, &ref.Kr, &ref.M, &ref.Gu, &ref.Gx, &ref.Tdual, &ref.EinvMt})
+    for (const matrix<reference>* m : {&h.Kx, &h.Kr, &h.M, &h.g0, &h.Gu, &h.Gx, &h.Tdual,
+                                       &h.EinvMt, &h.neg_diag, &h.inv_diag})
       largest = std::max(largest, static_cast<double>(m->cwiseAbs().maxCoeff()));
-    for (const vector<reference>* v : {&ref.g0, &ref.neg_diag, &ref.inv_diag})
-      largest = std::max(largest, static_cast<double>(v->cwiseAbs().maxCoeff()));
     if (largest >= scalar_traits<T>::highest()) {
-      EXPECT_THROW((void)make_hildreth_data<T>(s, pb.solver), setup_error);
+      EXPECT_THROW((void)make_hildreth_data<T>(h, pb.solver), format_range_error);
       continue;
     }
-    const auto data = make_hildreth_data<T>(s, pb.solver);
-    hildreth_workspace<reference> wr(ref);
-    hildreth_workspace<T> wt(data);
+    const auto ref = make_hildreth_data<reference>(h, pb.solver);
+    const auto data = make_hildreth_data<T>(h, pb.solver);
+    hildreth_workspace<reference> wr(ref.dims);
+    hildreth_workspace<T> wt(data.dims);
     const vector<double> x =
         di ? (vector<double>(3) << 0, 0, 0).finished() : (vector<double>(2) << 0.1, 0.2).finished();
     const vector<double> r = vector<double>::Ones(1);
     const vector<double> u = vector<double>::Zero(1);
-    const vector<reference> xr = matrix_cast<reference>(x);
-    const vector<reference> rr = matrix_cast<reference>(r);
-    const vector<reference> ur = matrix_cast<reference>(u);
-    const vector<T> xt = matrix_cast<T>(x);
-    const vector<T> rt = matrix_cast<T>(r);
-    const vector<T> ut = matrix_cast<T>(u);
-    hildreth_online(ref, wr, xr, rr, ur, false);
-    hildreth_online(data, wt, xt, rt, ut, false);
-    ASSERT_NE(wr.status, hildreth_status::unconstrained_optimal) << "the example must bind";
+    const auto ro = hildreth_online(ref, wr, matrix_cast<reference>(x), matrix_cast<reference>(r),
+                                    matrix_cast<reference>(u), false);
+    hildreth_online(data, wt, matrix_cast<T>(x), matrix_cast<T>(r), matrix_cast<T>(u), false);
+    ASSERT_NE(ro.status, hildreth_status::unconstrained_optimal) << "the example must bind";
     const vector<double> dU_ref = matrix_cast<double>(wr.dU);
     const vector<double> dU = matrix_cast<double>(wt.dU);
     const double err = (dU - dU_ref).template lpNorm<Eigen::Infinity>();

@@ -94,25 +94,27 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   const json& s = rep.at("scenarios").at(0);
 
   // the nominal section is exactly what the check engine says for the same settings
-  reports::check_settings cs;
+  verify::check_settings cs;
   cs.scalars = {"f64", "f32", "q15.16"};
   const json direct =
-      json::parse(reports::to_json(reports::run_check(load_scenario(sc), cs)).dump());
+      json::parse(verify::to_json(verify::run_check(load_scenario(sc), cs)).dump());
   EXPECT_EQ(s.at("nominal"), direct);
 
-  // the precision sweep: one row per 32-bit format, F increasing, each row the check's verdict
+  // the precision sweep: every split of a 32-bit word, F increasing from 0 to 31, each row the
+  // check's verdict
   const json& sweep = s.at("precision_sweep");
-  ASSERT_EQ(sweep.size(), 10U);
+  ASSERT_EQ(sweep.size(), 32U);
+  EXPECT_EQ(sweep[0].at("fraction_bits"), 0);
   for (std::size_t i = 1; i < sweep.size(); ++i) {
     EXPECT_GT(sweep[i].at("fraction_bits"), sweep[i - 1].at("fraction_bits"));
     EXPECT_EQ(sweep[i].at("word_bits"), 32);
   }
-  reports::check_settings one;
+  verify::check_settings one;
   one.scalars = {"q19.12"};
-  const reports::check_report q12 = reports::run_check(load_scenario(sc), one);
-  EXPECT_EQ(sweep[1].at("scalar"), "q19.12");
-  EXPECT_EQ(sweep[1].at("verdict"), q12.representations[0].verdict);
-  EXPECT_EQ(sweep[1].at("closed_loop_divergence_u").at("absolute").get<double>(),
+  const verify::check_report q12 = verify::run_check(load_scenario(sc), one);
+  EXPECT_EQ(sweep[12].at("scalar"), "q19.12");
+  EXPECT_EQ(sweep[12].at("verdict"), to_string(q12.representations[0].result));
+  EXPECT_EQ(sweep[12].at("closed_loop_divergence_u").at("absolute").get<double>(),
             q12.representations[0].loop_u.absolute);
 
   // Monte Carlo: three samples drawn inside the envelope, tallied per representation

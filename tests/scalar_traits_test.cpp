@@ -3,9 +3,11 @@
 
 #include "support/seed.hpp"
 
-#include <qmpc/numerics/builtin_scalars.hpp>
+#include <qmpc/numerics/eigen.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
 #include <qmpc/numerics/io.hpp>
-#include <qmpc/numerics/scalar_traits.hpp>
+#include <qmpc/numerics/reference.hpp>
+#include <qmpc/numerics/scalar_names.hpp>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -22,12 +24,12 @@ class ScalarTraits : public ::testing::Test {};
 using all_scalars =
     ::testing::Types<double, float, Eigen::half, Eigen::bfloat16, reference, fixed<15, 16>,
                      fixed<7, 24, round_floor>, fixed<3, 12, round_nearest_even, wrap>,
-                     fixed<31, 32>, fixed<7, 8, round_nearest, checked>>;
+                     fixed<31, 32>, counted_fixed<7, 8, round_nearest, checked>>;
 class scalar_type_names {
 public:
   template <class T>
   static std::string GetName(int) {
-    return test_name(scalar_traits<T>::name());
+    return test_name(std::string(scalar_traits<T>::name()));
   }
 };
 TYPED_TEST_SUITE(ScalarTraits, all_scalars, scalar_type_names);
@@ -38,7 +40,7 @@ using tr = scalar_traits<T>;
 TYPED_TEST(ScalarTraits, ModelsTheConcept) { static_assert(scalar<TypeParam>); }
 
 TYPED_TEST(ScalarTraits, NameParsesBackToItself) {
-  const std::string n = tr<TypeParam>::name();
+  const std::string n(tr<TypeParam>::name());
   EXPECT_EQ(parse_scalar_name(n).canonical_name(), n);
 }
 
@@ -54,8 +56,8 @@ TYPED_TEST(ScalarTraits, ConversionsRoundToNearest) {
     const double allowed = tr<T>::kind == scalar_kind::fixed_point ? res : res * std::fabs(x);
     // round to nearest within half a unit; truncation within one unit
     EXPECT_LE(std::fabs(back - x), allowed) << x;
-    EXPECT_EQ(tr<T>::to_double(tr<T>::from_reference(reference(x))), back) << x;
-    EXPECT_EQ(tr<T>::to_reference(t), reference(back)) << x;
+    EXPECT_EQ(tr<T>::to_double(from_reference<T>(reference(x))), back) << x;
+    EXPECT_EQ(to_reference(t), reference(back)) << x;
   }
 }
 
@@ -63,8 +65,8 @@ TYPED_TEST(ScalarTraits, ConversionsRoundToNearest) {
 TYPED_TEST(ScalarTraits, FromReferenceIsCorrectlyRounded) {
   using T = TypeParam;
   const reference third = reference(1) / 3;
-  const T t = tr<T>::from_reference(third);
-  const reference err = abs(tr<T>::to_reference(t) - third);
+  const T t = from_reference<T>(third);
+  const reference err = abs(to_reference(t) - third);
   const double res = tr<T>::resolution();
   const double bound = tr<T>::kind == scalar_kind::multiprecision ? 0.0 : res; // <= 1 unit
   EXPECT_LE(static_cast<double>(err), bound);
@@ -97,12 +99,12 @@ TYPED_TEST(ScalarTraits, DotProductAccuracy) {
   for (int i = 0; i < n; ++i) {
     a(i) = tr<T>::from_double(std::sin(1.0 + i) * 1.7);
     b(i) = tr<T>::from_double(std::cos(2.0 * i) * 0.9);
-    const reference p = tr<T>::to_reference(a(i)) * tr<T>::to_reference(b(i));
+    const reference p = to_reference(a(i)) * to_reference(b(i));
     exact += p;
     sum_abs += abs(p);
   }
-  const T d = dot<T>(a, b);
-  const double err = static_cast<double>(abs(tr<T>::to_reference(d) - exact));
+  const T d = dot(a.data(), b.data(), n);
+  const double err = static_cast<double>(abs(to_reference(d) - exact));
   if constexpr (tr<T>::kind == scalar_kind::fixed_point) {
     EXPECT_LE(err, tr<T>::resolution());
   } else {
@@ -110,7 +112,8 @@ TYPED_TEST(ScalarTraits, DotProductAccuracy) {
   }
 }
 
-// Eigen works on the type: products, inverse through a decomposition, isApprox.
+// Eigen works on the type: products, reductions, and isApprox with the type's own precision
+// (one unit of the type is close, a change of a fifth is not).
 TYPED_TEST(ScalarTraits, EigenIntegration) {
   using T = TypeParam;
   Eigen::Matrix<T, 3, 3> m;
@@ -122,7 +125,15 @@ TYPED_TEST(ScalarTraits, EigenIntegration) {
   const Eigen::Matrix<T, 3, 1> mv = m * v;
   EXPECT_NEAR(tr<T>::to_double(mv(0)), 1.5, 1e-2);
   EXPECT_NEAR(tr<T>::to_double(mv(1)), -1.1875, 1e-2);
-  EXPECT_TRUE(m.isApprox(m));
+  Eigen::Matrix<T, 3, 3> one_unit = m;
+  const T unit = tr<T>::from_double(tr<T>::resolution());
+  one_unit(0, 0) = tr<T>::kind == scalar_kind::fixed_point ? T(m(0, 0) + unit)
+                                                           : T(m(0, 0) * T(T(1) + unit));
+  ASSERT_TRUE(m(0, 0) < one_unit(0, 0));
+  EXPECT_TRUE(m.isApprox(one_unit));
+  Eigen::Matrix<T, 3, 3> far = m;
+  far(0, 0) = tr<T>::from_double(3);
+  EXPECT_FALSE(m.isApprox(far));
   const Eigen::Matrix<T, 3, 3> mm = m * m.transpose();
   EXPECT_NEAR(tr<T>::to_double(mm(0, 0)), 4.25, 2e-2);
   EXPECT_NEAR(tr<T>::to_double(m.cwiseAbs().maxCoeff()), 2.0, 0.0);
@@ -137,9 +148,13 @@ TEST(ScalarNames, ParsesEveryFamilyAndPolicy) {
   EXPECT_EQ(parse_scalar_name("q0.63:checked").canonical_name(), "q0.63:checked");
   const auto spec = parse_scalar_name("q3.12:even");
   EXPECT_EQ(spec.kind, scalar_spec::family::fixed);
-  EXPECT_EQ(spec.integer_bits, 3);
-  EXPECT_EQ(spec.fraction_bits, 12);
-  EXPECT_EQ(spec.rounding, "even");
+  EXPECT_EQ(spec.format.integer_bits, 3);
+  EXPECT_EQ(spec.format.fraction_bits, 12);
+  EXPECT_EQ(spec.format.rounding, rounding_mode::even);
+  EXPECT_EQ(spec.format.overflow, overflow_mode::saturate);
+  EXPECT_EQ(spec.format.storage_bits(), 16);
+  EXPECT_EQ(parse_scalar_name("q15.16").format.storage_bits(), 32);
+  EXPECT_EQ(parse_scalar_name("q15.17").format.storage_bits(), 64);
 }
 
 TEST(ScalarNames, RejectsInvalidNamesWithAReason) {
@@ -161,13 +176,21 @@ TEST(ScalarNames, RejectsInvalidNamesWithAReason) {
   EXPECT_NE(message("").find("expected"), std::string::npos);
 }
 
-TEST(ScalarNames, EveryBuiltinIsReachableByName) {
-  for (const std::string& n : scalar_names()) {
-    std::string seen;
-    visit_scalar(n, [&]<class T>() { seen = scalar_traits<T>::name(); });
-    EXPECT_EQ(seen, n);
+// Every split of a word: q(W-1).0 to q0.(W-1), each parsing back to itself with W bits.
+TEST(ScalarNames, WordSplitsCoverEveryFractionLength) {
+  for (const int w : {16, 32, 64}) {
+    const std::vector<std::string> names = word_splits(w);
+    ASSERT_EQ(names.size(), static_cast<std::size_t>(w));
+    for (int f = 0; f < w; ++f) {
+      const scalar_spec s = parse_scalar_name(names[static_cast<std::size_t>(f)]);
+      EXPECT_EQ(s.format.total_bits(), w);
+      EXPECT_EQ(s.format.fraction_bits, f);
+      EXPECT_EQ(s.format.storage_bits(), w);
+      EXPECT_EQ(s.canonical_name(), names[static_cast<std::size_t>(f)]);
+    }
   }
-  EXPECT_THROW(visit_scalar("q20.20", []<class T>() {}), scalar_name_error);
+  EXPECT_EQ(word_splits(16).front(), "q15.0");
+  EXPECT_EQ(word_splits(16).back(), "q0.15");
 }
 
 TEST(ScalarTolerance, OneE7IsBelowQ15_16Resolution) {
@@ -188,7 +211,7 @@ namespace {
 template <class T>
 void expect_no_double_rounding(int p) {
   const reference x = 1 + ldexp(reference(1), -p) + ldexp(reference(1), -80);
-  EXPECT_EQ(scalar_traits<T>::to_double(scalar_traits<T>::from_reference(x)),
+  EXPECT_EQ(scalar_traits<T>::to_double(from_reference<T>(x)),
             1.0 + std::ldexp(1.0, 1 - p))
       << scalar_traits<T>::name();
 }
@@ -204,9 +227,9 @@ TEST(ScalarTraits, NoDoubleRoundingFromReference) {
       1.0 + 0x1p-10);
   using q = fixed<15, 16>;
   const reference y = ldexp(reference(1), -17) + ldexp(reference(1), -90);
-  EXPECT_EQ(scalar_traits<q>::from_reference(y), q::lsb());
+  EXPECT_EQ(from_reference<q>(y), q::lsb());
   using q_floor = fixed<15, 16, round_floor>;
-  EXPECT_EQ(scalar_traits<q_floor>::from_reference(y).raw(), 0);
+  EXPECT_EQ(from_reference<q_floor>(y).raw(), 0);
 }
 
 } // namespace

@@ -9,7 +9,8 @@
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/core/model.hpp>
-#include <qmpc/reports/check.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <gtest/gtest.h>
 #include <rapidcheck.h>
@@ -91,15 +92,15 @@ RC_GTEST_PROP(VerificationProperties, BudgetExhaustedIsReportedAsItIs, ()) {
   RC_CLASSIFY(res.status == hildreth_status::budget_exhausted, "budget exhausted");
   if (res.status != hildreth_status::budget_exhausted) return;
   const scenario sc = make_scenario(c.pb, c.x, c.u_prev, c.r);
-  reports::check_settings settings;
+  verify::check_settings settings;
   settings.scalars = {"f64"};
   settings.steps = 0;
   settings.sweep_cap = 10;
-  const reports::check_report rep = reports::run_check(sc, settings);
+  const verify::check_report rep = verify::run_check(sc, settings);
   RC_ASSERT(rep.representations.size() == 1U);
   const auto& rc = rep.representations[0];
   RC_ASSERT(rc.budget_hits == 1);
-  RC_ASSERT(rc.verdict != "pass");
+  RC_ASSERT(rc.result != verify::verdict::pass);
   const exact_case e = solve_exactly(c);
   const kkt_residuals<R> k = kkt(e.qp, matrix_cast<R>(res.dU), matrix_cast<R>(res.lambda));
   const auto close = [](double a, double b) {
@@ -141,13 +142,13 @@ RC_GTEST_PROP(VerificationProperties, LiteralAndOnlineAgree, ()) {
   const auto s = build_qp<double>(c.pb);
   const auto lit = hildreth_literal(instantiate(s, c.x, c.r, c.u_prev), c.pb.solver);
   const auto data = make_hildreth_data<double>(build_qp<R>(c.pb), c.pb.solver);
-  hildreth_workspace<double> ws(data);
-  hildreth_online(data, ws, c.x, c.r, c.u_prev, false);
+  hildreth_workspace<double> ws(data.dims);
+  const auto st = hildreth_online(data, ws, c.x, c.r, c.u_prev, false);
   RC_CLASSIFY(lit.status != hildreth_status::unconstrained_optimal, "constrained");
-  if (ws.sweeps != lit.sweeps || ws.status != lit.status) {
+  if (st.sweeps != lit.sweeps || st.status != lit.status) {
     const double t = c.pb.solver.tolerance;
     RC_ASSERT(std::fabs(lit.last_dlambda2 - t) < 1e-6 * t ||
-              std::fabs(ws.last_dlambda2 - t) < 1e-6 * t);
+              std::fabs(st.last_dlambda2 - t) < 1e-6 * t);
     return;
   }
   const double scale = 1 + lit.dU.lpNorm<Eigen::Infinity>() + lit.lambda.lpNorm<Eigen::Infinity>();
@@ -185,32 +186,34 @@ void within_derived_bound(const problem_case& base) {
   c.pb.limits.du_max = vector<double>::Constant(p, 2 * max_du + 1);
   c.pb.limits.u_min = vector<double>::Constant(p, -2 * max_u - 1);
   c.pb.limits.u_max = vector<double>::Constant(p, 2 * max_u + 1);
-  const auto sr = build_qp<R>(c.pb);
-  const auto d64 = make_hildreth_data<double>(sr, c.pb.solver);
-  hildreth_workspace<double> w64(d64);
-  hildreth_online(d64, w64, c.x, c.r, c.u_prev, false);
-  RC_ASSERT(w64.status == hildreth_status::unconstrained_optimal);
+  const hildreth_matrices h = make_hildreth_matrices(build_qp<R>(c.pb));
+  const auto d64 = make_hildreth_data<double>(h, c.pb.solver);
+  hildreth_workspace<double> w64(d64.dims);
+  RC_ASSERT(hildreth_online(d64, w64, c.x, c.r, c.u_prev, false).status ==
+            hildreth_status::unconstrained_optimal);
   hildreth_data<T> dt;
   try {
-    dt = make_hildreth_data<T>(sr, c.pb.solver);
-  } catch (const setup_error&) {
+    dt = make_hildreth_data<T>(h, c.pb.solver);
+  } catch (const format_range_error&) {
     RC_TAG("data does not fit the format: refused");
     return; // the format cannot hold this problem's data: refused, which is right
   }
-  hildreth_workspace<T> wt(dt);
+  hildreth_workspace<T> wt(dt.dims);
   const fixed_event_scope events;
-  hildreth_online(dt, wt, matrix_cast<T>(c.x), matrix_cast<T>(c.r), matrix_cast<T>(c.u_prev),
-                  false);
+  const auto st = hildreth_online(dt, wt, matrix_cast<T>(c.x), matrix_cast<T>(c.r),
+                                  matrix_cast<T>(c.u_prev), false);
   // outside the class: a saturating computation (counted, so never silent) has no such bound
   RC_CLASSIFY(events.counts().total() > 0, "saturated: outside the class");
   if (events.counts().total() > 0) return;
   const double res = scalar_traits<T>::resolution();
   const auto N = static_cast<double>(c.x.size() + c.r.size());
+  const matrix<double> Kx = matrix_cast<double>(h.Kx);
+  const matrix<double> Kr = matrix_cast<double>(h.Kr);
   for (Eigen::Index i = 0; i < w64.dU.size(); ++i) {
-    const double coeffs = d64.Kx.row(i).cwiseAbs().sum() + d64.Kr.row(i).cwiseAbs().sum();
+    const double coeffs = Kx.row(i).cwiseAbs().sum() + Kr.row(i).cwiseAbs().sum();
     const double inputs = c.x.cwiseAbs().sum() + c.r.cwiseAbs().sum();
-    const double S = (d64.Kx.row(i).cwiseAbs() * c.x.cwiseAbs()).sum() +
-                     (d64.Kr.row(i).cwiseAbs() * c.r.cwiseAbs()).sum();
+    const double S = (Kx.row(i).cwiseAbs().transpose().cwiseProduct(c.x.cwiseAbs())).sum() +
+                     (Kr.row(i).cwiseAbs().transpose().cwiseProduct(c.r.cwiseAbs())).sum();
     const double g64 = N * 0x1p-53 / (1 - N * 0x1p-53);
     double bound = 0;
     if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point) {
@@ -221,7 +224,7 @@ void within_derived_bound(const problem_case& base) {
     }
     bound += (g64 + 2 * 0x1p-53) * S; // the double result's own rounding
     const double err = std::fabs(scalar_traits<T>::to_double(wt.dU(i)) - w64.dU(i));
-    RC_ASSERT(wt.status == hildreth_status::unconstrained_optimal);
+    RC_ASSERT(st.status == hildreth_status::unconstrained_optimal);
     RC_ASSERT(err <= bound);
   }
 }
@@ -229,10 +232,10 @@ RC_GTEST_PROP(VerificationProperties, FloatWithinDerivedBound, ()) {
   within_derived_bound<float>(*gen_problem_case());
 }
 RC_GTEST_PROP(VerificationProperties, Q15_16WithinDerivedBound, ()) {
-  within_derived_bound<fixed<15, 16>>(*gen_problem_case());
+  within_derived_bound<counted_fixed<15, 16>>(*gen_problem_case());
 }
 RC_GTEST_PROP(VerificationProperties, Q7_24WithinDerivedBound, ()) {
-  within_derived_bound<fixed<7, 24>>(*gen_problem_case());
+  within_derived_bound<counted_fixed<7, 24>>(*gen_problem_case());
 }
 
 // 7. The controllability check agrees with Wang's theorem, on systems built to be
@@ -270,11 +273,11 @@ RC_GTEST_PROP(VerificationProperties, ShortcutExactlyWhenFeasible, ()) {
   const vector<R> x_unc = -(e.data.Einv * e.qp.F);
   const bool feasible = ((e.qp.M * x_unc - e.qp.gamma).array() <= 0).all();
   const auto data = make_hildreth_data<R>(e.s, c.pb.solver);
-  hildreth_workspace<R> ws(data);
+  hildreth_workspace<R> ws(data.dims);
   const auto st = hildreth_online(data, ws, matrix_cast<R>(c.x), matrix_cast<R>(c.r),
                                   matrix_cast<R>(c.u_prev), false);
   RC_CLASSIFY(feasible, "unconstrained optimum feasible");
-  RC_ASSERT((st == hildreth_status::unconstrained_optimal) == feasible);
+  RC_ASSERT((st.status == hildreth_status::unconstrained_optimal) == feasible);
   if (feasible) RC_ASSERT(d(R((ws.dU - e.opt.x).cwiseAbs().maxCoeff())) < 1e-40);
 }
 

@@ -7,8 +7,9 @@
 #include <qmpc/core/active_set.hpp>
 #include <qmpc/core/controller.hpp>
 #include <qmpc/core/scenario.hpp>
-#include <qmpc/numerics/instrumented.hpp>
-#include <qmpc/reports/check.hpp>
+#include <qmpc/numerics/error_metrics.hpp>
+#include <qmpc/reports/text.hpp>
+#include <qmpc/verify/check.hpp>
 
 #include <gtest/gtest.h>
 
@@ -87,8 +88,10 @@ TEST(ActiveSet, DetectsInfeasibleConstraints) {
   EXPECT_EQ(res.status, active_set_status::infeasible);
 }
 
-// instrumented<T> computes bit for bit as T, and records the named quantities of the core.
-TEST(Instrumented, SameResultsAsTheTypeAndRangesPerQuantity) {
+// A runner computes bit for bit what the bare controller computes (the trace policy changes
+// no value), and records the named quantities of the step: here the q15.16 twin against the
+// typed fixed<15, 16> run without any trace.
+TEST(Runner, SameResultsAsTheBareControllerAndRangesPerQuantity) {
   mpc_problem pb = wang_example_1_2(1.0);
   pb.limits.du_min = vector<double>::Constant(1, -0.05);
   pb.limits.du_max = vector<double>::Constant(1, 0.05);
@@ -99,23 +102,31 @@ TEST(Instrumented, SameResultsAsTheTypeAndRangesPerQuantity) {
                           30,
                           std::nullopt};
   using q = fixed<15, 16>;
-  const auto plain = simulate<q>(pb, setup);
-  range_recorder rec;
-  std::vector<closed_loop_sample> inst;
-  {
-    const range_recording on(rec);
-    inst = simulate<instrumented<q>>(pb, setup);
-  }
-  ASSERT_EQ(plain.size(), inst.size());
+  const auto plain = simulate<q, R>(pb, setup);
+  const auto runner = verify::make_runner(parse_scalar_name("q15.16"), prepare_controller(pb));
+  runner->start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
+                matrix_cast<R>(setup.reference));
+  std::vector<verify::step_record> traced;
+  run_plant_loop<R>(pb, setup, [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+    traced.emplace_back();
+    runner->step(xm, traced.back());
+    return traced.back().u;
+  });
+  ASSERT_EQ(plain.size(), traced.size());
+  int constrained = 0;
   for (std::size_t k = 0; k < plain.size(); ++k) {
-    EXPECT_EQ(plain[k].u, inst[k].u) << k;
-    EXPECT_EQ(plain[k].sweeps, inst[k].sweeps) << k;
+    EXPECT_EQ(plain[k].u, matrix_cast<double>(traced[k].u)) << k;
+    EXPECT_EQ(plain[k].dU, matrix_cast<double>(traced[k].dU)) << k;
+    EXPECT_EQ(plain[k].sweeps, traced[k].sweeps) << k;
+    EXPECT_EQ(traced[k].dlambda2.size(), static_cast<std::size_t>(traced[k].sweeps)) << k;
+    if (traced[k].sweeps > 0) ++constrained;
   }
+  EXPECT_GT(constrained, 0);
   std::vector<std::string> names;
-  for (const auto& r : rec.ranges()) names.push_back(r.name);
+  for (const auto& r : runner->ranges()) names.push_back(r.name);
   for (const char* want : {"x", "x_unc", "gamma", "K", "w", "lambda", "dlambda2", "dU", "u"})
     EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
-  for (const auto& r : rec.ranges()) {
+  for (const auto& r : runner->ranges()) {
     if (r.name == "u") {
       double lo = 1e300, hi = -1e300;
       for (const auto& s : plain) {
@@ -135,14 +146,14 @@ const std::string dir = QMPC_SCENARIO_DIR;
 // representation, and check says so with the limit, the step and the sweeps really needed.
 TEST(Check, QuadcopterBudgetIsReportedInEveryRepresentation) {
   const scenario sc = load_scenario(dir + "/quadcopter_rate.json");
-  reports::check_settings settings;
+  verify::check_settings settings;
   settings.scalars = {"f64", "f32", "q15.16", "q7.24"};
-  const reports::check_report rep = reports::run_check(sc, settings);
+  const verify::check_report rep = verify::run_check(sc, settings);
   ASSERT_EQ(rep.representations.size(), 4U);
   EXPECT_GT(rep.sweeps_needed.max, 40.0);
   for (const auto& r : rep.representations) {
     EXPECT_GT(r.budget_hits, 0) << r.scalar;
-    EXPECT_NE(r.verdict, "pass") << r.scalar;
+    EXPECT_NE(r.result, verify::verdict::pass) << r.scalar;
     EXPECT_GT(r.worst_du.fraction, 1.0) << r.scalar; // more than the limit itself beyond it
     EXPECT_EQ(r.worst_du.row, "du_max[input 1]") << r.scalar;
     EXPECT_EQ(r.worst_du.step, 0) << r.scalar;
@@ -157,21 +168,43 @@ TEST(Check, QuadcopterBudgetIsReportedInEveryRepresentation) {
             q.warnings.end());
 }
 
-TEST(Check, SingleQpAndJsonCarryEveryNumber) {
+// The single QP at the scenario's state: the check's numbers are those an independent run of
+// the controller in double gives, judged again here on the exact QP.
+TEST(Check, SingleQpNumbersAgreeWithAnIndependentEvaluation) {
   const scenario sc = load_scenario(dir + "/wang_example_1_2_constrained.json");
-  reports::check_settings settings;
+  verify::check_settings settings;
   settings.scalars = {"f64", "q15.16"};
   settings.steps = 0;
-  const auto rep = reports::run_check(sc, settings);
+  const auto rep = verify::run_check(sc, settings);
   EXPECT_EQ(rep.steps, 0);
   ASSERT_EQ(rep.representations[0].per_step.size(), 1U);
-  const nlohmann::json j = reports::to_json(rep);
+  const nlohmann::json j = verify::to_json(rep);
   EXPECT_EQ(j.at("qmpc_check"), 1);
   const auto& r0 = j.at("representations")[0];
-  for (const char* key : {"verdict", "worst_kkt", "worst_du_violation", "sweeps", "budget_hit_rate",
-                          "closed_loop_divergence_u", "fixed_events", "ranges", "per_step"})
-    EXPECT_TRUE(r0.contains(key)) << key;
-  EXPECT_TRUE(r0.at("per_step")[0].contains("dlambda2_per_sweep"));
+  EXPECT_EQ(r0.at("scalar"), "f64");
+
+  const closed_loop_setup setup = closed_loop_from(sc, 1);
+  const auto run = simulate<double, R>(sc.problem, setup);
+  ASSERT_EQ(run.size(), 1U);
+  const auto& st = r0.at("per_step")[0];
+  EXPECT_EQ(st.at("sweeps").get<int>(), run[0].sweeps);
+  EXPECT_EQ(st.at("status"), to_string(run[0].status));
+  EXPECT_EQ(st.at("dlambda2_per_sweep").size(), static_cast<std::size_t>(run[0].sweeps));
+  EXPECT_EQ(st.at("u").get<std::vector<double>>(),
+            std::vector<double>(run[0].u.data(), run[0].u.data() + run[0].u.size()));
+  const auto s = build_qp<R>(sc.problem);
+  const vector<R> x = augmented_state<R>(sc.problem.model, matrix_cast<R>(setup.xm0),
+                                         matrix_cast<R>(setup.xm_prev));
+  const qp_instance<R> qp =
+      instantiate(s, x, matrix_cast<R>(sc.reference), matrix_cast<R>(setup.u_prev));
+  const kkt_residuals<R> k = kkt(qp, matrix_cast<R>(run[0].dU), matrix_cast<R>(run[0].lambda));
+  const auto& wk = r0.at("worst_kkt");
+  EXPECT_EQ(wk.at("stationarity").get<double>(), static_cast<double>(k.stationarity));
+  EXPECT_EQ(wk.at("primal_violation").get<double>(), static_cast<double>(k.primal_violation));
+  EXPECT_EQ(wk.at("complementarity").get<double>(), static_cast<double>(k.complementarity));
+  const auto opt = solve_active_set(active_set_data<R>(qp.E, qp.M), qp.F, qp.gamma, R(1e-30));
+  EXPECT_EQ(r0.at("worst_distance_to_optimum").get<double>(),
+            static_cast<double>(max_abs_diff(matrix_cast<R>(run[0].dU), opt.x)));
   EXPECT_NE(reports::to_text(rep).find("q15.16: "), std::string::npos);
 }
 

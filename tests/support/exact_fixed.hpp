@@ -4,7 +4,7 @@
 // the two neighbouring integers, then reduced to the format's range by plain integer rules.
 // Int is std::int64_t (fast, for small formats) or boost cpp_int (any width).
 
-#include <qmpc/numerics/fixed.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
 
 #include <boost/multiprecision/cpp_int.hpp>
 

@@ -123,7 +123,7 @@ int sweeps_needed(const shared_context& c, const vector<R>& x, const vector<R>& 
     if (st.status == hildreth_status::unconstrained_optimal) return 0;
     R worst = 0;
     for (Eigen::Index j = 0; j < p; ++j)
-      worst = std::max(worst, R(abs(ws.dU[static_cast<std::size_t>(j)] - du_star(j))));
+      worst = std::max(worst, R(abs(ws.dU(j) - du_star(j))));
     if (d(worst) <= tolerance) return sweep;
   }
   return cap;
@@ -141,7 +141,8 @@ struct plant_point {
 /// reference on the same QP.
 class step_judge {
 public:
-  explicit step_judge(const shared_context& c) : c_(c), ref_ws_(c.same_budget.dims) {}
+  explicit step_judge(const shared_context& c)
+      : c_(c), ref_ws_(c.same_budget.dims), lambda_prev_(vector<R>::Zero(c.same_budget.dims.m)) {}
 
   step_metrics operator()(const plant_point& pt, const step_record& rec) {
     const mpc_problem& pb = c_.sc.problem;
@@ -167,14 +168,13 @@ public:
     // the same procedure, same budget, same QP and starting point, in reference precision
     const bool warm = pb.options.warm_start;
     if (warm)
-      for (Eigen::Index i = 0; i < lambda_prev_.size(); ++i)
-        ref_ws_.lambda[static_cast<std::size_t>(i)] = lambda_prev_(i);
+      ref_ws_.lambda = lambda_prev_;
     reference_trace trace;
     hildreth_online(c_.same_budget, ref_ws_, x, c_.r, rec.u_prev, warm, trace);
     lambda_prev_ = rec.lambda;
-    const vector<R> ref_dU = exact(ref_ws_.dU);
+    const vector<R>& ref_dU = ref_ws_.dU;
     m.divergence_dU = d(max_abs_diff(rec.dU, ref_dU));
-    m.divergence_lambda = d(max_abs_diff(rec.lambda, exact(ref_ws_.lambda)));
+    m.divergence_lambda = d(max_abs_diff(rec.lambda, ref_ws_.lambda));
     const std::size_t common =
         std::min(rec.active_fingerprint.size(), trace.fingerprints.size());
     for (std::size_t s = 0; s < common; ++s) {
@@ -206,12 +206,6 @@ public:
   std::string du_row, u_row; ///< the rows the last step's worst violations were on
 
 private:
-  static vector<R> exact(const std::vector<R>& v) {
-    vector<R> out(static_cast<Eigen::Index>(v.size()));
-    for (Eigen::Index i = 0; i < out.size(); ++i) out(i) = v[static_cast<std::size_t>(i)];
-    return out;
-  }
-
   const shared_context& c_;
   hildreth_workspace<R> ref_ws_;
   vector<R> lambda_prev_;

@@ -5,6 +5,7 @@
 
 #include <qmpc/core/controller_step.hpp>
 #include <qmpc/core/hildreth.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
 
 #include <optional>
 #include <vector>
@@ -72,32 +73,29 @@ controller_data<T> make_controller_data(const mpc_problem& pb) {
 template <scalar T>
 class mpc_controller {
 public:
-  mpc_controller(controller_data<T> data, const std::vector<T>& xm_prev,
-                 const std::vector<T>& u_prev)
-      : d_(std::move(data)), ws_(d_.solver.dims), x_(static_cast<std::size_t>(dims().nx())),
-        xm_prev_(xm_prev), u_prev_(u_prev), u_(u_prev.size()), du_(u_prev.size()) {}
+  mpc_controller(controller_data<T> data, vector<T> xm_prev, vector<T> u_prev)
+      : d_(std::move(data)), ws_(d_.solver.dims), x_(vector<T>::Constant(dims().nx(), T{})),
+        xm_prev_(std::move(xm_prev)), u_prev_(std::move(u_prev)),
+        u_(vector<T>::Constant(u_prev_.size(), T{})), du_(u_) {}
 
   /// Measured plant state xm(k) and reference r(k) -> the input u(k) to apply. No allocation.
   template <class Trace = no_trace>
-  controller_outcome<T> step(const T* xm, const T* r, Trace&& trace = {}) {
-    return controller_step(d_.view(), buffers(), xm, r, trace);
+  controller_outcome<T> step(const vector<T>& xm, const vector<T>& r, Trace&& trace = {}) {
+    const controller_buffers<T> b{ws_.buffers(), x_.data(), xm_prev_.data(), u_prev_.data(),
+                                  u_.data(), du_.data()};
+    return controller_step(d_.view(), b, xm.data(), r.data(), trace);
   }
 
   [[nodiscard]] const step_dims& dims() const { return d_.solver.dims; }
-  [[nodiscard]] const std::vector<T>& applied_input() const { return u_; }
-  [[nodiscard]] const std::vector<T>& applied_move() const { return du_; }
+  [[nodiscard]] const vector<T>& applied_input() const { return u_; }
+  [[nodiscard]] const vector<T>& applied_move() const { return du_; }
   [[nodiscard]] const hildreth_workspace<T>& workspace() const { return ws_; }
-  [[nodiscard]] hildreth_workspace<T>& workspace() { return ws_; }
   [[nodiscard]] const controller_data<T>& data() const { return d_; }
 
 private:
-  controller_buffers<T> buffers() {
-    return {ws_.buffers(), x_.data(), xm_prev_.data(), u_prev_.data(), u_.data(), du_.data()};
-  }
-
   controller_data<T> d_;
   hildreth_workspace<T> ws_;
-  std::vector<T> x_, xm_prev_, u_prev_, u_, du_;
+  vector<T> x_, xm_prev_, u_prev_, u_, du_;
 };
 
 /// Initial conditions and reference of a closed-loop run (plain double data).
@@ -139,49 +137,33 @@ struct closed_loop_sample {
   int sweeps = 0;
   double last_dlambda2 = 0;
   double projection_distance = 0;
+  fixed_event_counts events; ///< fixed-point events during the controller step (counted types)
 };
-
-namespace detail {
-template <scalar T, class V>
-vector<double> to_double_vector(const V& v) {
-  vector<double> out(static_cast<Eigen::Index>(v.size()));
-  for (Eigen::Index i = 0; i < out.size(); ++i)
-    out(i) = scalar_traits<T>::to_double(v[static_cast<std::size_t>(i)]);
-  return out;
-}
-template <scalar T, scalar P>
-std::vector<T> to_scalars(const vector<P>& v) {
-  std::vector<T> out;
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(scalar_cast<T, P>(v(i)));
-  return out;
-}
-} // namespace detail
 
 /// Closed loop with the controller in T and the plant in P, every step recorded in double.
 template <scalar T, scalar P = double>
 std::vector<closed_loop_sample> simulate(const mpc_problem& pb, const closed_loop_setup& setup) {
   std::vector<closed_loop_sample> out;
-  mpc_controller<T> ctrl(make_controller_data<T>(pb), detail::to_scalars<T>(setup.xm_prev),
-                         detail::to_scalars<T>(setup.u_prev));
-  const std::vector<T> r = detail::to_scalars<T>(setup.reference);
+  mpc_controller<T> ctrl(make_controller_data<T>(pb), matrix_cast<T>(setup.xm_prev),
+                         matrix_cast<T>(setup.u_prev));
+  const vector<T> r = matrix_cast<T>(setup.reference);
   run_plant_loop<P>(pb, setup, [&](int, const vector<P>& xm, const vector<P>&, const vector<P>& y) {
-    const std::vector<T> xm_t = detail::to_scalars<T>(xm);
-    const controller_outcome<T> st = ctrl.step(xm_t.data(), r.data());
+    const vector<T> xm_t = matrix_cast<T>(xm);
+    const fixed_event_scope events;
+    const controller_outcome<T> st = ctrl.step(xm_t, r);
     closed_loop_sample s;
+    s.events = events.counts();
     s.y = matrix_cast<double>(y);
-    s.u = detail::to_double_vector<T>(ctrl.applied_input());
-    s.du = detail::to_double_vector<T>(ctrl.applied_move());
-    s.dU = detail::to_double_vector<T>(ctrl.workspace().dU);
-    s.lambda = detail::to_double_vector<T>(ctrl.workspace().lambda);
+    s.u = matrix_cast<double>(ctrl.applied_input());
+    s.du = matrix_cast<double>(ctrl.applied_move());
+    s.dU = matrix_cast<double>(ctrl.workspace().dU);
+    s.lambda = matrix_cast<double>(ctrl.workspace().lambda);
     s.status = st.status;
     s.sweeps = st.sweeps;
     s.last_dlambda2 = scalar_traits<T>::to_double(st.last_dlambda2);
     s.projection_distance = scalar_traits<T>::to_double(st.projection_distance);
     out.push_back(std::move(s));
-    vector<P> u(static_cast<Eigen::Index>(ctrl.applied_input().size()));
-    for (Eigen::Index j = 0; j < u.size(); ++j)
-      u(j) = scalar_cast<P, T>(ctrl.applied_input()[static_cast<std::size_t>(j)]);
-    return u;
+    return vector<P>(matrix_cast<P>(ctrl.applied_input()));
   });
   return out;
 }

@@ -170,15 +170,16 @@ hildreth_data<T> make_hildreth_data(const qp_structure<reference>& s,
   return make_hildreth_data<T>(make_hildreth_matrices(s), settings);
 }
 
-/// Every buffer of the online step, allocated once.
+/// Every buffer of the online step, allocated once (zero-initialised: a warm start on the
+/// first call starts from lambda = 0).
 template <class T>
 struct hildreth_workspace {
-  std::vector<T> x_unc, K, lambda, lambda_prev, dU;
+  vector<T> x_unc, K, lambda, lambda_prev, dU;
 
   explicit hildreth_workspace(const step_dims& d)
-      : x_unc(static_cast<std::size_t>(d.nu)), K(static_cast<std::size_t>(d.m)),
-        lambda(static_cast<std::size_t>(d.m)), lambda_prev(static_cast<std::size_t>(d.m)),
-        dU(static_cast<std::size_t>(d.nu)) {}
+      : x_unc(vector<T>::Constant(d.nu, T{})), K(vector<T>::Constant(d.m, T{})),
+        lambda(vector<T>::Constant(d.m, T{})), lambda_prev(vector<T>::Constant(d.m, T{})),
+        dU(vector<T>::Constant(d.nu, T{})) {}
   [[nodiscard]] hildreth_buffers<T> buffers() {
     return {x_unc.data(), K.data(), lambda.data(), lambda_prev.data(), dU.data()};
   }

@@ -339,37 +339,6 @@ public:
   friend constexpr bool operator==(fixed a, fixed b) noexcept { return a.raw_ == b.raw_; }
   friend constexpr auto operator<=>(fixed a, fixed b) noexcept { return a.raw_ <=> b.raw_; }
 
-  // Operands of two different formats never mix implicitly: the result's format, rounding and
-  // range would be a silent choice. These overloads exist only to say so.
-  template <int I2, int F2, class R2, class O2, class E2>
-  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator+(
-      fixed, fixed<I2, F2, R2, O2, E2>) {
-    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
-                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
-                  "convert one explicitly, e.g. fixed<15, 16>(b)");
-  }
-  template <int I2, int F2, class R2, class O2, class E2>
-  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator-(
-      fixed, fixed<I2, F2, R2, O2, E2>) {
-    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
-                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
-                  "convert one explicitly, e.g. fixed<15, 16>(b)");
-  }
-  template <int I2, int F2, class R2, class O2, class E2>
-  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator*(
-      fixed, fixed<I2, F2, R2, O2, E2>) {
-    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
-                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
-                  "convert one explicitly, e.g. fixed<15, 16>(b)");
-  }
-  template <int I2, int F2, class R2, class O2, class E2>
-  requires(!std::same_as<fixed<I2, F2, R2, O2, E2>, fixed>) friend void operator/(
-      fixed, fixed<I2, F2, R2, O2, E2>) {
-    static_assert(detail::dependent_false<fixed, fixed<I2, F2, R2, O2, E2>>,
-                  "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
-                  "convert one explicitly, e.g. fixed<15, 16>(b)");
-  }
-
   /// Applies the overflow policy to an exact raw result v; `forced` marks a value already known
   /// to be out of range (reduced before it got here).
   /// W is any signed integer type at least as wide as the storage.
@@ -428,6 +397,47 @@ private:
 
   rep raw_ = 0;
 };
+
+// ---- operands of two different formats ------------------------------------------------------
+// They never mix implicitly: the result's format, rounding and range would be a silent choice.
+// These overloads exist only to say so when someone tries.
+namespace detail {
+template <class A, class B>
+concept different_formats = !std::same_as<A, B>;
+} // namespace detail
+
+template <int I1, int F1, class R1, class O1, class E1, int I2, int F2, class R2, class O2,
+          class E2>
+requires detail::different_formats<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>
+void operator+(fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>) {
+  static_assert(detail::dependent_false<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>,
+                "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                "convert one explicitly, e.g. fixed<15, 16>(b)");
+}
+template <int I1, int F1, class R1, class O1, class E1, int I2, int F2, class R2, class O2,
+          class E2>
+requires detail::different_formats<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>
+void operator-(fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>) {
+  static_assert(detail::dependent_false<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>,
+                "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                "convert one explicitly, e.g. fixed<15, 16>(b)");
+}
+template <int I1, int F1, class R1, class O1, class E1, int I2, int F2, class R2, class O2,
+          class E2>
+requires detail::different_formats<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>
+void operator*(fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>) {
+  static_assert(detail::dependent_false<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>,
+                "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                "convert one explicitly, e.g. fixed<15, 16>(b)");
+}
+template <int I1, int F1, class R1, class O1, class E1, int I2, int F2, class R2, class O2,
+          class E2>
+requires detail::different_formats<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>
+void operator/(fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>) {
+  static_assert(detail::dependent_false<fixed<I1, F1, R1, O1, E1>, fixed<I2, F2, R2, O2, E2>>,
+                "qmpc::fixed: operands of two different Q formats do not mix implicitly; "
+                "convert one explicitly, e.g. fixed<15, 16>(b)");
+}
 
 // ---- functions found by argument-dependent lookup (Eigen uses these) -------------------------
 template <int I, int F, class R, class O, class E>

@@ -15,6 +15,8 @@
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/numerics/scalar_traits.hpp>
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -26,6 +28,20 @@
 #endif
 
 namespace qmpc {
+
+/// The run-time description of a typed format fixed<I, F, R, O, E>.
+template <class T>
+qformat format_of() {
+  using R = typename T::rounding;
+  using O = typename T::overflow;
+  const rounding_mode r = std::same_as<R, round_floor>  ? rounding_mode::floor
+                          : std::same_as<R, round_nearest> ? rounding_mode::nearest
+                                                           : rounding_mode::even;
+  const overflow_mode o = std::same_as<O, saturate> ? overflow_mode::saturate
+                          : std::same_as<O, wrap>   ? overflow_mode::wrap
+                                                    : overflow_mode::checked;
+  return {T::integer_bits, T::fraction_bits, r, o};
+}
 
 /// A Q format with the constants its arithmetic needs.
 class qformat_context {
@@ -378,3 +394,23 @@ struct scalar_traits<qvalue> {
 };
 
 } // namespace qmpc
+
+namespace Eigen {
+/// Enough for Eigen containers of qvalue (the host's buffers); arithmetic goes through the step.
+template <>
+struct NumTraits<qmpc::qvalue> : GenericNumTraits<qmpc::qvalue> {
+  using Real = qmpc::qvalue;
+  using NonInteger = qmpc::qvalue;
+  using Literal = qmpc::qvalue;
+  using Nested = qmpc::qvalue;
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    RequireInitialization = 1,
+    ReadCost = 1,
+    AddCost = 4,
+    MulCost = 8
+  };
+};
+} // namespace Eigen

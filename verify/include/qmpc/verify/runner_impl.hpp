@@ -90,9 +90,9 @@ public:
   runner_impl(const controller_offline& off, scalar_spec spec, const runner_options& options,
               Context context = {})
       : context_(std::move(context)), trace_(options), data_(make_data(off)),
-        ws_(data_.solver.dims), x_(size(data_.solver.dims.nx())), xm_(size(data_.solver.dims.n)),
-        xm_prev_(xm_.size()), u_prev_(size(data_.solver.dims.p)), u_(u_prev_.size()),
-        du_(u_prev_.size()), r_(size(data_.solver.dims.q)) {
+        ws_(data_.solver.dims), x_(zeros(data_.solver.dims.nx())), xm_(zeros(data_.solver.dims.n)),
+        xm_prev_(xm_), u_prev_(zeros(data_.solver.dims.p)), u_(u_prev_), du_(u_prev_),
+        r_(zeros(data_.solver.dims.q)) {
     [[maybe_unused]] const auto scope = enter(context_);
     using tr = scalar_traits<T>;
     info_.name = std::string(tr::name());
@@ -138,8 +138,7 @@ public:
              step_record& out) override {
     [[maybe_unused]] const auto scope = enter(context_);
     const fixed_event_scope events;
-    std::vector<T> xt(size(static_cast<int>(x.size()))), rt(size(static_cast<int>(r.size())));
-    std::vector<T> ut(size(static_cast<int>(u_prev.size())));
+    vector<T> xt, rt, ut;
     round_into(x, xt);
     round_into(r, rt);
     round_into(u_prev, ut);
@@ -159,20 +158,19 @@ public:
   [[nodiscard]] std::vector<quantity_range> ranges() const override { return trace_.ranges(); }
 
 private:
-  static std::size_t size(int n) { return static_cast<std::size_t>(n); }
+  static vector<T> zeros(int n) { return vector<T>::Constant(n, T{}); }
 
   controller_data<T> make_data(const controller_offline& off) {
     [[maybe_unused]] const auto scope = enter(context_);
     return make_controller_data<T>(off);
   }
-  static void round_into(const vector<R>& from, std::vector<T>& to) {
-    to.resize(static_cast<std::size_t>(from.size()));
-    for (Eigen::Index i = 0; i < from.size(); ++i)
-      to[static_cast<std::size_t>(i)] = from_reference<T>(from(i));
+  static void round_into(const vector<R>& from, vector<T>& to) {
+    to = vector<T>::Constant(from.size(), T{});
+    for (Eigen::Index i = 0; i < from.size(); ++i) to(i) = from_reference<T>(from(i));
   }
-  static vector<R> exact(const std::vector<T>& v) {
-    vector<R> out(static_cast<Eigen::Index>(v.size()));
-    for (Eigen::Index i = 0; i < out.size(); ++i) out(i) = to_reference(v[static_cast<std::size_t>(i)]);
+  static vector<R> exact(const vector<T>& v) {
+    vector<R> out(v.size());
+    for (Eigen::Index i = 0; i < out.size(); ++i) out(i) = to_reference(v(i));
     return out;
   }
   void begin(step_record& out) {
@@ -186,7 +184,7 @@ private:
   recording_trace<T> trace_;
   controller_data<T> data_;
   hildreth_workspace<T> ws_;
-  std::vector<T> x_, xm_, xm_prev_, u_prev_, u_, du_, r_;
+  vector<T> x_, xm_, xm_prev_, u_prev_, u_, du_, r_;
 };
 
 } // namespace qmpc::verify
