@@ -15,7 +15,7 @@ function(qmpc_test name)
 endfunction()
 
 qmpc_test(numerics_tests fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
-          fixed_properties_test.cpp)
+          fixed_properties_test.cpp qvalue_twin_test.cpp)
 target_link_libraries(numerics_tests PRIVATE qmpc::numerics)
 
 # find_package(qmpc) from an installed tree, proven by a separate consumer project.
@@ -47,6 +47,9 @@ if(QMPC_BUILD_CLI)
 endif()
 
 qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp)
+qmpc_test(twin_loop_tests twin_loop_test.cpp)
+target_link_libraries(twin_loop_tests PRIVATE qmpc::verify)
+target_compile_definitions(twin_loop_tests PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 target_link_libraries(verification_tests PRIVATE qmpc::reports)
 target_compile_definitions(verification_tests PRIVATE
                            QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
@@ -85,5 +88,54 @@ if(QMPC_BUILD_CLI)
     else()
       message(WARNING "chromium not found: the browser test of the HTML report is not built")
     endif()
+  endif()
+endif()
+
+# ---- the online step as a target runs it ------------------------------------------------------
+# Its object for the host holds no thread-local symbol and calls nothing but memset/memcpy/memmove
+# (no allocation, exception, I/O, event counter or trace); the same step with the verifier's
+# trace is the negative control that the check must refuse. Built without the sanitizer flags,
+# which instrument every object.
+add_library(qmpc_step_object OBJECT target/step_instances.cpp)
+target_link_libraries(qmpc_step_object PRIVATE qmpc::core)
+add_library(qmpc_traced_step_object OBJECT target/traced_step_instance.cpp)
+target_link_libraries(qmpc_traced_step_object PRIVATE qmpc::verify)
+add_test(NAME step.no_verifier_symbols
+         COMMAND ${CMAKE_COMMAND} "-DOBJECTS=$<TARGET_OBJECTS:qmpc_step_object>"
+                 -DNM=${CMAKE_NM} -DREADELF=${CMAKE_READELF}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_symbols.cmake)
+add_test(NAME step.no_verifier_symbols_negative_control
+         COMMAND ${CMAKE_COMMAND} "-DOBJECTS=$<TARGET_OBJECTS:qmpc_traced_step_object>"
+                 -DNM=${CMAKE_NM} -DREADELF=${CMAKE_READELF}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_symbols.cmake)
+set_tests_properties(step.no_verifier_symbols_negative_control PROPERTIES
+                     PASS_REGULAR_EXPRESSION "holds a thread-local symbol|calls [a-z_:]*qmpc")
+
+# The step compiled for each microcontroller with Debian's cross compiler (scripts/setup installs
+# it). ON: required; AUTO: when arm-none-eabi-g++ is found; OFF: not built.
+set(QMPC_TARGET_TESTS "AUTO" CACHE STRING "Compile the online step for the Cortex-M targets")
+set_property(CACHE QMPC_TARGET_TESTS PROPERTY STRINGS AUTO ON OFF)
+if(NOT QMPC_TARGET_TESTS STREQUAL "OFF")
+  find_program(QMPC_ARM_GXX arm-none-eabi-g++)
+  if(QMPC_ARM_GXX)
+    include(qmpc_targets)
+    set(step_includes -I${PROJECT_SOURCE_DIR}/numerics/include -I${PROJECT_SOURCE_DIR}/core/include)
+    foreach(t IN LISTS QMPC_TARGETS)
+      add_test(NAME target.step_compiles.${t}
+               COMMAND ${QMPC_ARM_GXX} ${QMPC_TARGET_FLAGS_${t}} ${QMPC_TARGET_BASE_FLAGS}
+                       ${QMPC_TARGET_WARNINGS} ${step_includes} -c
+                       ${CMAKE_CURRENT_SOURCE_DIR}/target/step_instances.cpp
+                       -o ${CMAKE_CURRENT_BINARY_DIR}/step-${t}.o)
+    endforeach()
+    # what the step includes: its own headers and the standard library's, nothing else
+    add_test(NAME target.step_includes_only_portable_headers
+             COMMAND ${CMAKE_COMMAND} -DCXX=${QMPC_ARM_GXX} "-DFLAGS=${QMPC_TARGET_BASE_FLAGS}"
+                     "-DINCLUDES=${step_includes}"
+                     -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/target/step_instances.cpp
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_includes.cmake)
+  elseif(QMPC_TARGET_TESTS STREQUAL "ON")
+    message(FATAL_ERROR "QMPC_TARGET_TESTS=ON but arm-none-eabi-g++ was not found (run scripts/setup)")
+  else()
+    message(WARNING "arm-none-eabi-g++ not found: the target builds of the step are not tested")
   endif()
 endif()

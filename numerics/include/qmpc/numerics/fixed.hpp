@@ -150,6 +150,9 @@ class fixed {
   static_assert(I >= 0, "fixed<I, F>: the integer bit count I must be >= 0");
   static_assert(F >= 0, "fixed<I, F>: the fractional bit count F must be >= 0");
   static_assert(1 + I + F <= 64, "fixed<I, F>: 1 + I + F bits must fit in 64-bit storage");
+  static_assert(1 + I + F <= 32 || detail::has_int128,
+                "fixed<I, F> with 64-bit storage (1 + I + F > 32) needs a 128-bit integer, which "
+                "this compiler lacks: use a format of at most 32 bits on this target");
   static_assert(!std::same_as<O, checked> || E::records,
                 "fixed<I, F, R, checked>: the checked overflow policy reports every overflow "
                 "with its operands; give it an event policy that records them "

@@ -41,13 +41,9 @@ template <>
 struct wider<std::int64_t> {
   using type = int128;
 };
+inline constexpr bool has_int128 = true;
 #else
-template <>
-struct wider<std::int64_t> {
-  static_assert(sizeof(std::int64_t) == 0,
-                "qmpc::fixed with 64-bit storage (1 + I + F > 32) needs a 128-bit integer, which "
-                "this compiler lacks; use a format of at most 32 bits");
-};
+inline constexpr bool has_int128 = false; // 64-bit storage is host-only (fixed.hpp says so)
 #endif
 template <class S>
 using wider_t = typename wider<S>::type;

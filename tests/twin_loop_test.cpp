@@ -1,0 +1,112 @@
+// The run-time twin against the typed format over whole closed loops: the controller compiled
+// for fixed<I, F, R, O, counted_events> and the one the tool runs for the same name through
+// qvalue give the same record at every step (dU, lambda, u, du, sweeps, status, the change of
+// lambda and the active set after every sweep, the events) and the same ranges, for every
+// built-in format, on the built-in quadcopter scenario (150 steps) and the constrained double
+// integrator.
+
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/numerics/builtin_formats.hpp>
+#include <qmpc/numerics/io.hpp>
+#include <qmpc/verify/runner_impl.hpp>
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace qmpc::test {
+namespace {
+
+using R = reference;
+
+template <class L>
+struct to_gtest;
+template <class... Ts>
+struct to_gtest<type_list<Ts...>> {
+  using type = ::testing::Types<Ts...>;
+};
+
+template <class T>
+class TwinLoop : public ::testing::Test {};
+using counted_builtins = typename to_gtest<builtin_formats_with<counted_events>>::type;
+class names {
+public:
+  template <class T>
+  static std::string GetName(int) {
+    std::string n = T::format_name();
+    for (char& c : n)
+      if (c == '.' || c == ':') c = '_';
+    return n;
+  }
+};
+TYPED_TEST_SUITE(TwinLoop, counted_builtins, names);
+
+/// Runs the closed loop with both runners side by side; returns the steps compared.
+int compare_loops(const scenario& sc, verify::controller_runner& typed,
+                  verify::controller_runner& twin, const std::string& what) {
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  const vector<R> xm_prev = matrix_cast<R>(setup.xm_prev);
+  const vector<R> u_prev = matrix_cast<R>(setup.u_prev);
+  const vector<R> r = matrix_cast<R>(setup.reference);
+  typed.start(xm_prev, u_prev, r);
+  twin.start(xm_prev, u_prev, r);
+  int steps = 0;
+  verify::step_record a, b;
+  run_plant_loop<R>(sc.problem, setup,
+                    [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+                      typed.step(xm, a);
+                      twin.step(xm, b);
+                      ++steps;
+                      EXPECT_EQ(a.dU, b.dU) << what << " step " << k;
+                      EXPECT_EQ(a.lambda, b.lambda) << what << " step " << k;
+                      EXPECT_EQ(a.u, b.u) << what << " step " << k;
+                      EXPECT_EQ(a.du, b.du) << what << " step " << k;
+                      EXPECT_EQ(a.sweeps, b.sweeps) << what << " step " << k;
+                      EXPECT_EQ(a.status, b.status) << what << " step " << k;
+                      EXPECT_EQ(a.dlambda2, b.dlambda2) << what << " step " << k;
+                      EXPECT_EQ(a.active_fingerprint, b.active_fingerprint) << what << " step " << k;
+                      EXPECT_EQ(a.events, b.events) << what << " step " << k;
+                      return a.u; // both loops see the same plant only while they agree
+                    });
+  const auto ra = typed.ranges();
+  const auto rb = twin.ranges();
+  EXPECT_EQ(ra.size(), rb.size()) << what;
+  for (std::size_t i = 0; i < ra.size() && i < rb.size(); ++i) {
+    EXPECT_EQ(ra[i].name, rb[i].name) << what;
+    EXPECT_EQ(ra[i].min, rb[i].min) << what << " " << ra[i].name;
+    EXPECT_EQ(ra[i].max, rb[i].max) << what << " " << ra[i].name;
+    EXPECT_EQ(ra[i].count, rb[i].count) << what << " " << ra[i].name;
+    EXPECT_EQ(ra[i].events, rb[i].events) << what << " " << ra[i].name;
+  }
+  return steps;
+}
+
+TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
+  using T = TypeParam;
+  const scalar_spec spec = parse_scalar_name(T::format_name());
+  for (const char* file : {"quadcopter_rate.json", "double_integrator_constrained.json"}) {
+    const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/" + file);
+    const controller_offline off = prepare_controller(sc.problem);
+    std::unique_ptr<verify::controller_runner> typed, twin;
+    try {
+      typed = std::make_unique<verify::runner_impl<T>>(off, spec, verify::runner_options{});
+    } catch (const format_range_error& e) {
+      // the twin must refuse the same data with the same message
+      try {
+        (void)verify::make_runner(spec, off);
+        ADD_FAILURE() << file << ": the twin accepts data the typed format refuses: " << e.what();
+      } catch (const format_range_error& f) {
+        EXPECT_EQ(std::string(e.what()), std::string(f.what()));
+      }
+      continue;
+    }
+    twin = verify::make_runner(spec, off);
+    EXPECT_EQ(typed->info().name, twin->info().name);
+    EXPECT_EQ(typed->info().tolerance_in_type, twin->info().tolerance_in_type);
+    EXPECT_EQ(compare_loops(sc, *typed, *twin, std::string(file) + " in " + T::format_name()),
+              sc.steps);
+  }
+}
+
+} // namespace
+} // namespace qmpc::test
