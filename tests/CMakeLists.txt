@@ -139,3 +139,28 @@ if(NOT QMPC_TARGET_TESTS STREQUAL "OFF")
     message(WARNING "arm-none-eabi-g++ not found: the target builds of the step are not tested")
   endif()
 endif()
+
+# ---- genericity ---------------------------------------------------------------------------------
+qmpc_test(archetype_tests archetype_test.cpp)
+target_link_libraries(archetype_tests PRIVATE qmpc::core)
+
+# Each compile-fail case must fail to compile with its readable message (PASS_REGULAR_EXPRESSION:
+# the exit code is ignored, the message must be there) and compile without QMPC_COMPILE_FAIL
+# (the control, so that the failure is the one meant).
+set(compile_flags -std=c++20 -fsyntax-only -I${PROJECT_SOURCE_DIR}/numerics/include
+    -I${PROJECT_SOURCE_DIR}/core/include)
+foreach(case_and_message
+        "mixed_formats|operands of two different Q formats do not mix implicitly"
+        "no_traits|the controller runs on a type with a qmpc::scalar_traits<T> specialisation"
+        "missing_trait|scalar_traits<T> lacks a member the .scalar. concept requires")
+  string(REPLACE "|" ";" parts "${case_and_message}")
+  list(GET parts 0 name)
+  list(GET parts 1 message)
+  add_test(NAME compile_fail.${name}
+           COMMAND ${CMAKE_CXX_COMPILER} ${compile_flags} -DQMPC_COMPILE_FAIL
+                   ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/${name}.cpp)
+  set_tests_properties(compile_fail.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${message}")
+  add_test(NAME compile_fail.${name}_control
+           COMMAND ${CMAKE_CXX_COMPILER} ${compile_flags}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/${name}.cpp)
+endforeach()

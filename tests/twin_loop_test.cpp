@@ -52,22 +52,22 @@ int compare_loops(const scenario& sc, verify::controller_runner& typed,
   twin.start(xm_prev, u_prev, r);
   int steps = 0;
   verify::step_record a, b;
-  run_plant_loop<R>(sc.problem, setup,
-                    [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
-                      typed.step(xm, a);
-                      twin.step(xm, b);
-                      ++steps;
-                      EXPECT_EQ(a.dU, b.dU) << what << " step " << k;
-                      EXPECT_EQ(a.lambda, b.lambda) << what << " step " << k;
-                      EXPECT_EQ(a.u, b.u) << what << " step " << k;
-                      EXPECT_EQ(a.du, b.du) << what << " step " << k;
-                      EXPECT_EQ(a.sweeps, b.sweeps) << what << " step " << k;
-                      EXPECT_EQ(a.status, b.status) << what << " step " << k;
-                      EXPECT_EQ(a.dlambda2, b.dlambda2) << what << " step " << k;
-                      EXPECT_EQ(a.active_fingerprint, b.active_fingerprint) << what << " step " << k;
-                      EXPECT_EQ(a.events, b.events) << what << " step " << k;
-                      return a.u; // both loops see the same plant only while they agree
-                    });
+  run_plant_loop<R>(
+      sc.problem, setup, [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+        typed.step(xm, a);
+        twin.step(xm, b);
+        ++steps;
+        EXPECT_EQ(a.dU, b.dU) << what << " step " << k;
+        EXPECT_EQ(a.lambda, b.lambda) << what << " step " << k;
+        EXPECT_EQ(a.u, b.u) << what << " step " << k;
+        EXPECT_EQ(a.du, b.du) << what << " step " << k;
+        EXPECT_EQ(a.sweeps, b.sweeps) << what << " step " << k;
+        EXPECT_EQ(a.status, b.status) << what << " step " << k;
+        EXPECT_EQ(a.dlambda2, b.dlambda2) << what << " step " << k;
+        EXPECT_EQ(a.active_fingerprint, b.active_fingerprint) << what << " step " << k;
+        EXPECT_EQ(a.events, b.events) << what << " step " << k;
+        return a.u; // both loops see the same plant only while they agree
+      });
   const auto ra = typed.ranges();
   const auto rb = twin.ranges();
   EXPECT_EQ(ra.size(), rb.size()) << what;
@@ -106,6 +106,38 @@ TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
     EXPECT_EQ(compare_loops(sc, *typed, *twin, std::string(file) + " in " + T::format_name()),
               sc.steps);
   }
+}
+
+// The trace policy changes no bit: the step with the verifier's recording trace (the runner) and
+// the bare step (no_trace, what a target runs) give the same inputs at every step.
+template <class T>
+class TraceChangesNoBit : public ::testing::Test {};
+using traced_types =
+    ::testing::Types<double, float, fixed<15, 16>, fixed<7, 8>, fixed<15, 16, round_floor, wrap>>;
+TYPED_TEST_SUITE(TraceChangesNoBit, traced_types);
+
+TYPED_TEST(TraceChangesNoBit, OverTheQuadcopterLoop) {
+  using T = TypeParam;
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  const std::vector<closed_loop_sample> bare = simulate<T, R>(sc.problem, setup);
+  verify::runner_impl<T> traced(prepare_controller(sc.problem),
+                                parse_scalar_name(scalar_traits<T>::name()), {});
+  traced.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
+               matrix_cast<R>(setup.reference));
+  std::size_t k = 0;
+  verify::step_record rec;
+  run_plant_loop<R>(sc.problem, setup,
+                    [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+                      traced.step(xm, rec);
+                      EXPECT_EQ(matrix_cast<double>(rec.u), bare[k].u) << "step " << k;
+                      EXPECT_EQ(matrix_cast<double>(rec.dU), bare[k].dU) << "step " << k;
+                      EXPECT_EQ(rec.sweeps, bare[k].sweeps) << "step " << k;
+                      ++k;
+                      return rec.u;
+                    });
+  EXPECT_EQ(k, bare.size());
+  EXPECT_FALSE(traced.ranges().empty());
 }
 
 } // namespace

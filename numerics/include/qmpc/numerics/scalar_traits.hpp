@@ -198,7 +198,16 @@ concept scalar = has_scalar_traits<T> && std::copyable<T> &&
   { a* b } -> std::convertible_to<T>;
   { -a } -> std::convertible_to<T>;
   { a < b } -> std::convertible_to<bool>;
-};
+} &&
+    // what exact conversion to and from the reference needs, per kind (reference.hpp)
+    (scalar_traits<T>::kind != scalar_kind::binary_float || requires {
+      { scalar_traits<T>::precision_bits } -> std::convertible_to<int>;
+    }) &&
+    (scalar_traits<T>::kind != scalar_kind::fixed_point || requires(T a, double d) {
+      { scalar_traits<T>::to_raw(a) } -> std::convertible_to<std::int64_t>;
+      { scalar_traits<T>::fraction_bits() } -> std::convertible_to<int>;
+      { scalar_traits<T>::from_floating(d) } -> std::same_as<T>;
+    });
 
 /// A sum of products through the type's multiply-accumulate: in fixed point every product is
 /// exact in the wide accumulator and result() rounds once.
