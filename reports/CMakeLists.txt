@@ -3,8 +3,9 @@ find_package(fmt REQUIRED)
 # qmpc::reports: what people read, rendered from the engine's results: the text of check and
 # solve, and the accuracy report (its parts and their merge, report.json, report.md,
 # index.html, CSV).
-add_library(qmpc_reports STATIC src/check_text.cpp src/solve_output.cpp src/report_run.cpp
-                                src/report_render.cpp)
+add_library(qmpc_reports STATIC
+  src/check_text.cpp src/solve_output.cpp src/report_run.cpp src/report_content.cpp
+  src/report_plots.cpp src/report_csv.cpp src/render.cpp src/report_files.cpp src/assets.cpp)
 add_library(qmpc::reports ALIAS qmpc_reports)
 set_target_properties(qmpc_reports PROPERTIES EXPORT_NAME reports)
 target_include_directories(qmpc_reports PUBLIC
@@ -15,8 +16,14 @@ target_link_libraries(qmpc_reports PUBLIC qmpc::verify nlohmann_json::nlohmann_j
 # node_modules/ by scripts/setup (npm ci); QMPC_PLOT_LIBRARY_DIR overrides it at run time too.
 set(QMPC_PLOT_LIBRARY_DIR "${PROJECT_SOURCE_DIR}/node_modules" CACHE PATH
     "node_modules directory holding vega and vega-lite")
-set_source_files_properties(src/report_render.cpp PROPERTIES COMPILE_DEFINITIONS
+set_source_files_properties(src/report_files.cpp PROPERTIES COMPILE_DEFINITIONS
                             "QMPC_PLOT_LIBRARY_DIR=\"${QMPC_PLOT_LIBRARY_DIR}\"")
+# The style and the plot-drawing script of index.html are files (reports/assets/), compiled into
+# the program by the assembler.
+set(qmpc_assets ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.css ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.js)
+set_source_files_properties(src/assets.cpp PROPERTIES
+  COMPILE_DEFINITIONS "QMPC_ASSET_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/assets\""
+  OBJECT_DEPENDS "${qmpc_assets}")
 set_source_files_properties(src/report_run.cpp PROPERTIES COMPILE_DEFINITIONS
                             "QMPC_VERSION=\"${PROJECT_VERSION}\"")
 install(TARGETS qmpc_reports EXPORT qmpcTargets)

@@ -5,6 +5,7 @@
 #include "support/run_app.hpp"
 
 #include <qmpc/reports/report.hpp>
+#include <qmpc/reports/text.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -96,8 +97,7 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   // the nominal section is exactly what the check engine says for the same settings
   verify::check_settings cs;
   cs.scalars = {"f64", "f32", "q15.16"};
-  const json direct =
-      json::parse(verify::to_json(verify::run_check(load_scenario(sc), cs)).dump());
+  const json direct = json::parse(verify::to_json(verify::run_check(load_scenario(sc), cs)).dump());
   EXPECT_EQ(s.at("nominal"), direct);
 
   // the precision sweep: every split of a 32-bit word, F increasing from 0 to 31, each row the
@@ -127,11 +127,19 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   for (const json& sum : mc.at("summary"))
     EXPECT_EQ(sum.at("pass").get<int>() + sum.at("warn").get<int>() + sum.at("fail").get<int>(), 3);
 
-  // the Markdown: one summary row per representation, and the thresholds in words
+  // the Markdown: one summary row per representation, and the rules in the engine's words
+  // (verdict.cpp says them once; the check's text and the report print them from there)
   const std::string md = read(dir_ / "r" / "report.md");
   for (const char* name : {"| f64 |", "| f32 |", "| q15.16 |"})
     EXPECT_NE(md.find(name), std::string::npos) << name;
-  EXPECT_NE(md.find("Verdicts: fail when applied u departs"), std::string::npos);
+  const std::string rules = verify::describe_verdicts(verify::verdict_thresholds{});
+  EXPECT_NE(rules.find("when the applied u departs from the 50-digit loop by more than 1% "
+                       "of the u range"),
+            std::string::npos)
+      << rules;
+  EXPECT_NE(md.find("Verdicts: " + reports::markdown_escape(rules) + "."), std::string::npos);
+  EXPECT_NE(reports::to_text(verify::run_check(load_scenario(sc), cs)).find("verdicts: " + rules),
+            std::string::npos);
   EXPECT_NE(md.find("(index.html)"), std::string::npos);
 
   // the CSV reads back as the JSON's numbers

@@ -76,8 +76,8 @@ std::string numbers(const representation_check& c) {
       tight_name = e.range.name;
     }
   if (std::isfinite(tight))
-    out += fmt::format("  ranges (measured): least headroom {:.1f} bits, in {}\n", tight,
-                       tight_name);
+    out +=
+        fmt::format("  ranges (measured): least headroom {:.1f} bits, in {}\n", tight, tight_name);
   return out;
 }
 
@@ -90,8 +90,7 @@ std::string to_text(const check_report& r) {
   out += fmt::format("; Hildreth with {} sweeps, tolerance {:g}\n", r.max_sweeps, r.tolerance);
   for (const auto& o : r.options) out += "option in force: " + o + "\n";
   out += reference_line(r);
-  out += "verdicts: " + describe_all(verdict::fail, r.thresholds) + "; " +
-         describe_all(verdict::warn, r.thresholds) + "\n";
+  out += "verdicts: " + describe_verdicts(r.thresholds) + "\n";
   for (const representation_check& c : r.representations) {
     out += fmt::format("\n{}: {}", c.scalar, verdict_word(c.result));
     if (!c.findings.empty()) out += " - " + c.findings.front().message;

@@ -309,8 +309,7 @@ json compute_report_part(const std::vector<report_scenario>& scenarios,
       if (i % n_parts == my_part) phase1.push_back({job_kind::sample, s, i});
   }
   std::vector<std::unique_ptr<check_session>> sessions(scenarios.size());
-  std::vector<std::vector<representation_check>> nominal(scenarios.size()),
-      sweep(scenarios.size());
+  std::vector<std::vector<representation_check>> nominal(scenarios.size()), sweep(scenarios.size());
   for (std::size_t s = 0; s < scenarios.size(); ++s) {
     nominal[s].resize(settings.scalars.size());
     sweep[s].resize(settings.precision_sweep.size());

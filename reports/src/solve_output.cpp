@@ -34,8 +34,11 @@ json to_json(const solve_report& r) {
   for (const solve_result& s : r.results) {
     json unfit = nullptr;
     if (s.unfit)
-      unfit = {{"matrix", s.unfit->matrix}, {"row", s.unfit->row},     {"col", s.unfit->col},
-               {"value", s.unfit->value},   {"message", s.unfit->message}};
+      unfit = {{"matrix", s.unfit->matrix},
+               {"row", s.unfit->row},
+               {"col", s.unfit->col},
+               {"value", s.unfit->value},
+               {"message", s.unfit->message}};
     out.push_back({{"scenario", r.name},
                    {"file", r.file},
                    {"scalar", s.scalar},

@@ -147,6 +147,7 @@ json to_json(const check_report& r) {
             {"warn_divergence_fraction_of_u_range", r.thresholds.warn_divergence},
             {"warn_violation_fraction_of_limit", r.thresholds.warn_violation}}},
           {"rules", rules_json(r.thresholds)},
+          {"rules_in_words", describe_verdicts(r.thresholds)},
           {"reference",
            {{"constrained_steps", r.constrained_steps},
             {"degenerate_steps", r.degenerate_steps},

@@ -171,6 +171,10 @@ std::string describe_all(verdict sev, const verdict_thresholds& t) {
   return s;
 }
 
+std::string describe_verdicts(const verdict_thresholds& t) {
+  return describe_all(verdict::fail, t) + "; " + describe_all(verdict::warn, t);
+}
+
 std::vector<finding> judge(const representation_check& r, int max_sweeps,
                            const verdict_thresholds& t) {
   const context c{r, max_sweeps, t};

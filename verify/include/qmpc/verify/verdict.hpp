@@ -59,6 +59,8 @@ verdict severity(rule r);
 std::string describe(rule r, const verdict_thresholds& t);
 /// Every rule of a severity, in words, as one sentence: "fail when ...; when ...; or when ...".
 std::string describe_all(verdict severity, const verdict_thresholds& t);
+/// Every rule, as one sentence: "fail when ...; warn when ..." (what check and report print).
+std::string describe_verdicts(const verdict_thresholds& t);
 
 /// A rule that fired, with what was found.
 struct finding {
