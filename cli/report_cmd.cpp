@@ -34,8 +34,8 @@ private:
 
 std::string run_report(report_request request, std::ostream& err, bool progress) {
   reports::report_settings& s = request.settings;
-  s.precision_sweep = request.no_precision_sweep ? std::vector<std::string>{}
-                                                 : word_splits(request.sweep_word);
+  s.precision_sweep =
+      request.no_precision_sweep ? std::vector<std::string>{} : word_splits(request.sweep_word);
   std::vector<reports::report_scenario> scenarios;
   for (const std::string& path : request.scenarios) {
     scenarios.push_back(reports::load_report_scenario(path));

@@ -14,8 +14,8 @@
 #include <qmpc/core/controller.hpp>
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/core/model.hpp>
-#include <qmpc/numerics/error_metrics.hpp>
 #include <qmpc/numerics/eigen.hpp>
+#include <qmpc/numerics/error_metrics.hpp>
 #include <qmpc/numerics/fixed_events.hpp>
 #include <qmpc/verify/check.hpp>
 
@@ -160,8 +160,7 @@ void check_problem(const generated& g) {
   // tests for the derivation), judged against the exact optimum
   const auto d64 = make_hildreth_data<double>(h, g.pb.solver);
   hildreth_workspace<double> w64(d64.dims);
-  if (hildreth_online(d64, w64, g.x, g.r, g.u_prev, false).status ==
-      hildreth_status::converged) {
+  if (hildreth_online(d64, w64, g.x, g.r, g.u_prev, false).status == hildreth_status::converged) {
     const active_set_data<R> ad(exact.E, exact.M);
     const auto opt = solve_active_set(ad, exact.F, exact.gamma, R(1e-30));
     if (opt.status == active_set_status::optimal) {

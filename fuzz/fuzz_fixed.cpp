@@ -125,8 +125,7 @@ void check_format(const std::uint8_t* data, std::size_t size) {
     }
     default: { // to double and back through the reference: exact
       const reference r = to_reference(x);
-      if (from_reference<T>(r) != x)
-        fail("reference round trip", T::format_name(), a, b);
+      if (from_reference<T>(r) != x) fail("reference round trip", T::format_name(), a, b);
       if (bits <= 53 && T(static_cast<double>(x)) != x)
         fail("double round trip", T::format_name(), a, b);
       continue;
@@ -143,7 +142,7 @@ void check_format(const std::uint8_t* data, std::size_t size) {
     const qvalue qx = qvalue::from_raw(a);
     const qvalue qy = qvalue::from_raw(b);
     const fixed_event_counts twin_before = fixed_events();
-    const qvalue tw = op == 0 ? qx + qy
+    const qvalue tw = op == 0   ? qx + qy
                       : op == 1 ? qx - qy
                       : op == 2 ? qx * qy
                       : op == 3 ? qx / qy

@@ -152,10 +152,9 @@ TEST_P(BadInput, SingularE) {
 TEST_P(BadInput, FormatTooNarrowIsAFindingNotAnError) {
   const std::string command = GetParam();
   const std::string out = (dir_ / "out").string();
-  const outcome o =
-      run(args_for(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json",
-                   {"--scalar", "f64", "--scalar", "q7.24",
-                    command == "report" ? "--out" : "--output", out}));
+  const outcome o = run(args_for(
+      std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json",
+      {"--scalar", "f64", "--scalar", "q7.24", command == "report" ? "--out" : "--output", out}));
   ASSERT_EQ(o.code, 0) << o.err;
   std::ifstream in(command == "report" ? out + "/report.md" : out);
   std::stringstream text;

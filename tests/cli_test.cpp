@@ -113,9 +113,7 @@ TEST(Cli, HumanOutputIsATable) {
 TEST(Cli, ErrorsAreOneLineWithExitCode2) {
   std::string err;
   const std::vector<std::string> cases = {"solve " + quad + " --scalar q15.99",
-                                          "solve /nonexistent.json",
-                                          "solve",
-                                          "frobnicate",
+                                          "solve /nonexistent.json", "solve", "frobnicate",
                                           "solve " + quad + " --scalar q40.40"};
   for (const std::string& args : cases) {
     const run_result r = run(args, &err);

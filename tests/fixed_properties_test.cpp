@@ -100,7 +100,9 @@ void events_counted_once() {
 RC_GTEST_PROP(FixedProperties, EventsCountedOnceQ3_4Wrap, ()) {
   events_counted_once<counted_fixed<3, 4, round_floor, wrap>>();
 }
-RC_GTEST_PROP(FixedProperties, EventsCountedOnceQ7_8, ()) { events_counted_once<counted_fixed<7, 8>>(); }
+RC_GTEST_PROP(FixedProperties, EventsCountedOnceQ7_8, ()) {
+  events_counted_once<counted_fixed<7, 8>>();
+}
 
 } // namespace
 } // namespace qmpc::test

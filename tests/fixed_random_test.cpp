@@ -20,10 +20,11 @@ template <class T>
 class FixedRandom : public ::testing::Test {};
 
 using wide_formats =
-    ::testing::Types<counted_fixed<7, 8>, counted_fixed<0, 15, round_floor, wrap>, counted_fixed<15, 16>,
-                     counted_fixed<15, 16, round_nearest_even, checked>, counted_fixed<0, 31, round_floor>,
-                     counted_fixed<20, 11, round_nearest, wrap>, counted_fixed<31, 32>,
-                     counted_fixed<31, 32, round_floor, wrap>, counted_fixed<0, 63, round_nearest_even>,
+    ::testing::Types<counted_fixed<7, 8>, counted_fixed<0, 15, round_floor, wrap>,
+                     counted_fixed<15, 16>, counted_fixed<15, 16, round_nearest_even, checked>,
+                     counted_fixed<0, 31, round_floor>, counted_fixed<20, 11, round_nearest, wrap>,
+                     counted_fixed<31, 32>, counted_fixed<31, 32, round_floor, wrap>,
+                     counted_fixed<0, 63, round_nearest_even>,
                      counted_fixed<40, 23, round_nearest, checked>, counted_fixed<63, 0>>;
 class format_names {
 public:

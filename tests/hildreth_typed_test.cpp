@@ -64,8 +64,8 @@ TYPED_TEST(HildrethTyped, AgreesWithReferenceWithinTypeBound) {
     // The largest offline entry decides whether T can hold the data at all (the double
     // integrator's 1 / T_ii reaches about 6129, beyond Q7.24): then setup must refuse it.
     double largest = 0;
-    for (const matrix<reference>* m : {&h.Kx, &h.Kr, &h.M, &h.g0, &h.Gu, &h.Gx, &h.Tdual,
-                                       &h.EinvMt, &h.neg_diag, &h.inv_diag})
+    for (const matrix<reference>* m :
+         {&h.Kx, &h.Kr, &h.M, &h.g0, &h.Gu, &h.Gx, &h.Tdual, &h.EinvMt, &h.neg_diag, &h.inv_diag})
       largest = std::max(largest, static_cast<double>(m->cwiseAbs().maxCoeff()));
     if (largest >= scalar_traits<T>::highest()) {
       EXPECT_THROW((void)make_hildreth_data<T>(h, pb.solver), format_range_error);

@@ -7,6 +7,7 @@
 // q0.15:floor:wrap).
 
 #include "support/seed.hpp"
+#include "support/type_list.hpp"
 
 #include <qmpc/numerics/builtin_formats.hpp>
 #include <qmpc/numerics/io.hpp>
@@ -26,13 +27,6 @@
 
 namespace qmpc::test {
 namespace {
-
-template <class L>
-struct to_gtest;
-template <class... Ts>
-struct to_gtest<type_list<Ts...>> {
-  using type = ::testing::Types<Ts...>;
-};
 
 /// One operation in both forms: equal raw results and equal events, or a message saying how
 /// they differ.
@@ -165,7 +159,6 @@ std::vector<std::int64_t> edge_raws() {
 
 template <class T>
 class TwinBuiltin : public ::testing::Test {};
-using counted_builtins = typename to_gtest<builtin_formats_with<counted_events>>::type;
 class twin_names {
 public:
   template <class T>

@@ -127,8 +127,8 @@ TYPED_TEST(ScalarTraits, EigenIntegration) {
   EXPECT_NEAR(tr<T>::to_double(mv(1)), -1.1875, 1e-2);
   Eigen::Matrix<T, 3, 3> one_unit = m;
   const T unit = tr<T>::from_double(tr<T>::resolution());
-  one_unit(0, 0) = tr<T>::kind == scalar_kind::fixed_point ? T(m(0, 0) + unit)
-                                                           : T(m(0, 0) * T(T(1) + unit));
+  one_unit(0, 0) =
+      tr<T>::kind == scalar_kind::fixed_point ? T(m(0, 0) + unit) : T(m(0, 0) * T(T(1) + unit));
   ASSERT_TRUE(m(0, 0) < one_unit(0, 0));
   EXPECT_TRUE(m.isApprox(one_unit));
   Eigen::Matrix<T, 3, 3> far = m;
@@ -211,8 +211,7 @@ namespace {
 template <class T>
 void expect_no_double_rounding(int p) {
   const reference x = 1 + ldexp(reference(1), -p) + ldexp(reference(1), -80);
-  EXPECT_EQ(scalar_traits<T>::to_double(from_reference<T>(x)),
-            1.0 + std::ldexp(1.0, 1 - p))
+  EXPECT_EQ(scalar_traits<T>::to_double(from_reference<T>(x)), 1.0 + std::ldexp(1.0, 1 - p))
       << scalar_traits<T>::name();
 }
 

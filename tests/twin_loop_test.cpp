@@ -5,6 +5,8 @@
 // built-in format, on the built-in quadcopter scenario (150 steps) and the constrained double
 // integrator.
 
+#include "support/type_list.hpp"
+
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/builtin_formats.hpp>
 #include <qmpc/numerics/io.hpp>
@@ -19,16 +21,8 @@ namespace {
 
 using R = reference;
 
-template <class L>
-struct to_gtest;
-template <class... Ts>
-struct to_gtest<type_list<Ts...>> {
-  using type = ::testing::Types<Ts...>;
-};
-
 template <class T>
 class TwinLoop : public ::testing::Test {};
-using counted_builtins = typename to_gtest<builtin_formats_with<counted_events>>::type;
 class names {
 public:
   template <class T>

@@ -51,8 +51,8 @@ hildreth_matrices make_hildreth_matrices(const qp_structure<R>& s) {
 
 controller_offline prepare_controller(const mpc_problem& pb, bool check_controllability) {
   if (check_controllability) require_controllable(pb.model);
-  controller_offline off{build_qp<R>(pb), {}, pb.model.Cm.cast<R>(), pb.limits, pb.solver,
-                         pb.options};
+  controller_offline off{build_qp<R>(pb), {},        pb.model.Cm.cast<R>(),
+                         pb.limits,       pb.solver, pb.options};
   off.solver = make_hildreth_matrices(off.qp);
   return off;
 }

@@ -138,8 +138,8 @@ doc::table summary_table(const json& nom) {
       std::vector<std::string> row(t.header.size(), "-");
       row[0] = r.at("scalar").get<std::string>();
       row[1] = r.at("verdict").get<std::string>();
-      row[2] = "the offline data does not fit (" + r.at("unfit").at("matrix").get<std::string>() +
-               ")";
+      row[2] =
+          "the offline data does not fit (" + r.at("unfit").at("matrix").get<std::string>() + ")";
       t.rows.push_back(std::move(row));
       continue;
     }

@@ -21,15 +21,15 @@ template controller_outcome<double> controller_step(const controller_view<double
 template controller_outcome<q15_16> controller_step(const controller_view<q15_16>&,
                                                     const controller_buffers<q15_16>&,
                                                     const q15_16*, const q15_16*, no_trace&);
-template controller_outcome<q7_24_floor>
-controller_step(const controller_view<q7_24_floor>&, const controller_buffers<q7_24_floor>&,
-                const q7_24_floor*, const q7_24_floor*, no_trace&);
+template controller_outcome<q7_24_floor> controller_step(const controller_view<q7_24_floor>&,
+                                                         const controller_buffers<q7_24_floor>&,
+                                                         const q7_24_floor*, const q7_24_floor*,
+                                                         no_trace&);
 template controller_outcome<q7_8> controller_step(const controller_view<q7_8>&,
                                                   const controller_buffers<q7_8>&, const q7_8*,
                                                   const q7_8*, no_trace&);
 template controller_outcome<q3_12_even_wrap>
-controller_step(const controller_view<q3_12_even_wrap>&,
-                const controller_buffers<q3_12_even_wrap>&, const q3_12_even_wrap*,
-                const q3_12_even_wrap*, no_trace&);
+controller_step(const controller_view<q3_12_even_wrap>&, const controller_buffers<q3_12_even_wrap>&,
+                const q3_12_even_wrap*, const q3_12_even_wrap*, no_trace&);
 
 } // namespace qmpc

@@ -8,8 +8,9 @@ namespace qmpc {
 
 using traced = counted_fixed<15, 16>;
 
-template controller_outcome<traced>
-controller_step(const controller_view<traced>&, const controller_buffers<traced>&,
-                const traced*, const traced*, verify::recording_trace<traced>&);
+template controller_outcome<traced> controller_step(const controller_view<traced>&,
+                                                    const controller_buffers<traced>&,
+                                                    const traced*, const traced*,
+                                                    verify::recording_trace<traced>&);
 
 } // namespace qmpc

@@ -1,9 +1,11 @@
 // The check: the reference loop in 50 digits, then each representation's closed loop traced by
 // its runner and every step judged on the exact QP. Nothing here depends on the scalar type.
 
+#include "engine_util.hpp"
 #include <qmpc/core/active_set.hpp>
 #include <qmpc/core/controller.hpp>
 #include <qmpc/numerics/error_metrics.hpp>
+
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/fingerprint.hpp>
 
@@ -16,13 +18,8 @@
 namespace qmpc::verify {
 namespace {
 
-double d(const R& x) { return scalar_traits<R>::to_double(x); }
-
-std::vector<double> to_std(const vector<R>& v) {
-  std::vector<double> out(static_cast<std::size_t>(v.size()));
-  for (Eigen::Index i = 0; i < v.size(); ++i) out[static_cast<std::size_t>(i)] = d(v(i));
-  return out;
-}
+using detail::d;
+using detail::to_std;
 
 divergence divergence_of(double absolute, double range) {
   divergence dv;
@@ -122,8 +119,7 @@ int sweeps_needed(const shared_context& c, const vector<R>& x, const vector<R>& 
     const auto st = hildreth_online(c.one_sweep, ws, x, c.r, u_prev, sweep > 1);
     if (st.status == hildreth_status::unconstrained_optimal) return 0;
     R worst = 0;
-    for (Eigen::Index j = 0; j < p; ++j)
-      worst = std::max(worst, R(abs(ws.dU(j) - du_star(j))));
+    for (Eigen::Index j = 0; j < p; ++j) worst = std::max(worst, R(abs(ws.dU(j) - du_star(j))));
     if (d(worst) <= tolerance) return sweep;
   }
   return cap;
@@ -158,7 +154,7 @@ public:
     const active_set_result<R> opt = solve_active_set(c_.exact, qp.F, qp.gamma, R(1e-30));
     m.degenerate_optimum = opt.degenerate();
     const kkt_residuals<R> k = kkt(qp, rec.dU, rec.lambda);
-    m.kkt = {d(k.stationarity), d(k.primal_violation), d(k.dual_violation), d(k.complementarity)};
+    m.kkt = detail::in_double(k);
     m.distance_to_optimum = d(max_abs_diff(rec.dU, opt.x));
     m.objective_gap = objective(qp, rec.dU) - objective(qp, opt.x);
     for (Eigen::Index i = 0; i < rec.lambda.size(); ++i) {
@@ -167,16 +163,14 @@ public:
     }
     // the same procedure, same budget, same QP and starting point, in reference precision
     const bool warm = pb.options.warm_start;
-    if (warm)
-      ref_ws_.lambda = lambda_prev_;
+    if (warm) ref_ws_.lambda = lambda_prev_;
     reference_trace trace;
     hildreth_online(c_.same_budget, ref_ws_, x, c_.r, rec.u_prev, warm, trace);
     lambda_prev_ = rec.lambda;
     const vector<R>& ref_dU = ref_ws_.dU;
     m.divergence_dU = d(max_abs_diff(rec.dU, ref_dU));
     m.divergence_lambda = d(max_abs_diff(rec.lambda, ref_ws_.lambda));
-    const std::size_t common =
-        std::min(rec.active_fingerprint.size(), trace.fingerprints.size());
+    const std::size_t common = std::min(rec.active_fingerprint.size(), trace.fingerprints.size());
     for (std::size_t s = 0; s < common; ++s) {
       if (rec.active_fingerprint[s] != trace.fingerprints[s]) {
         m.active_set_departure = static_cast<int>(s) + 1;
@@ -243,8 +237,7 @@ void accumulate(representation_check& out, step_metrics m, const step_judge& jud
 }
 
 /// The closed loop against the reference loop.
-void compare_loops(representation_check& out, const check_report& base,
-                   const shared_context& c) {
+void compare_loops(representation_check& out, const check_report& base, const shared_context& c) {
   double dy = 0;
   double du_loop = 0;
   double y_span = 0;
@@ -276,13 +269,12 @@ void ranges_against_format(representation_check& out, const controller_runner& r
 
 /// A format that cannot hold the offline data: a fail verdict with the reason.
 representation_check unfit_representation(const std::string& name, const format_range_error& e,
-                                           int max_sweeps, const verdict_thresholds& th) {
+                                          int max_sweeps, const verdict_thresholds& th) {
   representation_check out;
   out.scalar = name;
   out.format_lowest = e.lowest();
   out.format_highest = e.highest();
-  out.unfit = unfit_data{e.quantity(), static_cast<int>(e.row()) + 1, static_cast<int>(e.col()) + 1,
-                         e.value(),    e.lowest(),  e.highest(), e.what()};
+  out.unfit = detail::unfit_from(e);
   out.findings = judge(out, max_sweeps, th);
   out.result = verdict_of(out.findings);
   return out;
@@ -313,13 +305,12 @@ representation_check check_representation(const shared_context& c, const std::st
   step_judge judge_step(c);
   std::vector<double> sweeps;
   step_record rec;
-  run_plant_loop<R>(pb, setup,
-                    [&](int k, const vector<R>& xm, const vector<R>& xm_prev, const vector<R>& y) {
-                      runner->step(xm, rec);
-                      accumulate(out, judge_step({k, xm, xm_prev, y}, rec), judge_step,
-                                 base.thresholds, sweeps);
-                      return rec.u;
-                    });
+  run_plant_loop<R>(
+      pb, setup, [&](int k, const vector<R>& xm, const vector<R>& xm_prev, const vector<R>& y) {
+        runner->step(xm, rec);
+        accumulate(out, judge_step({k, xm, xm_prev, y}, rec), judge_step, base.thresholds, sweeps);
+        return rec.u;
+      });
   out.sweeps = percentiles_of(sweeps);
   compare_loops(out, base, c);
   ranges_against_format(out, *runner);
@@ -339,38 +330,39 @@ void run_reference_loop(check_report& rep, shared_context& c, int steps) {
   const closed_loop_setup setup = closed_loop_from(sc, steps);
   runner->start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev), c.r);
   step_record rec;
-  run_plant_loop<R>(sc.problem, setup, [&](int, const vector<R>& xm, const vector<R>& xm_prev,
-                                           const vector<R>& y) {
-    runner->step(xm, rec);
-    rep.reference_y.push_back(to_std(y));
-    const std::vector<double> u = to_std(rec.u);
-    rep.reference_u.push_back(u);
-    if (u_lo.empty()) {
-      u_lo = u;
-      u_hi = u;
-    }
-    for (std::size_t j = 0; j < u_lo.size(); ++j) {
-      u_lo[j] = std::min(u_lo[j], u[j]);
-      u_hi[j] = std::max(u_hi[j], u[j]);
-    }
-    if (rec.status != hildreth_status::unconstrained_optimal) {
-      ++rep.constrained_steps;
-      const vector<R> x = augmented_state<R>(sc.problem.model, xm, xm_prev);
-      const qp_instance<R> qp = c.instance(x, rec.u_prev);
-      const active_set_result<R> opt = solve_active_set(c.exact, qp.F, qp.gamma, R(1e-30));
-      if (opt.degenerate()) ++rep.degenerate_steps;
-      const kkt_residuals<R> cert = kkt(qp, opt.x, opt.lambda);
-      for (const R* v : {&cert.stationarity, &cert.primal_violation, &cert.dual_violation,
-                         &cert.complementarity})
-        rep.reference_kkt_worst = std::max(rep.reference_kkt_worst, d(*v));
-      const vector<R> du_star = opt.x.head(sc.problem.model.inputs());
-      const int n = sweeps_needed(c, x, rec.u_prev, du_star,
-                                  rep.settings.accuracy * c.du_scale, rep.settings.sweep_cap);
-      if (n >= rep.settings.sweep_cap) ++rep.sweeps_needed_capped;
-      needed.push_back(n);
-    }
-    return rec.u;
-  });
+  run_plant_loop<R>(
+      sc.problem, setup,
+      [&](int, const vector<R>& xm, const vector<R>& xm_prev, const vector<R>& y) {
+        runner->step(xm, rec);
+        rep.reference_y.push_back(to_std(y));
+        const std::vector<double> u = to_std(rec.u);
+        rep.reference_u.push_back(u);
+        if (u_lo.empty()) {
+          u_lo = u;
+          u_hi = u;
+        }
+        for (std::size_t j = 0; j < u_lo.size(); ++j) {
+          u_lo[j] = std::min(u_lo[j], u[j]);
+          u_hi[j] = std::max(u_hi[j], u[j]);
+        }
+        if (rec.status != hildreth_status::unconstrained_optimal) {
+          ++rep.constrained_steps;
+          const vector<R> x = augmented_state<R>(sc.problem.model, xm, xm_prev);
+          const qp_instance<R> qp = c.instance(x, rec.u_prev);
+          const active_set_result<R> opt = solve_active_set(c.exact, qp.F, qp.gamma, R(1e-30));
+          if (opt.degenerate()) ++rep.degenerate_steps;
+          const kkt_residuals<R> cert = kkt(qp, opt.x, opt.lambda);
+          for (const R* v : {&cert.stationarity, &cert.primal_violation, &cert.dual_violation,
+                             &cert.complementarity})
+            rep.reference_kkt_worst = std::max(rep.reference_kkt_worst, d(*v));
+          const vector<R> du_star = opt.x.head(sc.problem.model.inputs());
+          const int n = sweeps_needed(c, x, rec.u_prev, du_star, rep.settings.accuracy * c.du_scale,
+                                      rep.settings.sweep_cap);
+          if (n >= rep.settings.sweep_cap) ++rep.sweeps_needed_capped;
+          needed.push_back(n);
+        }
+        return rec.u;
+      });
   rep.sweeps_needed = percentiles_of(needed);
   const auto& l = sc.problem.limits;
   for (Eigen::Index j = 0; j < sc.problem.model.inputs(); ++j) {

@@ -65,8 +65,12 @@ json to_json(const step_metrics& m) {
 }
 json to_json(const std::optional<unfit_data>& u) {
   if (!u) return nullptr;
-  return {{"matrix", u->matrix},     {"row", u->row},           {"col", u->col},
-          {"value", u->value},       {"format_lowest", u->lowest}, {"format_highest", u->highest},
+  return {{"matrix", u->matrix},
+          {"row", u->row},
+          {"col", u->col},
+          {"value", u->value},
+          {"format_lowest", u->lowest},
+          {"format_highest", u->highest},
           {"message", u->message}};
 }
 json to_json(const representation_check& c) {
@@ -86,8 +90,9 @@ json to_json(const representation_check& c) {
   json findings = json::array();
   for (const finding& f : c.findings) {
     reasons.push_back(f.message);
-    findings.push_back(
-        {{"rule", to_string(f.id)}, {"severity", to_string(f.severity_of())}, {"message", f.message}});
+    findings.push_back({{"rule", to_string(f.id)},
+                        {"severity", to_string(f.severity_of())},
+                        {"message", f.message}});
   }
   return {{"scalar", c.scalar},
           {"format",
@@ -124,8 +129,8 @@ json to_json(const representation_check& c) {
 json rules_json(const verdict_thresholds& t) {
   json out = json::array();
   for (const rule r : all_rules)
-    out.push_back({{"rule", to_string(r)}, {"severity", to_string(severity(r))},
-                   {"text", describe(r, t)}});
+    out.push_back(
+        {{"rule", to_string(r)}, {"severity", to_string(severity(r))}, {"text", describe(r, t)}});
   return out;
 }
 

@@ -6,9 +6,8 @@
 
 namespace qmpc::verify::detail {
 
-std::unique_ptr<controller_runner> make_mp50_runner(const controller_offline& off,
-                                                    const scalar_spec& spec,
-                                                    const runner_options& o) {
+std::unique_ptr<controller_runner>
+make_mp50_runner(const controller_offline& off, const scalar_spec& spec, const runner_options& o) {
   return std::make_unique<runner_impl<reference>>(off, spec, o);
 }
 

@@ -2,9 +2,8 @@
 
 namespace qmpc::verify {
 
-std::unique_ptr<controller_runner> make_runner(const scalar_spec& spec,
-                                               const controller_offline& off,
-                                               const runner_options& options) {
+std::unique_ptr<controller_runner>
+make_runner(const scalar_spec& spec, const controller_offline& off, const runner_options& options) {
   switch (spec.kind) {
   case scalar_spec::family::f64: return detail::make_f64_runner(off, spec, options);
   case scalar_spec::family::f32: return detail::make_f32_runner(off, spec, options);

@@ -1,5 +1,7 @@
 // One QP at a scenario's state in each representation, judged on the exact QP (qmpc solve).
 
+#include "engine_util.hpp"
+
 #include <qmpc/verify/check.hpp>
 
 #include <fmt/format.h>
@@ -7,13 +9,7 @@
 namespace qmpc::verify {
 namespace {
 
-double d(const R& x) { return scalar_traits<R>::to_double(x); }
-
-std::vector<double> to_std(const vector<R>& v) {
-  std::vector<double> out(static_cast<std::size_t>(v.size()));
-  for (Eigen::Index i = 0; i < v.size(); ++i) out[static_cast<std::size_t>(i)] = d(v(i));
-  return out;
-}
+using detail::to_std;
 
 solve_result solve_in(const std::string& name, const scenario& sc, const controller_offline& off,
                       const qp_structure<R>& s, const qp_instance<R>& exact) {
@@ -24,17 +20,14 @@ solve_result solve_in(const std::string& name, const scenario& sc, const control
   try {
     runner = make_runner(spec, off, {false, false});
   } catch (const format_range_error& e) {
-    out.unfit = unfit_data{e.quantity(), static_cast<int>(e.row()) + 1,
-                           static_cast<int>(e.col()) + 1, e.value(), e.lowest(), e.highest(),
-                           e.what()};
+    out.unfit = detail::unfit_from(e);
     out.warnings.push_back(fmt::format("the offline data does not fit: {}", out.unfit->message));
     return out;
   }
   out.tolerance_in_type = runner->info().tolerance_in_type;
   out.warnings = tolerance_warnings(runner->info(), sc.problem.solver.tolerance);
   step_record rec;
-  runner->solve(matrix_cast<R>(sc.x), matrix_cast<R>(sc.reference), matrix_cast<R>(sc.u_prev),
-                rec);
+  runner->solve(matrix_cast<R>(sc.x), matrix_cast<R>(sc.reference), matrix_cast<R>(sc.u_prev), rec);
   out.events = rec.events;
   out.status = rec.status;
   out.converged = rec.status != hildreth_status::budget_exhausted;
@@ -44,7 +37,7 @@ solve_result solve_in(const std::string& name, const scenario& sc, const control
   out.lambda = to_std(rec.lambda);
   // judged on the exact QP, in reference precision, with the values the type computed
   const kkt_residuals<R> k = kkt(exact, rec.dU, rec.lambda);
-  out.kkt = {d(k.stationarity), d(k.primal_violation), d(k.dual_violation), d(k.complementarity)};
+  out.kkt = detail::in_double(k);
   if (out.kkt.primal_violation > 0) {
     const vector<R> slack = exact.M * rec.dU - exact.gamma;
     Eigen::Index worst = 0;

@@ -122,7 +122,8 @@ const rule_definition rules[] = {
        if (e.saturations + e.divisions_by_zero + e.checked_overflows == 0) return std::nullopt;
        std::string s = fmt::format("{} saturations and {} divisions by zero", e.saturations,
                                    e.divisions_by_zero);
-       if (e.checked_overflows > 0) s += fmt::format(" ({} checked overflows)", e.checked_overflows);
+       if (e.checked_overflows > 0)
+         s += fmt::format(" ({} checked overflows)", e.checked_overflows);
        return s;
      }},
     {rule::loop_drifts, "loop_drifts", verdict::warn,
@@ -189,7 +190,8 @@ std::vector<finding> judge(const representation_check& r, int max_sweeps,
 verdict verdict_of(const std::vector<finding>& findings) {
   verdict v = verdict::pass;
   for (const finding& f : findings)
-    if (f.severity_of() == verdict::fail || (f.severity_of() == verdict::warn && v == verdict::pass))
+    if (f.severity_of() == verdict::fail ||
+        (f.severity_of() == verdict::warn && v == verdict::pass))
       v = f.severity_of();
   return v;
 }

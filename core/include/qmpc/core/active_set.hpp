@@ -185,8 +185,8 @@ active_set_result<S> solve_active_set(const active_set_data<S>& d, const vector<
 
 // Compiled once, in core/src/reference.cpp.
 extern template struct active_set_data<reference>;
-extern template active_set_result<reference> solve_active_set<reference>(
-    const active_set_data<reference>&, const vector<reference>&, const vector<reference>&,
-    const reference&);
+extern template active_set_result<reference>
+solve_active_set<reference>(const active_set_data<reference>&, const vector<reference>&,
+                            const vector<reference>&, const reference&);
 
 } // namespace qmpc

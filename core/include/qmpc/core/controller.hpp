@@ -38,7 +38,7 @@ struct controller_data {
   controller_options options;
 
   [[nodiscard]] controller_view<T> view() const {
-    return {solver.view(), Cm.data(),  du_lo.data(),        du_hi.data(),
+    return {solver.view(), Cm.data(),   du_lo.data(),       du_hi.data(),
             u_lo.data(),   u_hi.data(), options.warm_start, options.project_applied_move};
   }
 };
@@ -46,13 +46,14 @@ struct controller_data {
 /// Rounds the offline data into T; throws format_range_error when T cannot hold a value.
 template <scalar T>
 controller_data<T> make_controller_data(const controller_offline& off) {
-  controller_data<T> c{make_hildreth_data<T>(off.solver, off.settings), {}, {}, {}, {}, {},
-                       off.options};
+  controller_data<T> c{
+      make_hildreth_data<T>(off.solver, off.settings), {}, {}, {}, {}, {}, off.options};
   c.Cm = round_into<T>(off.Cm, "model.C");
   const int p = off.solver.dims.p;
   const auto limit = [&](const std::optional<vector<double>>& v, double fallback) {
     std::vector<T> out;
-    for (int j = 0; j < p; ++j) out.push_back(scalar_traits<T>::from_double(v ? (*v)(j) : fallback));
+    for (int j = 0; j < p; ++j)
+      out.push_back(scalar_traits<T>::from_double(v ? (*v)(j) : fallback));
     return out;
   };
   const double lo = scalar_traits<T>::lowest();
@@ -81,8 +82,8 @@ public:
   /// Measured plant state xm(k) and reference r(k) -> the input u(k) to apply. No allocation.
   template <class Trace = no_trace>
   controller_outcome<T> step(const vector<T>& xm, const vector<T>& r, Trace&& trace = {}) {
-    const controller_buffers<T> b{ws_.buffers(), x_.data(), xm_prev_.data(), u_prev_.data(),
-                                  u_.data(), du_.data()};
+    const controller_buffers<T> b{ws_.buffers(),  x_.data(), xm_prev_.data(),
+                                  u_prev_.data(), u_.data(), du_.data()};
     return controller_step(d_.view(), b, xm.data(), r.data(), trace);
   }
 

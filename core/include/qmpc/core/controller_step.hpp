@@ -12,11 +12,11 @@ namespace qmpc {
 template <class T>
 struct controller_view {
   hildreth_view<T> solver;
-  const T* Cm;    // q x n
-  const T* du_lo; // p, the rate limits (lowest/highest of T where absent)
-  const T* du_hi; // p
-  const T* u_lo;  // p, the input limits
-  const T* u_hi;  // p
+  const T* Cm;               // q x n
+  const T* du_lo;            // p, the rate limits (lowest/highest of T where absent)
+  const T* du_hi;            // p
+  const T* u_lo;             // p, the input limits
+  const T* u_hi;             // p
   bool warm_start;           ///< option: start the sweeps from the previous step's lambda
   bool project_applied_move; ///< option: clip the applied move to the u and du limits
 };

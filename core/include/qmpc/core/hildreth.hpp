@@ -92,11 +92,10 @@ class format_range_error : public setup_error {
 public:
   format_range_error(const std::string& matrix_name, Eigen::Index row, Eigen::Index col,
                      double value, const std::string& format, double lowest, double highest)
-      : setup_error(matrix_name, "entry (" + std::to_string(row + 1) + ", " +
-                                     std::to_string(col + 1) + ") = " + std::to_string(value) +
-                                     " does not fit " + format + " (range " +
-                                     std::to_string(lowest) + " to " + std::to_string(highest) +
-                                     ")"),
+      : setup_error(matrix_name,
+                    "entry (" + std::to_string(row + 1) + ", " + std::to_string(col + 1) +
+                        ") = " + std::to_string(value) + " does not fit " + format + " (range " +
+                        std::to_string(lowest) + " to " + std::to_string(highest) + ")"),
         row_(row), col_(col), value_(value), lowest_(lowest), highest_(highest) {}
   [[nodiscard]] Eigen::Index row() const noexcept { return row_; } ///< from 0
   [[nodiscard]] Eigen::Index col() const noexcept { return col_; } ///< from 0
@@ -137,9 +136,9 @@ struct hildreth_data {
   int max_sweeps = 40;
 
   [[nodiscard]] hildreth_view<T> view() const {
-    return {dims,        Kx.data(),       Kr.data(),       M.data(),      g0.data(),
-            Gu.data(),   Gx.data(),       Tdual.data(),    neg_diag.data(), inv_diag.data(),
-            EinvMt.data(), tolerance,     max_sweeps};
+    return {dims,          Kx.data(), Kr.data(),    M.data(),        g0.data(),
+            Gu.data(),     Gx.data(), Tdual.data(), neg_diag.data(), inv_diag.data(),
+            EinvMt.data(), tolerance, max_sweeps};
   }
 };
 
@@ -188,8 +187,8 @@ struct hildreth_workspace {
 /// The step on Eigen vectors (host convenience; the arithmetic is hildreth_step's).
 template <class T, class Trace = no_trace>
 hildreth_outcome<T> hildreth_online(const hildreth_data<T>& d, hildreth_workspace<T>& ws,
-                                    const vector<T>& x, const vector<T>& r,
-                                    const vector<T>& u_prev, bool warm_start, Trace&& trace = {}) {
+                                    const vector<T>& x, const vector<T>& r, const vector<T>& u_prev,
+                                    bool warm_start, Trace&& trace = {}) {
   return hildreth_step(d.view(), ws.buffers(), x.data(), r.data(), u_prev.data(), warm_start,
                        trace);
 }

@@ -34,8 +34,7 @@ kkt_residuals<S> kkt(const qp_instance<S>& qp, const vector<S>& dU, const vector
 }
 
 // Compiled once, in core/src/reference.cpp.
-extern template kkt_residuals<reference> kkt<reference>(const qp_instance<reference>&,
-                                                        const vector<reference>&,
-                                                        const vector<reference>&);
+extern template kkt_residuals<reference>
+kkt<reference>(const qp_instance<reference>&, const vector<reference>&, const vector<reference>&);
 
 } // namespace qmpc

@@ -179,17 +179,9 @@ public:
   /// From an integer, exact when in range; otherwise follows O.
   template <std::integral Int>
   explicit constexpr fixed(Int x) noexcept {
-    // in range iff -2^I <= x <= 2^I - 1
-    bool in_range = false;
-    if constexpr (std::is_signed_v<Int>) {
-      const auto v = static_cast<std::int64_t>(x);
-      in_range = I >= 63 || (v >= -(std::int64_t{1} << I) && v < (std::int64_t{1} << I));
-    } else {
-      const auto v = static_cast<std::uint64_t>(x);
-      in_range = I >= 64 || v < (std::uint64_t{1} << I);
-    }
-    if (in_range) {
-      raw_ = static_cast<rep>(static_cast<wide>(static_cast<wide>(x) * (static_cast<wide>(1) << F)));
+    if (detail::integer_fits(x, I)) {
+      raw_ =
+          static_cast<rep>(static_cast<wide>(static_cast<wide>(x) * (static_cast<wide>(1) << F)));
       return;
     }
     const bool negative = x < Int{0};
@@ -268,8 +260,9 @@ public:
         E::wrap();
         return x > 0 ? highest() : lowest();
       } else {
-        return from_raw(finish(x > 0 ? static_cast<wide>(max_raw + 1) : static_cast<wide>(min_raw - 1),
-                               "from_double", xd, 0.0, 0, 0, true));
+        return from_raw(
+            finish(x > 0 ? static_cast<wide>(max_raw + 1) : static_cast<wide>(min_raw - 1),
+                   "from_double", xd, 0.0, 0, 0, true));
       }
     }
     // Far out of range: reduce in value units first (x 2^F may not even be finite). The
@@ -357,8 +350,8 @@ public:
       if (v >= static_cast<W>(min_raw) && v <= static_cast<W>(max_raw) && !forced)
         return static_cast<rep>(v);
       if constexpr (std::same_as<O, checked>) {
-        E::checked_overflow({format_name(), op, lhs, rhs, lhs_raw, rhs_raw,
-                             detail::wide_to_double(v, F)});
+        E::checked_overflow(
+            {format_name(), op, lhs, rhs, lhs_raw, rhs_raw, detail::wide_to_double(v, F)});
       } else {
         (void)op, (void)lhs, (void)rhs, (void)lhs_raw, (void)rhs_raw;
         E::saturation();
@@ -480,9 +473,8 @@ template <int I, int F, class R, class O, class E>
 constexpr fixed<I, F, R, O, E> floor(fixed<I, F, R, O, E> x) noexcept {
   using T = fixed<I, F, R, O, E>;
   // (raw >> F) << F clears the fraction; the left shift of a negative value is exact (C++20)
-  return T::from_raw(static_cast<typename T::rep>(
-      static_cast<std::int64_t>(static_cast<std::uint64_t>(static_cast<std::int64_t>(x.raw()) >> F)
-                                << F)));
+  return T::from_raw(static_cast<typename T::rep>(static_cast<std::int64_t>(
+      static_cast<std::uint64_t>(static_cast<std::int64_t>(x.raw()) >> F) << F)));
 }
 template <int I, int F, class R, class O, class E>
 constexpr bool isfinite(fixed<I, F, R, O, E>) noexcept {

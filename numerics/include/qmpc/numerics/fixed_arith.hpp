@@ -132,6 +132,17 @@ constexpr W wrap_to_bits(W v, int bits) noexcept {
   return static_cast<W>(static_cast<W>(low) >> k);
 }
 
+/// Whether the integer x lies in [-2^I, 2^I - 1]: x 2^F fits a format with I integer bits.
+template <std::integral Int>
+constexpr bool integer_fits(Int x, int I) noexcept {
+  if constexpr (std::is_signed_v<Int>) {
+    const auto v = static_cast<std::int64_t>(x);
+    return I >= 63 || (v >= -(std::int64_t{1} << I) && v < (std::int64_t{1} << I));
+  } else {
+    return I >= 64 || static_cast<std::uint64_t>(x) < (std::uint64_t{1} << I);
+  }
+}
+
 /// Bit width of an unsigned value of any supported width.
 template <class U>
 constexpr int bit_width_of(U x) noexcept {

@@ -74,8 +74,8 @@ struct counted_events {
     auto& ev = detail::tls_fixed_events;
     ++ev.counts.checked_overflows;
     if (!ev.first_overflow.present)
-      ev.first_overflow = {true,  e.format,  e.operation, e.lhs,         e.rhs,
-                           e.lhs_raw, e.rhs_raw, e.exact_result};
+      ev.first_overflow = {true,  e.format,  e.operation, e.lhs,
+                           e.rhs, e.lhs_raw, e.rhs_raw,   e.exact_result};
   }
 };
 

@@ -34,7 +34,7 @@ template <class T>
 qformat format_of() {
   using R = typename T::rounding;
   using O = typename T::overflow;
-  const rounding_mode r = std::same_as<R, round_floor>  ? rounding_mode::floor
+  const rounding_mode r = std::same_as<R, round_floor>     ? rounding_mode::floor
                           : std::same_as<R, round_nearest> ? rounding_mode::nearest
                                                            : rounding_mode::even;
   const overflow_mode o = std::same_as<O, saturate> ? overflow_mode::saturate
@@ -48,9 +48,8 @@ class qformat_context {
 public:
   explicit qformat_context(const qformat& f)
       : format_(f), name_(f.name()),
-        max_raw_(static_cast<std::int64_t>((static_cast<std::uint64_t>(1)
-                                            << (f.integer_bits + f.fraction_bits)) -
-                                           1)),
+        max_raw_(static_cast<std::int64_t>(
+            (static_cast<std::uint64_t>(1) << (f.integer_bits + f.fraction_bits)) - 1)),
         min_raw_(-max_raw_ - 1) {}
   [[nodiscard]] const qformat& format() const { return format_; }
   [[nodiscard]] const std::string& name() const { return name_; }
@@ -130,15 +129,7 @@ public:
     const qformat_context& c = detail::qcontext();
     const int I = c.integer_bits();
     const int F = c.fraction_bits();
-    bool in_range = false;
-    if constexpr (std::is_signed_v<Int>) {
-      const auto v = static_cast<std::int64_t>(x);
-      in_range = I >= 63 || (v >= -(std::int64_t{1} << I) && v < (std::int64_t{1} << I));
-    } else {
-      const auto v = static_cast<std::uint64_t>(x);
-      in_range = I >= 64 || v < (std::uint64_t{1} << I);
-    }
-    if (in_range) {
+    if (detail::integer_fits(x, I)) {
       raw_ = static_cast<std::int64_t>(static_cast<int128>(x) * (static_cast<int128>(1) << F));
       return;
     }
@@ -166,12 +157,12 @@ public:
       const int s = F - from_fraction_bits;
       const std::int64_t hi = c.max_raw() >> s;
       const std::int64_t lo = c.min_raw() >> s;
-      if (v >= lo && v <= hi) return from_raw(static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << s));
+      if (v >= lo && v <= hi)
+        return from_raw(static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << s));
       return from_raw(out_of_range(c, v < 0, static_cast<std::uint64_t>(v) << s, "convert", value,
                                    std::ldexp(static_cast<double>(v), -from_fraction_bits), v));
     }
-    const std::int64_t r =
-        detail::round_shift_in(c.format().rounding, v, from_fraction_bits - F);
+    const std::int64_t r = detail::round_shift_in(c.format().rounding, v, from_fraction_bits - F);
     return from_raw(finish(c, r, "convert", value, 0.0, v, 0));
   }
 
@@ -285,22 +276,20 @@ private:
   static qvalue binary(int128 v, const char* op, qvalue a, qvalue b) noexcept {
     const qformat_context& c = detail::qcontext();
     if (c.format().overflow == overflow_mode::checked)
-      return from_raw(finish(c, v, op, static_cast<double>(a), static_cast<double>(b), a.raw_,
-                             b.raw_));
+      return from_raw(
+          finish(c, v, op, static_cast<double>(a), static_cast<double>(b), a.raw_, b.raw_));
     return from_raw(finish(c, v, op, 0.0, 0.0, 0, 0));
   }
 
-  static std::int64_t out_of_range(const qformat_context& c, bool negative,
-                                   std::uint64_t modular, const char* op, double lhs,
-                                   double exact, std::int64_t lhs_raw = 0) noexcept {
+  static std::int64_t out_of_range(const qformat_context& c, bool negative, std::uint64_t modular,
+                                   const char* op, double lhs, double exact,
+                                   std::int64_t lhs_raw = 0) noexcept {
     switch (c.format().overflow) {
     case overflow_mode::wrap:
       counted_events::wrap();
-      return detail::wrap_to_bits<std::int64_t>(static_cast<std::int64_t>(modular),
-                                                c.total_bits());
+      return detail::wrap_to_bits<std::int64_t>(static_cast<std::int64_t>(modular), c.total_bits());
     case overflow_mode::checked:
-      counted_events::checked_overflow(
-          {c.name().c_str(), op, lhs, 0.0, lhs_raw, 0, exact});
+      counted_events::checked_overflow({c.name().c_str(), op, lhs, 0.0, lhs_raw, 0, exact});
       break;
     case overflow_mode::saturate: counted_events::saturation(); break;
     }
@@ -321,15 +310,13 @@ inline qvalue sqrt(qvalue x) noexcept {
   const uint128 n = static_cast<uint128>(x.raw()) << c.fraction_bits();
   uint128 r = detail::isqrt(n);
   if (c.format().rounding != rounding_mode::floor && n - r * r > r) ++r;
-  return qvalue::from_raw(
-      qvalue::finish(c, static_cast<int128>(r), "sqrt", 0.0, 0.0, 0, 0));
+  return qvalue::from_raw(qvalue::finish(c, static_cast<int128>(r), "sqrt", 0.0, 0.0, 0, 0));
 }
 inline qvalue min(qvalue a, qvalue b) noexcept { return b < a ? b : a; }
 inline qvalue max(qvalue a, qvalue b) noexcept { return a < b ? b : a; }
 inline qvalue floor(qvalue x) noexcept {
   const int F = detail::qcontext().fraction_bits();
-  return qvalue::from_raw(
-      static_cast<std::int64_t>(static_cast<std::uint64_t>(x.raw() >> F) << F));
+  return qvalue::from_raw(static_cast<std::int64_t>(static_cast<std::uint64_t>(x.raw() >> F) << F));
 }
 
 template <>
@@ -386,9 +373,9 @@ struct scalar_traits<qvalue> {
   }
   static qvalue round(const accumulator& acc) {
     const qformat_context& c = detail::qcontext();
-    return qvalue::from_raw(qvalue::finish(
-        c, detail::round_shift_in(c.format().rounding, acc.value, c.fraction_bits()), "mac", 0.0,
-        0.0, 0, 0));
+    return qvalue::from_raw(
+        qvalue::finish(c, detail::round_shift_in(c.format().rounding, acc.value, c.fraction_bits()),
+                       "mac", 0.0, 0.0, 0, 0));
   }
   static bool is_finite(qvalue) { return true; }
 };

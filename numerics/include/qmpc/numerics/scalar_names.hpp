@@ -141,8 +141,8 @@ inline scalar_spec parse_scalar_name(std::string_view name) {
       !detail::parse_bits(bits.substr(dot + 1), f.fraction_bits))
     return fail("I and F must be non-negative integers, for example q15.16");
   if (f.total_bits() > 64)
-    return fail("1 + " + std::to_string(f.integer_bits) + " + " +
-                std::to_string(f.fraction_bits) + " = " + std::to_string(f.total_bits()) +
+    return fail("1 + " + std::to_string(f.integer_bits) + " + " + std::to_string(f.fraction_bits) +
+                " = " + std::to_string(f.total_bits()) +
                 " bits do not fit in the largest (64-bit) storage");
 
   bool seen_rounding = false;
@@ -189,8 +189,8 @@ inline scalar_spec parse_scalar_name(std::string_view name) {
 inline std::vector<std::string> word_splits(int word_bits) {
   std::vector<std::string> names;
   for (int f = 0; f < word_bits; ++f)
-    names.push_back(qformat{word_bits - 1 - f, f, rounding_mode::nearest, overflow_mode::saturate}
-                        .name());
+    names.push_back(
+        qformat{word_bits - 1 - f, f, rounding_mode::nearest, overflow_mode::saturate}.name());
   return names;
 }
 

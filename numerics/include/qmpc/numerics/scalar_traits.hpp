@@ -30,7 +30,9 @@ template <class T>
 struct scalar_traits;
 
 template <class T>
-concept has_scalar_traits = requires { sizeof(scalar_traits<T>); };
+concept has_scalar_traits = requires {
+  sizeof(scalar_traits<T>);
+};
 
 namespace detail {
 
@@ -200,9 +202,10 @@ concept scalar = has_scalar_traits<T> && std::copyable<T> &&
   { a < b } -> std::convertible_to<bool>;
 } &&
     // what exact conversion to and from the reference needs, per kind (reference.hpp)
-    (scalar_traits<T>::kind != scalar_kind::binary_float || requires {
-      { scalar_traits<T>::precision_bits } -> std::convertible_to<int>;
-    }) &&
+    (scalar_traits<T>::kind != scalar_kind::binary_float ||
+     requires {
+       { scalar_traits<T>::precision_bits } -> std::convertible_to<int>;
+     }) &&
     (scalar_traits<T>::kind != scalar_kind::fixed_point || requires(T a, double d) {
       { scalar_traits<T>::to_raw(a) } -> std::convertible_to<std::int64_t>;
       { scalar_traits<T>::fraction_bits() } -> std::convertible_to<int>;

@@ -42,9 +42,9 @@ struct report_settings {
   int monte_carlo = 0;    ///< samples drawn from each scenario's envelope (0: none)
   std::uint64_t seed = 1; ///< Monte-Carlo seed
   std::vector<std::string> precision_sweep = default_precision_sweep(); ///< empty: no sweep
-  int sweep_cap = 20000;   ///< see verify::check_settings
-  double accuracy = 0.01;  ///< see verify::check_settings
-  int threads = 0; ///< worker threads for Monte Carlo; 0: one per core
+  int sweep_cap = 20000;  ///< see verify::check_settings
+  double accuracy = 0.01; ///< see verify::check_settings
+  int threads = 0;        ///< worker threads for Monte Carlo; 0: one per core
   shard_spec shard;
   /// Called after each unit of work (done, total), from the calling thread; may be empty.
   std::function<void(std::size_t, std::size_t)> progress;

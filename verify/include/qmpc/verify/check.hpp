@@ -84,7 +84,7 @@ struct range_entry {
 
 /// Why a format cannot run the controller at all: a value of the offline data it cannot hold.
 struct unfit_data {
-  std::string matrix; ///< e.g. "1 / T_ii"
+  std::string matrix;   ///< e.g. "1 / T_ii"
   int row = 0, col = 0; ///< from 1
   double value = 0;
   double lowest = 0, highest = 0; ///< the format's range

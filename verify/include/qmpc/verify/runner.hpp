@@ -38,12 +38,12 @@ struct step_record {
   int sweeps = 0;
   double last_dlambda2 = 0;
   double projection_distance = 0;
-  std::vector<double> dlambda2;                   ///< ||dlambda||^2 after each sweep
-  std::vector<std::uint64_t> active_fingerprint;  ///< after each sweep: hash of rows with lambda > 0
-  vector<R> u_prev;                               ///< u(k-1) as the step had it, in the type
-  vector<R> dU, lambda;                           ///< the solver's answer
-  vector<R> u, du;                                ///< applied input and move (controller steps)
-  fixed_event_counts events;                      ///< fixed-point events during the step
+  std::vector<double> dlambda2;                  ///< ||dlambda||^2 after each sweep
+  std::vector<std::uint64_t> active_fingerprint; ///< after each sweep: hash of rows with lambda > 0
+  vector<R> u_prev;                              ///< u(k-1) as the step had it, in the type
+  vector<R> dU, lambda;                          ///< the solver's answer
+  vector<R> u, du;                               ///< applied input and move (controller steps)
+  fixed_event_counts events;                     ///< fixed-point events during the step
 };
 
 /// The values a named quantity took, and the fixed-point events while computing it.

@@ -119,8 +119,8 @@ public:
     begin(out);
     out.u_prev = exact(u_prev_);
     const fixed_event_scope events;
-    const controller_buffers<T> b{ws_.buffers(), x_.data(), xm_prev_.data(), u_prev_.data(),
-                                  u_.data(), du_.data()};
+    const controller_buffers<T> b{ws_.buffers(),  x_.data(), xm_prev_.data(),
+                                  u_prev_.data(), u_.data(), du_.data()};
     const controller_outcome<T> o = controller_step(data_.view(), b, xm_.data(), r_.data(), trace_);
     out.events = events.counts();
     trace_.record_into(nullptr);

@@ -46,10 +46,10 @@ enum class rule : std::uint8_t {
 };
 
 inline constexpr rule all_rules[] = {
-    rule::data_does_not_fit, rule::non_finite,        rule::wraps,
-    rule::invalid_operations, rule::loop_departs,     rule::extra_violation,
-    rule::budget_hits,       rule::rate_limit_broken, rule::input_limit_broken,
-    rule::saturations,       rule::loop_drifts,       rule::tolerance_unreachable};
+    rule::data_does_not_fit,  rule::non_finite,        rule::wraps,
+    rule::invalid_operations, rule::loop_departs,      rule::extra_violation,
+    rule::budget_hits,        rule::rate_limit_broken, rule::input_limit_broken,
+    rule::saturations,        rule::loop_drifts,       rule::tolerance_unreachable};
 
 /// A stable identifier ("loop_departs"), for JSON and for configuration keys.
 const char* to_string(rule r);
