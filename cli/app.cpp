@@ -1,17 +1,21 @@
 #include "app.hpp"
 
 #include "output.hpp"
+#include "progress.hpp"
 #include "report_cmd.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/reports/text.hpp>
+#include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <CLI/CLI.hpp>
 
-#include <unistd.h>
-
+#include <algorithm>
 #include <charconv>
+#include <functional>
+#include <thread>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -19,6 +23,20 @@
 
 namespace qmpc::cli {
 namespace {
+
+std::string output_help() {
+  return "write the output to this file instead of stdout: replaced whole or not at all (a symlink "
+         "is followed; a device or FIFO is written to; - is stdout)";
+}
+
+std::string max_work_help() {
+  return "refuse to start when the run may take more than this many multiply-accumulates (the "
+         "bound is printed on a terminal; default: no cap)";
+}
+
+int default_threads() {
+  return static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+}
 
 std::string scalar_help() {
   return "representation to run (repeatable): " + std::string(scalar_name_grammar) +
@@ -35,7 +53,7 @@ std::string one_line(std::string s) {
 
 } // namespace
 
-int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
+int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool err_is_terminal) {
   CLI::App app{"qmpc: checks whether a model predictive controller (Wang's MPC with Hildreth's "
                "QP procedure) stays right in float and Q-format fixed point"};
   app.require_subcommand(1);
@@ -50,8 +68,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
   solve->add_option("scenario", scenario_path, "scenario file (JSON, qmpc_scenario 1)")->required();
   solve->add_option("--scalar", scalars, scalar_help() + " (default: f64 f32 q15.16)");
   solve->add_flag("--json", json, "print one JSON object per representation, every number");
-  solve->add_option("--output", output_path,
-                    "write the output to this file instead of stdout (never half-written)");
+  solve->add_option("--output", output_path, output_help());
 
   verify::check_settings check_settings;
   int check_steps = -1;
@@ -72,9 +89,16 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
                    "most sweeps run in reference precision to count the sweeps Hildreth needs "
                    "(default 20000)")
       ->check(CLI::Range(1, 10000000));
+  int check_threads = 0;
+  check
+      ->add_option("--threads", check_threads,
+                   "worker threads for the representations (default: one per core; the output "
+                   "does not depend on it)")
+      ->check(CLI::Range(1, 256));
+  double max_work = 0;
+  check->add_option("--max-work", max_work, max_work_help())->check(CLI::PositiveNumber);
   check->add_flag("--json", json, "print every number as one JSON document");
-  check->add_option("--output", output_path,
-                    "write the output to this file instead of stdout (never half-written)");
+  check->add_option("--output", output_path, output_help());
 
   report_request report_req;
   std::string seed_text;
@@ -112,6 +136,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
   report->add_option("--out", report_req.out,
                      "report directory (default qmpc-report), or with --shard the part's file "
                      "(default qmpc-part-K-of-N.json)");
+  report->add_option("--max-work", report_req.max_work, max_work_help())
+      ->check(CLI::PositiveNumber);
 
   std::vector<std::string> merge_parts;
   std::string merge_out;
@@ -158,7 +184,20 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
       check_settings.steps = check_steps;
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
-      const verify::check_report rep = verify::run_check(sc, check_settings);
+      const verify::work_estimate work =
+          verify::estimate_check(sc, check_settings, check_settings.scalars.size());
+      try {
+        verify::require_within(work, max_work, "--max-work");
+      } catch (const std::invalid_argument& e) {
+        return fail("--max-work: " + std::string(e.what()));
+      }
+      std::function<void(std::size_t, std::size_t)> progress;
+      if (err_is_terminal) {
+        err << "qmpc check: " << work.describe() << '\n';
+        progress = progress_bar(&err, "qmpc check");
+      }
+      const int threads = check_threads > 0 ? check_threads : default_threads();
+      const verify::check_report rep = verify::run_check(sc, check_settings, threads, progress);
       text = json ? verify::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     }
     if (report->parsed()) {
@@ -172,8 +211,12 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
           return fail("--seed: expected an integer from 0 to 18446744073709551615, found '" +
                       printable(seed_text) + "'");
       }
-      const bool tty = &err == &std::cerr && isatty(STDERR_FILENO) == 1;
-      const std::string written = run_report(report_req, err, tty);
+      std::string written;
+      try {
+        written = run_report(report_req, out, err, err_is_terminal);
+      } catch (const std::invalid_argument& e) { // over --max-work
+        return fail("--max-work: " + std::string(e.what()));
+      }
       out << "qmpc: wrote " << written << '\n';
       return exit_ok;
     }
@@ -182,11 +225,10 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err) {
       out << "qmpc: wrote " << run_merge(merge_parts, merge_out) << '\n';
       return exit_ok;
     }
-    if (output_path.empty()) {
-      out << text;
-    } else {
-      write_file_atomically(output_path, text);
-    }
+    write_output(output_path.empty() ? "-" : output_path, text, out);
+  } catch (const verify::cancelled& e) {
+    err << "qmpc: stopped by signal " << e.signal() << "; nothing was written\n";
+    return 128 + e.signal();
   } catch (const scenario_error& e) {
     return fail(e.what());
   } catch (const scalar_name_error& e) {

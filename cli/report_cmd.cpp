@@ -1,6 +1,7 @@
 #include "report_cmd.hpp"
 
 #include "output.hpp"
+#include "progress.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
 
@@ -12,27 +13,8 @@
 #include <stdexcept>
 
 namespace qmpc::cli {
-namespace {
-
-/// A one-line progress bar, redrawn in place.
-class progress_bar {
-public:
-  explicit progress_bar(std::ostream* out) : out_(out) {}
-  void operator()(std::size_t done, std::size_t total) const {
-    if (out_ == nullptr || total == 0) return;
-    constexpr std::size_t width = 30;
-    const std::size_t filled = done * width / total;
-    *out_ << "\rqmpc report: [" << std::string(filled, '#') << std::string(width - filled, '.')
-          << "] " << done << "/" << total << " runs" << (done == total ? "\n" : "") << std::flush;
-  }
-
-private:
-  std::ostream* out_;
-};
-
-} // namespace
-
-std::string run_report(report_request request, std::ostream& err, bool progress) {
+std::string run_report(report_request request, std::ostream& out, std::ostream& err,
+                       bool progress) {
   reports::report_settings& s = request.settings;
   s.precision_sweep =
       request.no_precision_sweep ? std::vector<std::string>{} : word_splits(request.sweep_word);
@@ -45,25 +27,30 @@ std::string run_report(report_request request, std::ostream& err, bool progress)
       err << "qmpc: warning: " << line << '\n';
     }
   }
-  if (progress) s.progress = progress_bar(&err);
+  const verify::work_estimate work = reports::estimate_report(scenarios, s);
+  verify::require_within(work, request.max_work, "--max-work");
+  if (progress) {
+    err << "qmpc report: " << work.describe() << "\n";
+    s.progress = progress_bar(&err, "qmpc report");
+  }
   if (!request.shard.empty()) {
     try {
       s.shard = reports::parse_shard(request.shard);
     } catch (const std::invalid_argument& e) {
       throw reports::report_error(std::string("--shard: ") + e.what());
     }
-    const std::string out =
+    const std::string path =
         request.out.empty() ? fmt::format("qmpc-part-{}-of-{}.json", s.shard.index, s.shard.count)
                             : request.out;
     // a part is small and exact: no indentation
-    write_file_atomically(out, reports::compute_report_part(scenarios, s).dump() + "\n");
-    return out;
+    write_output(path, reports::compute_report_part(scenarios, s).dump() + "\n", out);
+    return path;
   }
-  const std::string out = request.out.empty() ? "qmpc-report" : request.out;
+  const std::string dir = request.out.empty() ? "qmpc-report" : request.out;
   const std::string library = reports::load_plot_library();
   const nlohmann::json report = reports::compute_report(scenarios, s);
-  write_directory_atomically(out, reports::render_report(report, library));
-  return out;
+  write_directory(dir, reports::render_report(report, library));
+  return dir;
 }
 
 std::string run_merge(const std::vector<std::string>& parts, const std::string& out_dir) {
@@ -87,7 +74,7 @@ std::string run_merge(const std::vector<std::string>& parts, const std::string& 
                                 "); expected parts written by qmpc report --shard");
   }
   const std::string out = out_dir.empty() ? "qmpc-report" : out_dir;
-  write_directory_atomically(out, reports::render_report(report, library));
+  write_directory(out, reports::render_report(report, library));
   return out;
 }
 

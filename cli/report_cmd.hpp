@@ -17,11 +17,14 @@ struct report_request {
   std::string out;   ///< report directory, or the part's file with a shard
   bool no_precision_sweep = false;
   int sweep_word = 32; ///< the precision sweep runs every split of a word of this many bits
+  double max_work = 0; ///< refuse to start above this many multiply-accumulates (0: no cap)
 };
 
-/// Runs `qmpc report`: scenario warnings go to `err`, and a progress bar too when `progress`
-/// (err is a terminal). Returns the path written.
-std::string run_report(report_request request, std::ostream& err, bool progress);
+/// Runs `qmpc report`: scenario warnings go to `err`, and the work estimate and a progress bar
+/// too when `progress` (err is a terminal); a part given as "-" goes to `out`. Returns the path
+/// written.
+std::string run_report(report_request request, std::ostream& out, std::ostream& err,
+                       bool progress);
 
 /// Runs `qmpc merge`: parts in, report directory out. Returns the path written.
 std::string run_merge(const std::vector<std::string>& parts, const std::string& out);

@@ -5,7 +5,8 @@ find_package(fmt REQUIRED)
 # index.html, CSV).
 add_library(qmpc_reports STATIC
   src/check_text.cpp src/solve_output.cpp src/report_run.cpp src/report_content.cpp
-  src/report_plots.cpp src/report_csv.cpp src/render.cpp src/report_files.cpp src/assets.cpp)
+  src/report_plots.cpp src/report_csv.cpp src/render.cpp src/report_files.cpp src/assets.cpp
+  src/json_shape.cpp src/part_shape.cpp)
 add_library(qmpc::reports ALIAS qmpc_reports)
 set_target_properties(qmpc_reports PROPERTIES EXPORT_NAME reports)
 target_include_directories(qmpc_reports PUBLIC
@@ -26,5 +27,6 @@ set_source_files_properties(src/assets.cpp PROPERTIES
   OBJECT_DEPENDS "${qmpc_assets}")
 set_source_files_properties(src/report_run.cpp PROPERTIES COMPILE_DEFINITIONS
                             "QMPC_VERSION=\"${PROJECT_VERSION}\"")
+target_precompile_headers(qmpc_reports PRIVATE src/pch.hpp)
 install(TARGETS qmpc_reports EXPORT qmpcTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

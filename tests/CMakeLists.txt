@@ -5,18 +5,48 @@ include(GoogleTest)
 # RapidCheck in CI: a fixed seed and a bounded case count (override with RC_PARAMS).
 set(QMPC_RC_PARAMS "seed=20261213 max_success=200" CACHE STRING "RapidCheck parameters for ctest")
 
+# The paths the tests need, in a generated header rather than -D flags: every test target then
+# compiles with the same flags and they all share one precompiled header (pch.hpp).
+string(CONCAT qmpc_test_paths "#pragma once\n"
+       "#define QMPC_SCENARIO_DIR \"${PROJECT_SOURCE_DIR}/scenarios\"\n"
+       "#define QMPC_TEST_TMP \"${CMAKE_CURRENT_BINARY_DIR}\"\n")
+if(QMPC_BUILD_CLI)
+  string(APPEND qmpc_test_paths "#define QMPC_CLI_PATH \"$<TARGET_FILE:qmpc>\"\n")
+endif()
+find_program(QMPC_CHROMIUM NAMES chromium chromium-browser)
+if(QMPC_CHROMIUM)
+  string(APPEND qmpc_test_paths "#define QMPC_CHROMIUM \"${QMPC_CHROMIUM}\"\n")
+endif()
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/qmpc_test_paths.hpp CONTENT "${qmpc_test_paths}")
+
+# Test programs are built at -O1 in a release build: they run quickly enough, and compile in
+# half the time of -O3. (The libraries they test keep the build's own optimisation.)
+set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>")
+if(QMPC_BUILD_CLI)
+  set(qmpc_test_libs qmpc_cli_lib)
+else()
+  set(qmpc_test_libs qmpc::reports)
+endif()
+add_library(qmpc_test_pch OBJECT pch.cpp)
+target_include_directories(qmpc_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(qmpc_test_pch PRIVATE qmpc_build_flags GTest::gtest GTest::gmock rapidcheck
+                      rapidcheck_gtest ${qmpc_test_libs})
+target_compile_options(qmpc_test_pch PRIVATE ${QMPC_TEST_OPTIMIZATION})
+target_precompile_headers(qmpc_test_pch PRIVATE pch.hpp)
+
 function(qmpc_test name)
   add_executable(${name} ${ARGN})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
-                        rapidcheck rapidcheck_gtest)
+                        rapidcheck rapidcheck_gtest ${qmpc_test_libs})
+  target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
+  target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "RC_PARAMS=${QMPC_RC_PARAMS}")
 endfunction()
 
 qmpc_test(numerics_tests fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
           fixed_properties_test.cpp qvalue_twin_test.cpp)
-target_link_libraries(numerics_tests PRIVATE qmpc::numerics)
 
 # find_package(qmpc) from an installed tree, proven by a separate consumer project.
 add_test(NAME install.find_package_consumer
@@ -26,48 +56,18 @@ add_test(NAME install.find_package_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 
 qmpc_test(core_tests core_test.cpp)
-target_link_libraries(core_tests PRIVATE qmpc::core)
-
 qmpc_test(hildreth_tests hildreth_typed_test.cpp)
-target_link_libraries(hildreth_tests PRIVATE qmpc::core)
-qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it redefines eigen_assert
-target_link_libraries(no_malloc_tests PRIVATE qmpc::core)
-
+qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it replaces operator new
 qmpc_test(scenario_tests scenario_test.cpp)
-target_link_libraries(scenario_tests PRIVATE qmpc::scenario)
-target_compile_definitions(scenario_tests PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp)
+qmpc_test(twin_loop_tests twin_loop_test.cpp)
 
 if(QMPC_BUILD_CLI)
   qmpc_test(cli_tests cli_test.cpp)
-  target_link_libraries(cli_tests PRIVATE qmpc_cli_lib)
-  target_compile_definitions(cli_tests PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
-                             QMPC_CLI_PATH="$<TARGET_FILE:qmpc>"
-                             QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(cli_tests qmpc)
-endif()
-
-qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp)
-qmpc_test(twin_loop_tests twin_loop_test.cpp)
-target_link_libraries(twin_loop_tests PRIVATE qmpc::verify)
-target_compile_definitions(twin_loop_tests PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-target_link_libraries(verification_tests PRIVATE qmpc::reports)
-target_compile_definitions(verification_tests PRIVATE
-                           QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-
-if(QMPC_BUILD_CLI)
   qmpc_test(bad_input_tests bad_input_test.cpp)
-  target_link_libraries(bad_input_tests PRIVATE qmpc_cli_lib)
-  target_compile_definitions(bad_input_tests PRIVATE
-                             QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
-                             QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
-endif()
-
-if(QMPC_BUILD_CLI)
   qmpc_test(report_tests report_test.cpp)
-  target_link_libraries(report_tests PRIVATE qmpc_cli_lib)
-  target_compile_definitions(report_tests PRIVATE
-                             QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
-                             QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}")
+  qmpc_test(output_tests output_test.cpp)
 
   # index.html in headless Chromium (Debian's chromium, installed by scripts/setup). ON: required;
   # AUTO: when chromium is found; OFF: not built. The sanitizer build leaves it out (it tests the
@@ -75,14 +75,8 @@ if(QMPC_BUILD_CLI)
   set(QMPC_BROWSER_TEST "AUTO" CACHE STRING "Test the HTML report in headless Chromium")
   set_property(CACHE QMPC_BROWSER_TEST PROPERTY STRINGS AUTO ON OFF)
   if(NOT QMPC_BROWSER_TEST STREQUAL "OFF" AND NOT QMPC_SANITIZE)
-    find_program(QMPC_CHROMIUM NAMES chromium chromium-browser)
     if(QMPC_CHROMIUM)
       qmpc_test(report_browser_tests report_browser_test.cpp)
-      target_link_libraries(report_browser_tests PRIVATE qmpc_cli_lib)
-      target_compile_definitions(report_browser_tests PRIVATE
-                                 QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
-                                 QMPC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}"
-                                 QMPC_CHROMIUM="${QMPC_CHROMIUM}")
     elseif(QMPC_BROWSER_TEST STREQUAL "ON")
       message(FATAL_ERROR "QMPC_BROWSER_TEST=ON but chromium was not found (run scripts/setup)")
     else()
@@ -142,7 +136,6 @@ endif()
 
 # ---- genericity ---------------------------------------------------------------------------------
 qmpc_test(archetype_tests archetype_test.cpp)
-target_link_libraries(archetype_tests PRIVATE qmpc::core)
 
 # Each compile-fail case must fail to compile with its readable message (PASS_REGULAR_EXPRESSION:
 # the exit code is ignored, the message must be there) and compile without QMPC_COMPILE_FAIL

@@ -2,6 +2,7 @@
 // stderr naming the file, the field and what was expected, exit code 2, no crash and no output
 // file left behind.
 
+#include "qmpc_test_paths.hpp"
 #include "support/run_app.hpp"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,7 @@
 // The qmpc program as a user runs it: `solve --json` reads back exactly, errors are one line
 // with exit code 2.
 
+#include "qmpc_test_paths.hpp"
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/verify/check.hpp>

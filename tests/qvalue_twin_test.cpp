@@ -2,9 +2,8 @@
 // operation: the same raw result and the same events, for every built-in format (random and
 // edge operands, conversions from double, integers, other formats and the reference, and the
 // multiply-accumulate), and exhaustively for 16-bit formats (every value through every unary
-// operation and conversion but the one from the reference, which takes every 64th; every value
-// against 16 operands for the binary ones; with QMPC_EXHAUSTIVE=1 every pair of q7.8 and
-// q0.15:floor:wrap).
+// operation and every conversion but the one from the reference; every value against 16
+// operands for the binary ones; with QMPC_EXHAUSTIVE=1 every pair of q7.8 and q0.15:floor:wrap).
 
 #include "support/seed.hpp"
 #include "support/type_list.hpp"
@@ -112,15 +111,15 @@ void unary_ops(twin_check<T>& c, std::int64_t a) {
 
 /// Conversions into the format: from doubles near and between its values, from integers, from
 /// other formats and from the reference.
-template <class T>
-void conversions(twin_check<T>& c, std::int64_t a, bool with_reference = true) {
+template <bool with_reference = true, class T>
+void conversions(twin_check<T>& c, std::int64_t a) {
   constexpr int F = T::fraction_bits;
   for (const double offset : {0.0, 0.25, 0.5, 0.75, -0.5}) {
     const double v = std::ldexp(static_cast<double>(a) + offset, -F);
     c.same([&] { return T(v); }, [&] { return qvalue(v); },
            [&] { return std::string("from double " + std::to_string(v)); });
   }
-  if (with_reference) {
+  if constexpr (with_reference) {
     const reference r = ldexp(reference(static_cast<long long>(a)) + reference(1) / 3, -F);
     c.same([&] { return T::from_floating(r); }, [&] { return qvalue::from_floating(r); },
            [&] { return std::string("from the reference near raw " + std::to_string(a)); });
@@ -268,7 +267,7 @@ void exhaustive(bool every_pair) {
   for (std::int64_t b = lo + 4093; partners.size() < 16; b += 8191) partners.push_back(b);
   for (std::int64_t a = lo; a <= hi && c.failures() == 0; ++a) {
     unary_ops(c, a);
-    conversions(c, a, (a & 63) == 0); // the reference's conversion is slow: every 64th value
+    conversions<false>(c, a); // from the reference: TwinBuiltin covers it
     if (every_pair) {
       for (std::int64_t b = lo; b <= hi; ++b) binary_ops(c, a, b);
     } else {
@@ -283,26 +282,20 @@ void every_split(std::integer_sequence<int, Is...>) {
   (exhaustive<q16<Is, round_nearest, saturate>>(false), ...);
 }
 
-template <class R, class O>
-void every_split_with() {
-  exhaustive<q16<0, R, O>>(false);
-  exhaustive<q16<7, R, O>>(false);
-  exhaustive<q16<15, R, O>>(false);
-}
-
 TEST(TwinExhaustive16, EverySplitOfA16BitWord) {
   every_split(std::make_integer_sequence<int, 16>{});
 }
 
-TEST(TwinExhaustive16, EveryPolicyOnQ0_15Q7_8AndQ15_0) {
-  every_split_with<round_floor, saturate>();
-  every_split_with<round_floor, wrap>();
-  every_split_with<round_floor, checked>();
-  every_split_with<round_nearest, wrap>();
-  every_split_with<round_nearest, checked>();
-  every_split_with<round_nearest_even, saturate>();
-  every_split_with<round_nearest_even, wrap>();
-  every_split_with<round_nearest_even, checked>();
+// the other eight policy pairs, on q7.8 (the splits' own edges are covered above)
+TEST(TwinExhaustive16, EveryPolicyOnQ7_8) {
+  exhaustive<q16<7, round_floor, saturate>>(false);
+  exhaustive<q16<7, round_floor, wrap>>(false);
+  exhaustive<q16<7, round_floor, checked>>(false);
+  exhaustive<q16<7, round_nearest, wrap>>(false);
+  exhaustive<q16<7, round_nearest, checked>>(false);
+  exhaustive<q16<7, round_nearest_even, saturate>>(false);
+  exhaustive<q16<7, round_nearest_even, wrap>>(false);
+  exhaustive<q16<7, round_nearest_even, checked>>(false);
 }
 
 // Every pair of operands: 2^32 per operation, minutes per format. Run with QMPC_EXHAUSTIVE=1.

@@ -2,6 +2,7 @@
 // every network request refused, and must print nothing to its console (no error, no failed
 // load) and draw every plot as an SVG of non-zero size. A screenshot is kept as an artefact.
 
+#include "qmpc_test_paths.hpp"
 #include "support/run_app.hpp"
 
 #include <gtest/gtest.h>

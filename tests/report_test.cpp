@@ -2,6 +2,7 @@
 // merged byte for byte, escaping of input text, envelopes, and the report directory never left
 // half-written.
 
+#include "qmpc_test_paths.hpp"
 #include "support/run_app.hpp"
 
 #include <qmpc/reports/report.hpp>

@@ -1,6 +1,7 @@
 // Scenario files: the shipped ones load and mean what their descriptions say; malformed ones
 // are refused with the file, the field and what was expected.
 
+#include "qmpc_test_paths.hpp"
 #include <qmpc/core/model.hpp>
 #include <qmpc/core/scenario.hpp>
 

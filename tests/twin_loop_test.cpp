@@ -5,6 +5,7 @@
 // built-in format, on the built-in quadcopter scenario (150 steps) and the constrained double
 // integrator.
 
+#include "qmpc_test_paths.hpp"
 #include "support/type_list.hpp"
 
 #include <qmpc/core/scenario.hpp>

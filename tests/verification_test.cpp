@@ -1,6 +1,7 @@
 // The verification engine on known cases: the active-set reference (manufactured solutions,
 // degeneracy, infeasibility), the instrumented scalar, and `check` on the shipped scenarios.
 
+#include "qmpc_test_paths.hpp"
 #include "support/problems.hpp"
 #include "support/seed.hpp"
 

@@ -4,7 +4,7 @@
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 add_library(qmpc_verify STATIC
-  src/check.cpp src/check_json.cpp src/solve.cpp src/verdict.cpp src/parallel.cpp
+  src/check.cpp src/check_json.cpp src/solve.cpp src/verdict.cpp src/parallel.cpp src/work.cpp
   src/runners.cpp src/runner_float.cpp src/runner_narrow.cpp src/runner_qformat.cpp
   src/runner_reference.cpp)
 add_library(qmpc::verify ALIAS qmpc_verify)
@@ -13,5 +13,6 @@ target_include_directories(qmpc_verify PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(qmpc_verify PUBLIC qmpc::scenario nlohmann_json::nlohmann_json
                       PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:qmpc_build_flags>)
+target_precompile_headers(qmpc_verify PRIVATE src/pch.hpp)
 install(TARGETS qmpc_verify EXPORT qmpcTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,6 +1,8 @@
 // Computing a report: the parts (nominal run, precision sweep, Monte-Carlo samples) and their
 // merge.
 
+#include "part_shape.hpp"
+
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/reports/report.hpp>
 #include <qmpc/verify/fingerprint.hpp>
@@ -189,6 +191,34 @@ json settings_json(const report_settings& s) {
   throw report_error(part + ": " + field + ": " + expected);
 }
 
+/// What the shape cannot say: each list of representations names the run's representations, in
+/// its order, and the sweep names the run's formats.
+void check_part_contents(const std::string& name, const json& p) {
+  const json& settings = p.at("settings");
+  const json& scalars = settings.at("scalars");
+  const auto same_names = [&](const json& list, const json& names, const std::string& field) {
+    for (std::size_t i = 0; i < list.size(); ++i)
+      if (list[i].at("scalar") != names[i])
+        merge_fail(name, fmt::format("{}[{}].scalar", field, i),
+                   fmt::format("{} (as in settings), found {}", names[i].dump(),
+                               list[i].at("scalar").dump()));
+  };
+  const json& scs = p.at("scenarios");
+  for (std::size_t s = 0; s < scs.size(); ++s) {
+    const std::string at = fmt::format("scenarios[{}]", s);
+    if (scs[s].contains("nominal")) {
+      same_names(scs[s].at("nominal").at("representations"), scalars,
+                 at + ".nominal.representations");
+      same_names(scs[s].at("precision_sweep"), settings.at("precision_sweep"),
+                 at + ".precision_sweep");
+    }
+    const json& samples = scs[s].at("samples");
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      same_names(samples[i].at("representations"), scalars,
+                 fmt::format("{}.samples[{}].representations", at, i));
+  }
+}
+
 const json& member(const std::string& part, const json& obj, const std::string& key,
                    const std::string& field) {
   if (!obj.is_object() || !obj.contains(key)) merge_fail(part, field, "missing");
@@ -266,6 +296,27 @@ std::string fingerprint_of(const std::string& bytes) {
 report_scenario load_report_scenario(const std::string& path) {
   const std::string text = read_scenario_text(path);
   return {parse_scenario(text, path), fingerprint_of(text)};
+}
+
+verify::work_estimate estimate_report(const std::vector<report_scenario>& scenarios,
+                                      const report_settings& settings) {
+  const check_settings check = check_settings_of(settings, settings.scalars);
+  const auto n_parts = static_cast<std::uint64_t>(settings.shard.count);
+  const auto my_part = static_cast<std::uint64_t>(settings.shard.index - 1);
+  std::uint64_t samples = 0;
+  for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(settings.monte_carlo); ++i)
+    if (i % n_parts == my_part) ++samples;
+  verify::work_estimate w;
+  for (const report_scenario& rs : scenarios) {
+    if (settings.shard.index == 1)
+      w += verify::estimate_check(rs.sc, check,
+                                  settings.scalars.size() + settings.precision_sweep.size());
+    const verify::work_estimate one = verify::estimate_check(rs.sc, check, settings.scalars.size());
+    w.loops += samples * one.loops;
+    w.steps += samples * one.steps;
+    w.macs += static_cast<double>(samples) * one.macs;
+  }
+  return w;
 }
 
 json compute_report_part(const std::vector<report_scenario>& scenarios,
@@ -395,6 +446,12 @@ json merge_report_parts(const std::vector<std::pair<std::string, json>>& parts) 
     if (p.value("schema_version", json()) != report_schema_version)
       merge_fail(name, "schema_version",
                  fmt::format("{} (the version this program writes)", report_schema_version));
+    try {
+      check_part_shape(p); // every field, every type: parts come from other machines
+    } catch (const shape::mismatch& e) {
+      throw report_error(name + ": " + e.what());
+    }
+    check_part_contents(name, p);
     const json& part = member(name, p, "part", "part");
     const json& idx = member(name, part, "index", "part.index");
     const json& cnt = member(name, part, "count", "part.count");
@@ -452,6 +509,10 @@ json merge_report_parts(const std::vector<std::pair<std::string, json>>& parts) 
       if (!list_k.is_array()) merge_fail(named->first, "samples", "an array");
       for (const json& smp : list_k) {
         const auto i = member(named->first, smp, "index", "samples[].index").get<std::uint64_t>();
+        if (i >= samples_expected)
+          merge_fail(named->first, "samples[].index",
+                     fmt::format("an index below {} (the samples of the run), found {}",
+                                 samples_expected, i));
         if (i % static_cast<std::uint64_t>(count) != static_cast<std::uint64_t>(k - 1) ||
             !samples.emplace(i, smp).second)
           merge_fail(named->first, "samples[].index",

@@ -6,6 +6,7 @@
 #include <qmpc/core/controller.hpp>
 #include <qmpc/numerics/error_metrics.hpp>
 
+#include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/fingerprint.hpp>
 
@@ -116,6 +117,7 @@ int sweeps_needed(const shared_context& c, const vector<R>& x, const vector<R>& 
   hildreth_workspace<R> ws(c.one_sweep.dims);
   const Eigen::Index p = du_star.size();
   for (int sweep = 1; sweep <= cap; ++sweep) {
+    if (sweep % 256 == 0) throw_if_cancelled();
     const auto st = hildreth_online(c.one_sweep, ws, x, c.r, u_prev, sweep > 1);
     if (st.status == hildreth_status::unconstrained_optimal) return 0;
     R worst = 0;
@@ -268,13 +270,13 @@ void ranges_against_format(representation_check& out, const controller_runner& r
 }
 
 /// A format that cannot hold the offline data: a fail verdict with the reason.
-representation_check unfit_representation(const std::string& name, const format_range_error& e,
+representation_check unfit_representation(const scalar_spec& spec, const format_range_error& e,
                                           int max_sweeps, const verdict_thresholds& th) {
   representation_check out;
-  out.scalar = name;
+  out.scalar = spec.canonical_name();
   out.format_lowest = e.lowest();
   out.format_highest = e.highest();
-  out.unfit = detail::unfit_from(e);
+  out.unfit = detail::unfit_from(e, spec);
   out.findings = judge(out, max_sweeps, th);
   out.result = verdict_of(out.findings);
   return out;
@@ -289,7 +291,7 @@ representation_check check_representation(const shared_context& c, const std::st
   try {
     runner = make_runner(spec, c.offline);
   } catch (const format_range_error& e) {
-    return unfit_representation(spec.canonical_name(), e, base.max_sweeps, base.thresholds);
+    return unfit_representation(spec, e, base.max_sweeps, base.thresholds);
   }
   const representation_info& info = runner->info();
   representation_check out;
@@ -307,6 +309,7 @@ representation_check check_representation(const shared_context& c, const std::st
   step_record rec;
   run_plant_loop<R>(
       pb, setup, [&](int k, const vector<R>& xm, const vector<R>& xm_prev, const vector<R>& y) {
+        throw_if_cancelled();
         runner->step(xm, rec);
         accumulate(out, judge_step({k, xm, xm_prev, y}, rec), judge_step, base.thresholds, sweeps);
         return rec.u;
@@ -333,6 +336,7 @@ void run_reference_loop(check_report& rep, shared_context& c, int steps) {
   run_plant_loop<R>(
       sc.problem, setup,
       [&](int, const vector<R>& xm, const vector<R>& xm_prev, const vector<R>& y) {
+        throw_if_cancelled();
         runner->step(xm, rec);
         rep.reference_y.push_back(to_std(y));
         const std::vector<double> u = to_std(rec.u);
@@ -432,12 +436,18 @@ check_report check_session::report(std::vector<representation_check> representat
   return rep;
 }
 
-check_report run_check(const scenario& sc, const check_settings& settings, int threads) {
+check_report run_check(const scenario& sc, const check_settings& settings, int threads,
+                       const std::function<void(std::size_t, std::size_t)>& progress) {
   for (const auto& s : settings.scalars) (void)parse_scalar_name(s);
+  const std::size_t total = settings.scalars.size() + 1;
   const check_session session(sc, settings);
+  if (progress) progress(1, total);
   std::vector<representation_check> reps(settings.scalars.size());
-  parallel_for(reps.size(), threads,
-               [&](std::size_t i) { reps[i] = session.check(settings.scalars[i]); });
+  parallel_for(
+      reps.size(), threads, [&](std::size_t i) { reps[i] = session.check(settings.scalars[i]); },
+      [&](std::size_t done, std::size_t) {
+        if (progress) progress(done + 1, total);
+      });
   return session.report(std::move(reps));
 }
 

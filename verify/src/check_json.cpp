@@ -71,6 +71,8 @@ json to_json(const std::optional<unfit_data>& u) {
           {"value", u->value},
           {"format_lowest", u->lowest},
           {"format_highest", u->highest},
+          {"integer_bits_needed", u->integer_bits_needed},
+          {"integer_bits_available", u->integer_bits_available},
           {"message", u->message}};
 }
 json to_json(const representation_check& c) {

@@ -5,6 +5,8 @@
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/verify/check.hpp>
 
+#include <cmath>
+#include <string>
 #include <vector>
 
 namespace qmpc::verify::detail {
@@ -21,15 +23,26 @@ inline kkt_residuals<double> in_double(const kkt_residuals<R>& k) {
   return {d(k.stationarity), d(k.primal_violation), d(k.dual_violation), d(k.complementarity)};
 }
 
-/// What a format that cannot hold the offline data is told.
-inline unfit_data unfit_from(const format_range_error& e) {
-  return {e.quantity(),
-          static_cast<int>(e.row()) + 1,
-          static_cast<int>(e.col()) + 1,
-          e.value(),
-          e.lowest(),
-          e.highest(),
-          e.what()};
+/// The integer bits a value needs in a Q format: the smallest I with -2^I <= v < 2^I.
+inline int integer_bits_needed(double v) {
+  int bits = 0;
+  while (bits < 2000 && !(v >= -std::ldexp(1.0, bits) && v < std::ldexp(1.0, bits))) ++bits;
+  return bits;
+}
+
+/// What a format that cannot hold the offline data is told: the matrix, the entry, and for a Q
+/// format the integer bits the value needs against those the format has.
+inline unfit_data unfit_from(const format_range_error& e, const scalar_spec& spec) {
+  unfit_data u{e.quantity(), static_cast<int>(e.row()) + 1, static_cast<int>(e.col()) + 1,
+               e.value(),    e.lowest(), e.highest(), -1, -1, e.what()};
+  if (spec.kind == scalar_spec::family::fixed) {
+    u.integer_bits_needed = integer_bits_needed(e.value());
+    u.integer_bits_available = spec.format.integer_bits;
+    u.message += "; the value needs " + std::to_string(u.integer_bits_needed) +
+                 " integer bits, " + spec.canonical_name() + " has " +
+                 std::to_string(u.integer_bits_available);
+  }
+  return u;
 }
 
 } // namespace qmpc::verify::detail

@@ -1,3 +1,4 @@
+#include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
 
 #include <algorithm>
@@ -14,6 +15,7 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
   const auto count = std::min(static_cast<std::size_t>(std::max(1, threads)), n);
   if (count <= 1) { // on the calling thread
     for (std::size_t i = 0; i < n; ++i) {
+      throw_if_cancelled();
       job(i);
       if (progress) progress(i + 1, n);
     }
@@ -29,6 +31,7 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
       const std::size_t i = next.fetch_add(1);
       if (i >= n) return;
       try {
+        throw_if_cancelled();
         job(i);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(m);

@@ -2,6 +2,7 @@
 
 #include "engine_util.hpp"
 
+#include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
 
 #include <fmt/format.h>
@@ -20,7 +21,7 @@ solve_result solve_in(const std::string& name, const scenario& sc, const control
   try {
     runner = make_runner(spec, off, {false, false});
   } catch (const format_range_error& e) {
-    out.unfit = detail::unfit_from(e);
+    out.unfit = detail::unfit_from(e, spec);
     out.warnings.push_back(fmt::format("the offline data does not fit: {}", out.unfit->message));
     return out;
   }
@@ -78,7 +79,10 @@ solve_report run_solve(const scenario& sc, const std::vector<std::string>& scala
             matrix_cast<double>(exact.gamma),
             {}};
   for (const auto& l : s.constraints.labels) rep.qp.row_names.push_back(l.name());
-  for (const std::string& name : scalars) rep.results.push_back(solve_in(name, sc, off, s, exact));
+  for (const std::string& name : scalars) {
+    throw_if_cancelled();
+    rep.results.push_back(solve_in(name, sc, off, s, exact));
+  }
   return rep;
 }
 

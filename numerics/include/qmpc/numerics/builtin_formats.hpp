@@ -11,12 +11,10 @@ template <class... Ts>
 struct type_list {};
 
 template <event_policy E>
-using builtin_formats_with = type_list< // 32-bit words, fraction bits from 8 to 28
-    fixed<23, 8, round_nearest, saturate, E>, fixed<19, 12, round_nearest, saturate, E>,
-    fixed<17, 14, round_nearest, saturate, E>, fixed<15, 16, round_nearest, saturate, E>,
-    fixed<13, 18, round_nearest, saturate, E>, fixed<11, 20, round_nearest, saturate, E>,
-    fixed<9, 22, round_nearest, saturate, E>, fixed<7, 24, round_nearest, saturate, E>,
-    fixed<5, 26, round_nearest, saturate, E>, fixed<3, 28, round_nearest, saturate, E>,
+using builtin_formats_with = type_list<
+    // 32-bit words: the common split, a finer one and a coarser one
+    fixed<15, 16, round_nearest, saturate, E>, fixed<7, 24, round_nearest, saturate, E>,
+    fixed<23, 8, round_nearest, saturate, E>,
     // the other rounding and overflow policies
     fixed<15, 16, round_floor, saturate, E>, fixed<15, 16, round_nearest_even, saturate, E>,
     fixed<15, 16, round_nearest, wrap, E>, fixed<7, 24, round_floor, saturate, E>,

@@ -9,6 +9,7 @@
 
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/verify/check.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -67,6 +68,10 @@ class report_error : public std::runtime_error {
 public:
   using std::runtime_error::runtime_error;
 };
+
+/// The bound on the work of part settings.shard of the report (verify/work.hpp).
+verify::work_estimate estimate_report(const std::vector<report_scenario>& scenarios,
+                                      const report_settings& settings);
 
 /// Computes part settings.shard of the report (throws scenario_error when --monte-carlo is
 /// asked for and a scenario has no envelope).

@@ -87,8 +87,10 @@ struct unfit_data {
   std::string matrix;   ///< e.g. "1 / T_ii"
   int row = 0, col = 0; ///< from 1
   double value = 0;
-  double lowest = 0, highest = 0; ///< the format's range
-  std::string message;            ///< the whole sentence
+  double lowest = 0, highest = 0;   ///< the format's range
+  int integer_bits_needed = -1;    ///< Q formats: the integer bits the value needs
+  int integer_bits_available = -1; ///< Q formats: the integer bits the format has
+  std::string message;             ///< the whole sentence
 };
 
 struct representation_check {
@@ -164,9 +166,11 @@ private:
 };
 
 /// Runs the check of a scenario, the representations on `threads` threads (the result does not
-/// depend on the count). Throws scalar_name_error for a name that is not a format and
-/// setup_error when the problem itself cannot be set up.
-check_report run_check(const scenario& sc, const check_settings& settings, int threads = 1);
+/// depend on the count); progress(done, total) counts the closed loops, the reference's first.
+/// Throws scalar_name_error for a name that is not a format, setup_error when the problem
+/// itself cannot be set up, and cancelled when a stop is asked for (cancel.hpp).
+check_report run_check(const scenario& sc, const check_settings& settings, int threads = 1,
+                       const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 /// Runs job(i) for i = 0..n-1 on `threads` workers; progress(done, n) is called from the
 /// calling thread after each; the first exception a job throws is rethrown once all stop.

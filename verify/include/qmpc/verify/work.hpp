@@ -1,0 +1,39 @@
+#pragma once
+// How much a check or a report can cost, known before it starts: an upper bound on the
+// multiply-accumulates of every closed loop it runs (the controller's sweeps at the full budget,
+// the same-budget reference, the exact optimum, and the reference's run-on to the sweep cap).
+// The bound is what --max-work caps: a run over it is refused before any work is done.
+
+#include <qmpc/core/scenario.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace qmpc::verify {
+
+struct check_settings;
+
+struct work_estimate {
+  std::uint64_t loops = 0; ///< closed loops (the reference's and each representation's)
+  std::uint64_t steps = 0; ///< controller steps over all loops
+  double macs = 0;         ///< upper bound on the multiply-accumulates
+
+  work_estimate& operator+=(const work_estimate& o) {
+    loops += o.loops;
+    steps += o.steps;
+    macs += o.macs;
+    return *this;
+  }
+  /// "at most 4.3e+09 multiply-accumulates in 5 closed loops (750 steps)"
+  [[nodiscard]] std::string describe() const;
+};
+
+/// The bound for one check of `sc` with these settings and `representations` representations.
+work_estimate estimate_check(const scenario& sc, const check_settings& s,
+                             std::size_t representations);
+
+/// Throws std::invalid_argument saying what to change when the bound exceeds `max_macs`
+/// (0: no cap).
+void require_within(const work_estimate& w, double max_macs, const std::string& option);
+
+} // namespace qmpc::verify
