@@ -49,6 +49,10 @@ if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
   target_compile_options(qmpc_build_flags INTERFACE ${qmpc_fuzz_instrument})
 endif()
 
+# Test programs and the corpus replays are built at -O1 in a release build: they run quickly
+# enough and compile in half the time of -O3 (the libraries they test keep the build's own).
+set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>")
+
 add_subdirectory(numerics)
 add_subdirectory(core)
 add_subdirectory(verify)

@@ -48,6 +48,7 @@ foreach(name IN LISTS harnesses)
     # without a fuzzing engine, replay_main.cpp replays every input once
     add_executable(replay_${name} replay_main.cpp ${${name}_sources})
     qmpc_harness_deps(replay_${name} ${name})
+    target_compile_options(replay_${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
     add_test(NAME fuzz_replay.${name} COMMAND replay_${name} ${inputs})
   endif()
 endforeach()

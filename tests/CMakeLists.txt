@@ -19,9 +19,6 @@ if(QMPC_CHROMIUM)
 endif()
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/qmpc_test_paths.hpp CONTENT "${qmpc_test_paths}")
 
-# Test programs are built at -O1 in a release build: they run quickly enough, and compile in
-# half the time of -O3. (The libraries they test keep the build's own optimisation.)
-set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>")
 if(QMPC_BUILD_CLI)
   set(qmpc_test_libs qmpc_cli_lib)
 else()
@@ -34,11 +31,19 @@ target_link_libraries(qmpc_test_pch PRIVATE qmpc_build_flags GTest::gtest GTest:
 target_compile_options(qmpc_test_pch PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_precompile_headers(qmpc_test_pch PRIVATE pch.hpp)
 
+# What many tests use (problems, generators), compiled once.
+add_library(qmpc_test_support STATIC support/problems.cpp support/generators.cpp)
+target_include_directories(qmpc_test_support PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(qmpc_test_support PRIVATE qmpc_build_flags GTest::gtest GTest::gmock rapidcheck
+                      rapidcheck_gtest ${qmpc_test_libs})
+target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
+target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
+
 function(qmpc_test name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
-                        rapidcheck rapidcheck_gtest ${qmpc_test_libs})
+                        rapidcheck rapidcheck_gtest qmpc_test_support ${qmpc_test_libs})
   target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
   target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60

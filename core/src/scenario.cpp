@@ -1,6 +1,5 @@
-#include <qmpc/core/controller.hpp>
+#include <qmpc/core/closed_loop.hpp>
 #include <qmpc/core/model.hpp>
-#include <qmpc/core/qp.hpp>
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/scalar_names.hpp>
 

@@ -3,6 +3,7 @@
 // into T, an owning controller, and the closed loop in which the plant runs in double or the
 // reference type while the controller runs in T.
 
+#include <qmpc/core/closed_loop.hpp>
 #include <qmpc/core/controller_step.hpp>
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/numerics/fixed_events.hpp>
@@ -97,16 +98,6 @@ private:
   controller_data<T> d_;
   hildreth_workspace<T> ws_;
   vector<T> x_, xm_prev_, u_prev_, u_, du_;
-};
-
-/// Initial conditions and reference of a closed-loop run (plain double data).
-struct closed_loop_setup {
-  vector<double> xm0;       ///< plant state at k = 0
-  vector<double> xm_prev;   ///< plant state at k = -1
-  vector<double> u_prev;    ///< u(-1)
-  vector<double> reference; ///< r, held over the run
-  int steps = 100;
-  std::optional<plant_model> plant; ///< the true plant if it differs from the model
 };
 
 /// The closed loop with the plant in P: at each step control(k, xm, xm_prev, y) returns the

@@ -43,6 +43,15 @@ augmented_model<S> augment(const plant_model& m) {
   return a;
 }
 
+/// The augmented state x(k) = [xm(k) - xm(k-1); Cm xm(k)]   (2.5.11)
+template <class S>
+vector<S> augmented_state(const plant_model& m, const vector<S>& xm, const vector<S>& xm_prev) {
+  vector<S> x(m.states() + m.outputs());
+  x.head(m.states()) = xm - xm_prev;
+  x.tail(m.outputs()) = m.Cm.cast<S>() * xm;
+  return x;
+}
+
 /// Singular values at or below this fraction of the largest count as zero in rank decisions.
 /// The model data are doubles, so structure below ~1e-16 relative is not in the data; 1e-10
 /// leaves margin for the growth of A^k B over the horizon.

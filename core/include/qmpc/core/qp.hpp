@@ -101,13 +101,4 @@ extern template qp_instance<reference> instantiate<reference>(const qp_structure
                                                               const vector<reference>&,
                                                               const vector<reference>&);
 
-/// The augmented state x(k) = [xm(k) - xm(k-1); Cm xm(k)]   (2.5.11)
-template <class S>
-vector<S> augmented_state(const plant_model& m, const vector<S>& xm, const vector<S>& xm_prev) {
-  vector<S> x(m.states() + m.outputs());
-  x.head(m.states()) = xm - xm_prev;
-  x.tail(m.outputs()) = m.Cm.cast<S>() * xm;
-  return x;
-}
-
 } // namespace qmpc
