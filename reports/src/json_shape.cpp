@@ -5,7 +5,7 @@
 #include <cmath>
 #include <set>
 
-namespace qmpc::reports::shape {
+namespace qmpc::reports::jshape {
 namespace {
 
 std::string found(const json& v) {
@@ -126,4 +126,4 @@ shape object_with(std::vector<std::pair<std::string, shape>> fields) {
   return object_of(std::move(fields), false);
 }
 
-} // namespace qmpc::reports::shape
+} // namespace qmpc::reports::jshape

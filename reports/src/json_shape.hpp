@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-namespace qmpc::reports::shape {
+namespace qmpc::reports::jshape {
 
 using json = nlohmann::json;
 
@@ -59,4 +59,4 @@ shape object(std::vector<std::pair<std::string, shape>> fields);
 /// An object with at least these keys, each of its shape (others are not looked at).
 shape object_with(std::vector<std::pair<std::string, shape>> fields);
 
-} // namespace qmpc::reports::shape
+} // namespace qmpc::reports::jshape

@@ -10,18 +10,18 @@
 namespace qmpc::reports {
 namespace {
 
-using namespace shape;
+using namespace jshape;
 
 const std::int64_t int_max = std::numeric_limits<int>::max();
 
-shape::shape vec() { return array(number()); }
-shape::shape maybe_vec() { return nullable(vec()); }
-shape::shape matrix() { return array(vec()); }
-shape::shape strings() { return array(string()); }
-shape::shape maybe_number() { return nullable(number()); }
-shape::shape verdict() { return one_of({"pass", "warn", "fail"}); }
+shape vec() { return array(number()); }
+shape maybe_vec() { return nullable(vec()); }
+shape matrix() { return array(vec()); }
+shape strings() { return array(string()); }
+shape maybe_number() { return nullable(number()); }
+shape verdict() { return one_of({"pass", "warn", "fail"}); }
 
-shape::shape events() {
+shape events() {
   return object({{"saturations", count()},
                  {"wraps", count()},
                  {"divisions_by_zero", count()},
@@ -29,29 +29,29 @@ shape::shape events() {
                  {"checked_overflows", count()}});
 }
 
-shape::shape kkt() {
+shape kkt() {
   return object({{"stationarity", number()},
                  {"primal_violation", number()},
                  {"dual_violation", number()},
                  {"complementarity", number()}});
 }
 
-shape::shape divergence() {
+shape divergence() {
   return object({{"absolute", number()}, {"relative_to_range", number()}, {"bits", number()}});
 }
 
-shape::shape percentiles() {
+shape percentiles() {
   return object({{"p50", number()}, {"p90", number()}, {"p99", number()}, {"max", number()}});
 }
 
-shape::shape limit_violation() {
+shape limit_violation() {
   return object({{"amount", number()},
                  {"fraction_of_limit", number()},
                  {"row", string()},
                  {"step", integer(-1, int_max)}});
 }
 
-shape::shape step_metrics() {
+shape step_metrics() {
   return object({{"k", count()},
                  {"status", one_of({"unconstrained_optimal", "converged", "budget_exhausted"})},
                  {"sweeps", count()},
@@ -78,7 +78,7 @@ shape::shape step_metrics() {
                  {"fixed_events", events()}});
 }
 
-shape::shape representation() {
+shape representation() {
   return object(
       {{"scalar", string()},
        {"format",
@@ -127,7 +127,7 @@ shape::shape representation() {
        {"per_step", array(step_metrics())}});
 }
 
-shape::shape check_report(std::size_t representations) {
+shape check_report(std::size_t representations) {
   return object(
       {{"qmpc_check", integer(1, 1)},
        {"scenario", string()},
@@ -156,9 +156,9 @@ shape::shape check_report(std::size_t representations) {
        {"representations", array(representation(), representations)}});
 }
 
-shape::shape box() { return object({{"min", vec()}, {"max", vec()}}); }
+shape box() { return object({{"min", vec()}, {"max", vec()}}); }
 
-shape::shape problem() {
+shape problem() {
   return object(
       {{"model", object({{"states", integer(1, int_max)},
                          {"inputs", integer(1, int_max)},
@@ -192,8 +192,8 @@ shape::shape problem() {
                                      {"u_prev", box()}}))}});
 }
 
-shape::shape sweep_row() {
-  const shape::shape maybe_divergence = object({{"absolute", maybe_number()},
+shape sweep_row() {
+  const shape maybe_divergence = object({{"absolute", maybe_number()},
                                                 {"relative_to_range", maybe_number()},
                                                 {"bits", maybe_number()}});
   return object({{"scalar", string()},
@@ -215,7 +215,7 @@ shape::shape sweep_row() {
                  {"least_headroom_bits", maybe_number()}});
 }
 
-shape::shape sample(std::size_t representations) {
+shape sample(std::size_t representations) {
   return object(
       {{"index", count()},
        {"xm", maybe_vec()},
@@ -245,7 +245,7 @@ shape::shape sample(std::size_t representations) {
 
 void check_part_shape(const json& part) {
   // the header first: what the rest of the shape depends on
-  const shape::shape settings =
+  const shape settings =
       object({{"scalars", strings()},
               {"steps", integer(-1, int_max)},
               {"monte_carlo_samples", integer(0, 10000000)},
@@ -253,7 +253,7 @@ void check_part_shape(const json& part) {
               {"precision_sweep", strings()},
               {"sweep_cap", integer(1, int_max)},
               {"accuracy_fraction_of_smallest_rate_limit", number()}});
-  const shape::shape header = object({{"index", integer(1, 100000)}, {"count", integer(1, 100000)}});
+  const shape header = object({{"index", integer(1, 100000)}, {"count", integer(1, 100000)}});
   object_with({{"schema", one_of({"qmpc-report-part"})},
                {"schema_version", integer(report_schema_version, report_schema_version)},
                {"part", header},
@@ -262,7 +262,7 @@ void check_part_shape(const json& part) {
   const std::size_t reps = part.at("settings").at("scalars").size();
   const std::size_t sweep = part.at("settings").at("precision_sweep").size();
   const bool first = part.at("part").at("index").get<int>() == 1;
-  const shape::shape scenario =
+  const shape scenario =
       first ? object({{"file", string()},
                       {"fingerprint", string()},
                       {"name", string()},

@@ -9,7 +9,7 @@ namespace qmpc::reports {
 
 using json = nlohmann::json;
 
-/// Throws shape::mismatch naming the field (its path in the part) and what was expected.
+/// Throws jshape::mismatch naming the field (its path in the part) and what was expected.
 void check_part_shape(const json& part);
 
 } // namespace qmpc::reports

@@ -448,7 +448,7 @@ json merge_report_parts(const std::vector<std::pair<std::string, json>>& parts) 
                  fmt::format("{} (the version this program writes)", report_schema_version));
     try {
       check_part_shape(p); // every field, every type: parts come from other machines
-    } catch (const shape::mismatch& e) {
+    } catch (const jshape::mismatch& e) {
       throw report_error(name + ": " + e.what());
     }
     check_part_contents(name, p);
