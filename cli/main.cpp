@@ -38,9 +38,9 @@ int main(int argc, char** argv) {
   std::ostream err(&err_buf);
   int rc = qmpc::cli::run_app(argc, argv, out, err, isatty(STDERR_FILENO) == 1);
   out.flush();
-  if (out_buf.error() != 0) {
-    err << "qmpc: (standard output): the write failed (" << std::strerror(out_buf.error())
-        << ")\n";
+  // a failed write the program has not reported yet (it reports those of its outputs itself)
+  if (out_buf.error() != 0 && rc == qmpc::cli::exit_ok) {
+    err << "qmpc: (standard output): the write failed (" << std::strerror(out_buf.error()) << ")\n";
     rc = qmpc::cli::exit_bad_input;
   }
   err.flush();

@@ -97,7 +97,8 @@ class temporary_file {
 public:
   temporary_file(const std::string& shown, const fs::path& target, mode_t mode)
       : shown_(shown), path_(temporary_beside(target, ".tmp")) {
-    if (const int e = fault(output_stage::create)) fail(shown_, "expected a writable location (" + why(e) + ")");
+    if (const int e = fault(output_stage::create))
+      fail(shown_, "expected a writable location (" + why(e) + ")");
     fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
     if (fd_ < 0) fail(shown_, "expected a writable location (" + why(errno) + ")");
   }
@@ -118,7 +119,8 @@ public:
   }
   /// Renames the file over `target`.
   void commit(const fs::path& target) {
-    if (const int e = fault(output_stage::commit)) fail(shown_, "the rename failed (" + why(e) + ")");
+    if (const int e = fault(output_stage::commit))
+      fail(shown_, "the rename failed (" + why(e) + ")");
     verify::throw_if_cancelled(); // the last moment a stop leaves the earlier file as it was
     if (std::rename(path_.c_str(), target.c_str()) != 0)
       fail(shown_, "expected a writable file path (" + why(errno) + ")");
@@ -169,7 +171,13 @@ void write_output(const std::string& path, std::string_view text, std::ostream& 
   if (is_standard_output(path)) {
     standard_output.write(text.data(), static_cast<std::streamsize>(text.size()));
     standard_output.flush();
-    if (!standard_output) fail(path, "the write to standard output failed");
+    if (!standard_output) {
+      // through an fd_streambuf (the program's stdout) the reason is known
+      const auto* fd_buf = dynamic_cast<const fd_streambuf*>(standard_output.rdbuf());
+      const int why = fd_buf != nullptr ? fd_buf->error() : 0;
+      throw output_error("(standard output): the write failed" +
+                         (why != 0 ? " (" + std::string(std::strerror(why)) + ")" : std::string()));
+    }
     return;
   }
   const resolved r = resolve(path);
@@ -205,8 +213,10 @@ void write_directory(const std::string& dir,
       if (!committed) fs::remove_all(p, ignore);
     }
   } guard{tmp};
-  if (const int e = fault(output_stage::create)) fail(dir, "expected a writable location (" + why(e) + ")");
-  if (::mkdir(tmp.c_str(), 0777) != 0) fail(dir, "expected a writable location (" + why(errno) + ")");
+  if (const int e = fault(output_stage::create))
+    fail(dir, "expected a writable location (" + why(e) + ")");
+  if (::mkdir(tmp.c_str(), 0777) != 0)
+    fail(dir, "expected a writable location (" + why(errno) + ")");
   for (const auto& [name, text] : files) {
     const fs::path f = tmp / name;
     const int fd = ::open(f.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);

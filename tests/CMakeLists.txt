@@ -68,7 +68,7 @@ qmpc_test(verification_tests verification_test.cpp verification_properties_test.
 qmpc_test(twin_loop_tests twin_loop_test.cpp)
 
 if(QMPC_BUILD_CLI)
-  qmpc_test(cli_tests cli_test.cpp)
+  qmpc_test(cli_tests cli_test.cpp process_test.cpp)
   add_dependencies(cli_tests qmpc)
   qmpc_test(bad_input_tests bad_input_test.cpp)
   qmpc_test(report_tests report_test.cpp)

@@ -12,9 +12,11 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <vector>
 
 namespace qmpc::test {
 namespace {
@@ -143,6 +145,68 @@ TEST(Cli, DataThatDoesNotFitIsAFinding) {
   EXPECT_TRUE(doc[0].at("unfit").is_null());
   EXPECT_EQ(doc[1].at("status"), "data_does_not_fit");
   EXPECT_EQ(doc[1].at("unfit").at("matrix"), "unconstrained gain -E^-1 Fx");
+  // -5.14 needs the range of q3.x, [-8, 8); q1.14 has one integer bit
+  EXPECT_EQ(doc[1].at("unfit").at("integer_bits_needed"), 3);
+  EXPECT_EQ(doc[1].at("unfit").at("integer_bits_available"), 1);
+}
+
+// The defaults work on every built-in scenario: check and report succeed, every default
+// representation gets a verdict, and one that cannot hold the data is a fail with the reason.
+TEST(Cli, EveryBuiltInScenarioChecksAndReportsWithTheDefaults) {
+  const std::string dir = std::string(QMPC_TEST_TMP) + "/cli_builtin_" + std::to_string(getpid());
+  int scenarios = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(QMPC_SCENARIO_DIR)) {
+    if (entry.path().extension() != ".json") continue;
+    ++scenarios;
+    const std::string file = entry.path().string();
+    std::string err;
+    const run_result c = run("check " + file + " --json", &err);
+    ASSERT_EQ(c.exit_code, 0) << file << ": " << err;
+    const nlohmann::json doc = nlohmann::json::parse(c.out);
+    std::vector<std::string> scalars;
+    for (const auto& r : doc.at("representations")) {
+      scalars.push_back(r.at("scalar"));
+      const std::string verdict = r.at("verdict");
+      EXPECT_TRUE(verdict == "pass" || verdict == "warn" || verdict == "fail") << verdict;
+      if (!r.at("unfit").is_null()) {
+        EXPECT_EQ(verdict, "fail") << file;
+        EXPECT_GT(r.at("unfit").at("integer_bits_needed"),
+                  r.at("unfit").at("integer_bits_available"));
+      }
+    }
+    EXPECT_EQ(scalars, (std::vector<std::string>{"f64", "f32", "q15.16", "q7.24"})) << file;
+    const run_result rep = run("report " + file + " --out " + dir, &err);
+    ASSERT_EQ(rep.exit_code, 0) << file << ": " << err;
+    for (const char* f : {"index.html", "report.md", "report.json"})
+      EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::path(dir) / f)) << f;
+    std::ifstream in(std::filesystem::path(dir) / "report.json");
+    const nlohmann::json report = nlohmann::json::parse(in);
+    EXPECT_EQ(report.at("scenarios").at(0).at("nominal").at("representations").size(), 4U);
+  }
+  EXPECT_GE(scenarios, 6);
+  std::filesystem::remove_all(dir);
+}
+
+// A run that may take longer than the cap is refused before it starts, in one line, with nothing
+// written; the estimate is what a terminal shows before the progress bar.
+TEST(Cli, MaxWorkRefusesARunBeforeItStarts) {
+  const std::string dir = std::string(QMPC_TEST_TMP) + "/cli_max_work_" + std::to_string(getpid());
+  std::string err;
+  for (const std::string& args :
+       {"check " + quad + " --max-work 1000", "report " + quad + " --max-work 1e3 --out " + dir}) {
+    const run_result r = run(args, &err);
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_EQ(r.out, "");
+    EXPECT_EQ(err.find('\n'), err.size() - 1) << err;
+    EXPECT_NE(err.find("qmpc: --max-work: expected at most 1e+03 multiply-accumulates, and this "
+                       "run may take at most "),
+              std::string::npos)
+        << err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir));
+  // a cap above the estimate lets the run go
+  const run_result ok = run("check " + quad + " --steps 2 --scalar f32 --max-work 1e12", &err);
+  EXPECT_EQ(ok.exit_code, 0) << err;
 }
 
 TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {
@@ -163,6 +227,9 @@ TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {
   EXPECT_EQ(pclose(pipe), 0) << shown;
   // the reference loop, 3 samples, then the one representation
   EXPECT_NE(shown.find("] 5/5 runs"), std::string::npos) << shown;
+  // the work estimate comes first
+  EXPECT_EQ(shown.rfind("qmpc report: at most ", 0), 0U) << shown;
+  EXPECT_NE(shown.find(" multiply-accumulates in "), std::string::npos) << shown;
   std::string err;
   const run_result r = run(report, &err);
   EXPECT_EQ(r.exit_code, 0) << err;

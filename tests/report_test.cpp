@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -239,6 +240,73 @@ TEST_F(Report, MergeRefusesPartsThatDoNotBelongTogether) {
   file("s.json", changed);
   part("2/2", "1", "c2");
   refused({path("p1"), path("c2")}, "the same scenario files");
+  expect_no_temporaries();
+}
+
+// Parts come from other machines: each is checked in full, field by field, and a tampered one
+// is refused in one line naming the part and the field, with nothing written.
+TEST_F(Report, MergeRefusesATamperedPartNamingTheField) {
+  const std::string sc = file("s.json", small_scenario());
+  for (const char* k : {"1", "2"})
+    ASSERT_EQ(run(args({"report", sc, "--monte-carlo", "4", "--seed", "5", "--shard",
+                        std::string(k) + "/2", "--no-precision-sweep", "--out",
+                        path(std::string("p") + k)}))
+                  .code,
+              0);
+  std::ifstream in(path("p1"));
+  const json p1 = json::parse(in);
+  // shard 1 of 2 holds samples 0 and 2
+  ASSERT_EQ(p1.at("scenarios").at(0).at("samples").size(), 2U);
+  ASSERT_EQ(p1["scenarios"][0]["samples"][1]["index"], 2);
+  ASSERT_EQ(run({"merge", path("p1"), path("p2"), "--out", path("ok")}).code, 0);
+
+  struct tamper {
+    std::function<void(json&)> change;
+    std::string expected; ///< in the one line, after the part's name
+  };
+  const std::string s0 = "scenarios[0].samples";
+  const std::vector<tamper> cases = {
+      {[](json& j) { j["scenarios"][0]["samples"][1]["index"] = -1; },
+       s0 + "[1].index: expected a non-negative integer, found the number -1"},
+      {[](json& j) { j["scenarios"][0]["samples"][1]["index"] = 9; },
+       "samples[].index: an index below 4 (the samples of the run), found 9"},
+      {[](json& j) { j["scenarios"][0]["samples"][1]["index"] = 1; },
+       "samples[].index: sample 1 only once, in part 2"},
+      {[](json& j) { j["scenarios"][0]["samples"][1]["index"] = 0; },
+       "samples[].index: sample 0 only once, in part 1"},
+      {[](json& j) { j["scenarios"][0]["samples"].erase(1); },
+       "samples: 4 Monte-Carlo samples in all, found 3"},
+      {[](json& j) { j["scenarios"][0]["samples"][0]["representations"][0]["budget_hits"] = "5"; },
+       s0 + "[0].representations[0].budget_hits: expected"},
+      {[](json& j) { j["scenarios"][0]["samples"][0]["representations"][0]["verdict"] = "fine"; },
+       s0 + "[0].representations[0].verdict: expected"},
+      {[](json& j) {
+         j["scenarios"][0]["samples"][0]["reference"] = json::array({1.0, "x"});
+       },
+       s0 + "[0].reference[1]: expected"},
+      {[](json& j) { j["scenarios"][0]["samples"][0].erase("xm"); }, s0 + "[0].xm: missing"},
+      {[](json& j) { j["scenarios"][0]["samples"][0]["surprise"] = 1; },
+       s0 + "[0].surprise: not a field of this document"},
+      {[](json& j) { j["scenarios"][0]["nominal"]["representations"][0]["steps"] = 1.5; },
+       "scenarios[0].nominal.representations[0].steps: expected"},
+      {[](json& j) { j["scenarios"][0]["nominal"]["representations"][0]["worst_kkt"] = nullptr; },
+       "scenarios[0].nominal.representations[0].worst_kkt: expected"},
+      {[](json& j) { j["part"]["index"] = "1"; }, "part.index: expected"},
+      {[](json& j) { j["settings"]["monte_carlo_samples"] = -4; },
+       "settings.monte_carlo_samples: expected"},
+  };
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    json t = p1;
+    cases[c].change(t);
+    const std::string name = file("t" + std::to_string(c) + ".json", t);
+    const outcome o = run({"merge", name, path("p2"), "--out", path("m")});
+    EXPECT_EQ(o.code, 2) << cases[c].expected;
+    EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
+    EXPECT_NE(o.err.find(name + ": "), std::string::npos) << "the part is named: " << o.err;
+    EXPECT_NE(o.err.find(cases[c].expected), std::string::npos)
+        << "expected '" << cases[c].expected << "' in: " << o.err;
+    EXPECT_FALSE(fs::exists(path("m")));
+  }
   expect_no_temporaries();
 }
 

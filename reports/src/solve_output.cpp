@@ -32,13 +32,6 @@ json to_json(const solve_report& r) {
                    {"row_names", r.qp.row_names}};
   json out = json::array();
   for (const solve_result& s : r.results) {
-    json unfit = nullptr;
-    if (s.unfit)
-      unfit = {{"matrix", s.unfit->matrix},
-               {"row", s.unfit->row},
-               {"col", s.unfit->col},
-               {"value", s.unfit->value},
-               {"message", s.unfit->message}};
     out.push_back({{"scenario", r.name},
                    {"file", r.file},
                    {"scalar", s.scalar},
@@ -57,7 +50,7 @@ json to_json(const solve_report& r) {
                      {"complementarity", s.kkt.complementarity}}},
                    {"worst_row", s.worst_row},
                    {"fixed_events", verify::to_json(s.events)},
-                   {"unfit", unfit},
+                   {"unfit", verify::to_json(s.unfit)},
                    {"options", r.options},
                    {"warnings", s.warnings}});
   }

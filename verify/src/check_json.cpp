@@ -20,6 +20,18 @@ json to_json(const fixed_event_counts& e) {
 }
 json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+json to_json(const std::optional<unfit_data>& u) {
+  if (!u) return nullptr;
+  return {{"matrix", u->matrix},
+          {"row", u->row},
+          {"col", u->col},
+          {"value", u->value},
+          {"format_lowest", u->lowest},
+          {"format_highest", u->highest},
+          {"integer_bits_needed", u->integer_bits_needed},
+          {"integer_bits_available", u->integer_bits_available},
+          {"message", u->message}};
+}
 namespace {
 
 using verify::to_json;
@@ -62,18 +74,6 @@ json to_json(const step_metrics& m) {
           {"u", m.u},
           {"du", m.du},
           {"fixed_events", to_json(m.events)}};
-}
-json to_json(const std::optional<unfit_data>& u) {
-  if (!u) return nullptr;
-  return {{"matrix", u->matrix},
-          {"row", u->row},
-          {"col", u->col},
-          {"value", u->value},
-          {"format_lowest", u->lowest},
-          {"format_highest", u->highest},
-          {"integer_bits_needed", u->integer_bits_needed},
-          {"integer_bits_available", u->integer_bits_available},
-          {"message", u->message}};
 }
 json to_json(const representation_check& c) {
   json ranges = json::array();

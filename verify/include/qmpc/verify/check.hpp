@@ -87,7 +87,7 @@ struct unfit_data {
   std::string matrix;   ///< e.g. "1 / T_ii"
   int row = 0, col = 0; ///< from 1
   double value = 0;
-  double lowest = 0, highest = 0;   ///< the format's range
+  double lowest = 0, highest = 0;  ///< the format's range
   int integer_bits_needed = -1;    ///< Q formats: the integer bits the value needs
   int integer_bits_available = -1; ///< Q formats: the integer bits the format has
   std::string message;             ///< the whole sentence
@@ -180,6 +180,9 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
 nlohmann::json to_json(const check_report& r);
 nlohmann::json to_json(const divergence& d);
 nlohmann::json to_json(const fixed_event_counts& e);
+/// null when the data fits; the matrix, entry, value, the format's range and integer bits
+/// otherwise.
+nlohmann::json to_json(const std::optional<unfit_data>& u);
 /// JSON has no infinity: a non-finite value is written as null.
 nlohmann::json finite_or_null(double v);
 
