@@ -243,6 +243,42 @@ TEST_F(Report, MergeRefusesPartsThatDoNotBelongTogether) {
   expect_no_temporaries();
 }
 
+// A representation that cannot hold the data has no numbers in any sample: its samples fail
+// with the reason, the spread is taken over none of them and says so, and the others are
+// summarised as usual.
+TEST_F(Report, MonteCarloSamplesOfAFormatThatDoesNotFitHaveNoNumbers) {
+  const std::string sc = file("s.json", small_scenario());
+  const outcome o = run({"report", sc, "--scalar", "f64", "--scalar", "q7.24", "--monte-carlo", "3",
+                         "--no-precision-sweep", "--out", path("r")});
+  ASSERT_EQ(o.code, 0) << o.err;
+  std::ifstream in(dir_ / "r" / "report.json");
+  const json mc = json::parse(in).at("scenarios").at(0).at("monte_carlo");
+  for (const json& smp : mc.at("per_sample")) {
+    const json& q = smp.at("representations").at(1);
+    EXPECT_EQ(q.at("verdict"), "fail");
+    EXPECT_TRUE(q.at("closed_loop_divergence_u_relative").is_null());
+    EXPECT_TRUE(q.at("worst_du_violation_fraction").is_null());
+    EXPECT_EQ(q.at("steps"), 0);
+    EXPECT_NE(q.at("reasons").at(0).get<std::string>().find("does not fit q7.24"),
+              std::string::npos);
+    EXPECT_TRUE(
+        smp.at("representations").at(0).at("closed_loop_divergence_u_relative").is_number());
+  }
+  const json& f64 = mc.at("summary").at(0);
+  const json& q = mc.at("summary").at(1);
+  EXPECT_EQ(f64.at("closed_loop_divergence_u_relative").at("samples"), 3);
+  EXPECT_EQ(q.at("fail"), 3);
+  EXPECT_EQ(q.at("closed_loop_divergence_u_relative").at("samples"), 0);
+  EXPECT_TRUE(q.at("closed_loop_divergence_u_relative").at("max").is_null());
+  EXPECT_TRUE(q.at("budget_hit_rate").is_null());
+  EXPECT_TRUE(q.at("worst_sample").is_null());
+  const std::string md = read(dir_ / "r" / "report.md");
+  EXPECT_NE(md.find("| q7.24 | 0 | 0 | 3 | - / - / - (over 0 of 3 samples) | - / - / - (over 0 "
+                    "of 3 samples) | - | 0 | - |"),
+            std::string::npos)
+      << md;
+}
+
 // Parts come from other machines: each is checked in full, field by field, and a tampered one
 // is refused in one line naming the part and the field, with nothing written.
 TEST_F(Report, MergeRefusesATamperedPartNamingTheField) {

@@ -259,17 +259,25 @@ doc::table monte_carlo_table(const json& mc) {
                {},
                fmt::format("Measured over {} samples drawn from the envelope (seed {}).",
                            integer(mc.at("samples")), mc.at("seed").dump())};
+  const std::uint64_t samples = mc.at("samples").get<std::uint64_t>();
+  // "over k of n samples" when some had no number (the data did not fit, or not finite)
+  const auto over = [&](const json& spread) {
+    const auto k = spread.at("samples").get<std::uint64_t>();
+    return k == samples ? std::string() : fmt::format(" (over {} of {} samples)", k, samples);
+  };
   for (const json& r : mc.at("summary")) {
     const json& d = r.at("worst_du_violation_fraction");
     const json& v = r.at("closed_loop_divergence_u_relative");
-    t.rows.push_back({r.at("scalar").get<std::string>(), integer(r.at("pass")),
-                      integer(r.at("warn")), integer(r.at("fail")),
-                      num(d.at("p50")) + " / " + num(d.at("p90")) + " / " + num(d.at("max")),
-                      num(v.at("p50"), "{:.1e}") + " / " + num(v.at("p90"), "{:.1e}") + " / " +
-                          num(v.at("max"), "{:.1e}"),
-                      fmt::format("{:.1f}%", 100 * r.at("budget_hit_rate").get<double>()),
-                      integer(r.at("fixed_events")),
-                      fmt::format("#{}", integer(r.at("worst_sample")))});
+    const json& rate = r.at("budget_hit_rate");
+    t.rows.push_back(
+        {r.at("scalar").get<std::string>(), integer(r.at("pass")), integer(r.at("warn")),
+         integer(r.at("fail")),
+         num(d.at("p50")) + " / " + num(d.at("p90")) + " / " + num(d.at("max")) + over(d),
+         num(v.at("p50"), "{:.1e}") + " / " + num(v.at("p90"), "{:.1e}") + " / " +
+             num(v.at("max"), "{:.1e}") + over(v),
+         rate.is_number() ? fmt::format("{:.1f}%", 100 * rate.get<double>()) : "-",
+         integer(r.at("fixed_events")),
+         r.at("worst_sample").is_null() ? "-" : "#" + integer(r.at("worst_sample"))});
   }
   return t;
 }

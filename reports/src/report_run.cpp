@@ -150,17 +150,19 @@ json sample_entry(std::uint64_t index, const scenario& drawn, const check_report
   for (const representation_check& r : rep.representations) {
     json reasons = json::array();
     for (const finding& f : r.findings) reasons.push_back(f.message);
+    // null where nothing ran (the data does not fit) or the value is not finite
+    const auto measured = [&](double v) { return r.unfit ? json(nullptr) : finite_or_null(v); };
     reps.push_back({{"scalar", r.scalar},
                     {"verdict", to_string(r.result)},
-                    {"worst_du_violation_fraction", r.worst_du.fraction},
-                    {"worst_u_violation_fraction", r.worst_u.fraction},
-                    {"closed_loop_divergence_u_relative", r.loop_u.relative},
-                    {"closed_loop_divergence_u_bits", r.loop_u.bits},
-                    {"closed_loop_divergence_y_relative", r.loop_y.relative},
-                    {"worst_primal_violation", r.worst_kkt.primal_violation},
+                    {"worst_du_violation_fraction", measured(r.worst_du.fraction)},
+                    {"worst_u_violation_fraction", measured(r.worst_u.fraction)},
+                    {"closed_loop_divergence_u_relative", measured(r.loop_u.relative)},
+                    {"closed_loop_divergence_u_bits", measured(r.loop_u.bits)},
+                    {"closed_loop_divergence_y_relative", measured(r.loop_y.relative)},
+                    {"worst_primal_violation", measured(r.worst_kkt.primal_violation)},
                     {"budget_hits", r.budget_hits},
                     {"steps", r.steps},
-                    {"sweeps_max", r.sweeps.max},
+                    {"sweeps_max", measured(r.sweeps.max)},
                     {"fixed_events", r.events.total()},
                     {"reasons", reasons}});
   }
@@ -225,7 +227,16 @@ const json& member(const std::string& part, const json& obj, const std::string& 
   return obj.at(key);
 }
 
-/// Per representation, over all samples.
+/// Percentiles over the samples that have a number, and how many those are (null when none).
+json spread(const std::vector<double>& values) {
+  if (values.empty()) return {{"p50", nullptr}, {"p90", nullptr}, {"max", nullptr}, {"samples", 0}};
+  const percentiles p = percentiles_of(values);
+  return {{"p50", p.p50}, {"p90", p.p90}, {"max", p.max}, {"samples", values.size()}};
+}
+
+/// Per representation, over all samples. A sample without a number (the data did not fit, or
+/// the value was not finite) is left out of the percentiles, and each says over how many
+/// samples it is taken; the verdict counts take every sample.
 json monte_carlo_summary(const json& samples, const std::vector<std::string>& scalars) {
   json out = json::array();
   for (std::size_t r = 0; r < scalars.size(); ++r) {
@@ -234,34 +245,33 @@ json monte_carlo_summary(const json& samples, const std::vector<std::string>& sc
     long long hits = 0, steps = 0;
     std::uint64_t events = 0;
     double worst = -1;
-    long long worst_index = -1;
+    json worst_index = nullptr;
     for (const json& s : samples) {
       const json& e = s.at("representations").at(r);
       const std::string v = e.at("verdict").get<std::string>();
       (v == "pass" ? pass : (v == "warn" ? warn : fail))++;
-      du.push_back(e.at("worst_du_violation_fraction").get<double>());
-      const double d = e.at("closed_loop_divergence_u_relative").get<double>();
-      div.push_back(d);
+      if (const json& x = e.at("worst_du_violation_fraction"); x.is_number())
+        du.push_back(x.get<double>());
+      if (const json& x = e.at("closed_loop_divergence_u_relative"); x.is_number()) {
+        div.push_back(x.get<double>());
+        if (x.get<double>() > worst) {
+          worst = x.get<double>();
+          worst_index = s.at("index");
+        }
+      }
       hits += e.at("budget_hits").get<long long>();
       steps += e.at("steps").get<long long>();
       events += e.at("fixed_events").get<std::uint64_t>();
-      if (d > worst) {
-        worst = d;
-        worst_index = s.at("index").get<long long>();
-      }
     }
-    const percentiles pdu = percentiles_of(du);
-    const percentiles pdiv = percentiles_of(div);
     out.push_back(
         {{"scalar", scalars[r]},
          {"pass", pass},
          {"warn", warn},
          {"fail", fail},
-         {"worst_du_violation_fraction", {{"p50", pdu.p50}, {"p90", pdu.p90}, {"max", pdu.max}}},
-         {"closed_loop_divergence_u_relative",
-          {{"p50", pdiv.p50}, {"p90", pdiv.p90}, {"max", pdiv.max}}},
+         {"worst_du_violation_fraction", spread(du)},
+         {"closed_loop_divergence_u_relative", spread(div)},
          {"budget_hit_rate",
-          steps > 0 ? static_cast<double>(hits) / static_cast<double>(steps) : 0.0},
+          steps > 0 ? json(static_cast<double>(hits) / static_cast<double>(steps)) : json(nullptr)},
          {"fixed_events", events},
          {"worst_sample", worst_index}});
   }
