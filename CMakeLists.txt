@@ -50,8 +50,10 @@ if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
 endif()
 
 # Test programs and the corpus replays are built at -O1 in a release build: they run quickly
-# enough and compile in half the time of -O3 (the libraries they test keep the build's own).
-set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>")
+# enough and compile in half the time of -O3 (the libraries they test keep the build's own). The
+# sanitizer preset builds them at -O0, a quarter less compile time under ASan.
+set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>" CACHE STRING
+    "Extra compile options of the test programs (after the build type's own)")
 
 add_subdirectory(numerics)
 add_subdirectory(core)
@@ -84,3 +86,20 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/qmpcConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qmpcConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/qmpcConfigVersion.cmake cmake/FindMPFR.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmpc)
+
+# ---- a Debian package of the tool, headers, CMake package files and plotting library --------
+# cpack -G DEB in a release build tree writes qmpc_<version>_<arch>.deb; the run-time libraries
+# it needs come from dpkg-shlibdeps, the headers' dependencies are recommended.
+set(CPACK_PACKAGE_NAME qmpc)
+set(CPACK_PACKAGE_VENDOR "qmpc")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_GENERATOR DEB)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "qmpc developers <qmpc@localhost>")
+set(CPACK_DEBIAN_PACKAGE_SECTION devel)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS
+    "libeigen3-dev, libboost-dev, libmpfr-dev, nlohmann-json3-dev, libfmt-dev, libpugixml-dev")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)

@@ -1,10 +1,13 @@
 #include "app.hpp"
 
+#include "gate_cmd.hpp"
 #include "output.hpp"
 #include "progress.hpp"
 #include "report_cmd.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/reports/gate.hpp>
+#include <qmpc/reports/report.hpp>
 #include <qmpc/reports/text.hpp>
 #include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
@@ -15,10 +18,10 @@
 #include <algorithm>
 #include <charconv>
 #include <functional>
-#include <thread>
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace qmpc::cli {
@@ -57,6 +60,12 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   CLI::App app{"qmpc: checks whether a model predictive controller (Wang's MPC with Hildreth's "
                "QP procedure) stays right in float and Q-format fixed point"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", [] {
+    const reports::gate::environment e = reports::gate::this_environment();
+    return "qmpc " + e.qmpc + "\ncompiler: " + e.compiler + "\nflags: " + e.flags +
+           " -ffp-contract=" + e.fp_contract + "\nhost: " + e.host +
+           "\nplotting library: " + reports::plot_library_dir();
+  });
 
   std::string scenario_path;
   std::string output_path;
@@ -147,12 +156,39 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   merge->add_option("part", merge_parts, "part files (all N of them, any order)")->required();
   merge->add_option("--out", merge_out, "report directory (default qmpc-report)");
 
+  gate_request gate_req;
+  CLI::App* gate = app.add_subcommand(
+      "gate", "The CI regression gate: measure each scenario in each representation, compare "
+              "every metric with a committed baseline under its tolerance and check the config's "
+              "requirements; exit 0 pass, 1 a regression or a broken requirement, 2 bad input");
+  gate->add_option("scenario", gate_req.scenarios, "scenario files (JSON, qmpc_scenario 1)")
+      ->required();
+  gate->add_option("--baseline", gate_req.baseline,
+                   "the baseline file (JSON, sorted keys, one metric per line)")
+      ->required();
+  gate->add_option("--scalar", gate_req.scalars,
+                   "representation (repeatable), SCALAR or LABEL=SCALAR: the label is what the "
+                   "baseline remembers (default: the config's, or f64 f32 q15.16 q7.24)");
+  gate->add_option("--config", gate_req.config,
+                   "gate config (JSON, \"qmpc_gate\": 1): tolerances, requirements, Monte Carlo");
+  gate->add_option("--junit", gate_req.junit, "write JUnit XML here");
+  gate->add_option("--markdown", gate_req.markdown, "write the Markdown summary here");
+  gate->add_option("--json", gate_req.json, "write every number as JSON here");
+  gate->add_flag("--update-baseline", gate_req.update_baseline,
+                 "write the baseline from this run (and show what it changes) instead of gating");
+  gate->add_option("--threads", gate_req.threads, "worker threads (default: one per core)")
+      ->check(CLI::Range(1, 256));
+  gate->add_option("--max-work", gate_req.max_work, max_work_help())->check(CLI::PositiveNumber);
+
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
     return exit_bad_input;
   };
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {
+    out << e.what() << '\n';
+    return exit_ok;
   } catch (const CLI::CallForHelp&) {
     out << app.help();
     return exit_ok;
@@ -162,7 +198,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   } catch (const CLI::ParseError& e) {
     return fail(e.what());
   }
-  for (CLI::App* sub : {solve, check, report, merge}) {
+  for (CLI::App* sub : {solve, check, report, merge, gate}) {
     if (sub->parsed() && sub->get_help_ptr() != nullptr && sub->get_help_ptr()->count() > 0) {
       out << sub->help();
       return exit_ok;
@@ -188,7 +224,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
           verify::estimate_check(sc, check_settings, check_settings.scalars.size());
       try {
         verify::require_within(work, max_work, "--max-work");
-      } catch (const std::invalid_argument& e) {
+      } catch (const verify::over_work_cap& e) {
         return fail("--max-work: " + std::string(e.what()));
       }
       std::function<void(std::size_t, std::size_t)> progress;
@@ -214,11 +250,19 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       std::string written;
       try {
         written = run_report(report_req, out, err, err_is_terminal);
-      } catch (const std::invalid_argument& e) { // over --max-work
+      } catch (const verify::over_work_cap& e) {
         return fail("--max-work: " + std::string(e.what()));
       }
       out << "qmpc: wrote " << written << '\n';
       return exit_ok;
+    }
+    if (gate->parsed()) {
+      scenario_path = gate_req.scenarios.size() == 1 ? gate_req.scenarios.front() : "gate";
+      try {
+        return run_gate(gate_req, out, err, err_is_terminal);
+      } catch (const verify::over_work_cap& e) {
+        return fail("--max-work: " + std::string(e.what()));
+      }
     }
     if (merge->parsed()) {
       scenario_path = "merge";
@@ -238,6 +282,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   } catch (const output_error& e) {
     return fail(e.what());
   } catch (const reports::report_error& e) {
+    return fail(e.what());
+  } catch (const reports::gate::gate_error& e) {
     return fail(e.what());
   } catch (const std::exception& e) {
     return fail(scenario_path + ": " + e.what());

@@ -42,7 +42,7 @@ foreach(name IN LISTS harnesses)
                        ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
                        ${CMAKE_CURRENT_SOURCE_DIR}/dictionaries/${name}.dict
                        ${QMPC_FUZZ_SMOKE_SECONDS})
-      set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300)
+      set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300 COST 100)
     endif()
   elseif(QMPC_BUILD_TESTS)
     # without a fuzzing engine, replay_main.cpp replays every input once

@@ -39,18 +39,24 @@ target_link_libraries(qmpc_test_support PRIVATE qmpc_build_flags GTest::gtest GT
 target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
 
+# qmpc_test(NAME [COST N] SOURCES...): COST orders a fresh run (ctest starts costly tests first,
+# so that the long ones do not end a parallel run alone).
 function(qmpc_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "COST" "")
+  if(NOT arg_COST)
+    set(arg_COST 0)
+  endif()
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
                         rapidcheck rapidcheck_gtest qmpc_test_support ${qmpc_test_libs})
   target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
   target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "RC_PARAMS=${QMPC_RC_PARAMS}")
+                       PROPERTIES ENVIRONMENT "RC_PARAMS=${QMPC_RC_PARAMS}" COST ${arg_COST})
 endfunction()
 
-qmpc_test(numerics_tests fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
+qmpc_test(numerics_tests COST 10 fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
           fixed_properties_test.cpp qvalue_twin_test.cpp)
 
 # find_package(qmpc) from an installed tree, proven by a separate consumer project.
@@ -68,11 +74,34 @@ qmpc_test(verification_tests verification_test.cpp verification_properties_test.
 qmpc_test(twin_loop_tests twin_loop_test.cpp)
 
 if(QMPC_BUILD_CLI)
-  qmpc_test(cli_tests cli_test.cpp process_test.cpp)
+  qmpc_test(cli_tests COST 100 cli_test.cpp process_test.cpp)
   add_dependencies(cli_tests qmpc)
   qmpc_test(bad_input_tests bad_input_test.cpp)
   qmpc_test(report_tests report_test.cpp)
   qmpc_test(output_tests output_test.cpp)
+  qmpc_test(gate_tests gate_test.cpp)
+
+  # The project's own gate: the built-in scenarios against the committed baseline. After a
+  # change that is meant to move a number: qmpc gate ... --update-baseline, and review the diff.
+  file(GLOB qmpc_builtin_scenarios ${PROJECT_SOURCE_DIR}/scenarios/*.json)
+  add_test(NAME gate.builtin_scenarios
+           COMMAND qmpc gate ${qmpc_builtin_scenarios}
+                   --baseline ${PROJECT_SOURCE_DIR}/baselines/builtin.json
+                   --config ${PROJECT_SOURCE_DIR}/baselines/gate.json
+                   --junit ${CMAKE_CURRENT_BINARY_DIR}/artefacts/gate.xml
+                   --markdown ${CMAKE_CURRENT_BINARY_DIR}/artefacts/gate.md)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/artefacts)
+
+  # The Debian package, unpacked into a scratch root and used from there (not in a sanitizer
+  # build: its program is not one to ship).
+  if(NOT QMPC_SANITIZE)
+    add_test(NAME package.deb_installs_and_runs
+             COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package
+                     -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/quadcopter_rate.json
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
+    set_tests_properties(package.deb_installs_and_runs PROPERTIES COST 50)
+  endif()
 
   # index.html in headless Chromium (Debian's chromium, installed by scripts/setup). ON: required;
   # AUTO: when chromium is found; OFF: not built. The sanitizer build leaves it out (it tests the

@@ -3,8 +3,9 @@
 // Cases that need a privilege this machine lacks (a device node, a mount) say so and fall back
 // to the module's fault seam, which makes a named stage fail with a chosen errno.
 
-#include "qmpc_test_paths.hpp"
 #include "output.hpp"
+#include "qmpc_test_paths.hpp"
+#include "support/read.hpp"
 
 #include <qmpc/verify/cancel.hpp>
 
@@ -32,19 +33,12 @@ namespace fs = std::filesystem;
 using cli::output_error;
 using cli::output_stage;
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 class Output : public ::testing::Test {
 protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(QMPC_TEST_TMP) / ("output_" + std::string(info->name()) + "_" +
-                                      std::to_string(::getpid()));
+    dir_ = fs::path(QMPC_TEST_TMP) /
+           ("output_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -121,8 +115,7 @@ TEST_F(Output, AFullDeviceIsWrittenToNotReplaced) {
     write(dev, "text");
     ADD_FAILURE() << "a write to a full device succeeded";
   } catch (const output_error& e) {
-    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos) << e.what();
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
   }
   struct stat st {};
@@ -206,8 +199,7 @@ TEST_F(Output, AFullFileSystemLeavesTheEarlierFileWhole) {
     write(target, big);
     ADD_FAILURE() << "200 kB fit a 16 KiB file system";
   } catch (const output_error& e) {
-    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos) << e.what();
   }
   EXPECT_EQ(read(target), "earlier");
   expect_no_temporaries(small);
@@ -216,9 +208,8 @@ TEST_F(Output, AFullFileSystemLeavesTheEarlierFileWhole) {
 // A failure at every stage of an atomic write: before the rename the earlier file is whole;
 // after it (the flush of the directory) the new one is.
 TEST_F(Output, AFailureAtEveryStageLeavesOneWholeFile) {
-  for (const output_stage stage : {output_stage::create, output_stage::write,
-                                   output_stage::flush, output_stage::commit,
-                                   output_stage::sync_directory}) {
+  for (const output_stage stage : {output_stage::create, output_stage::write, output_stage::flush,
+                                   output_stage::commit, output_stage::sync_directory}) {
     const fs::path f = path("out.json");
     std::ofstream(f, std::ios::trunc) << "earlier";
     cli::output_fault = [stage](output_stage s) { return s == stage ? EIO : 0; };
@@ -244,8 +235,8 @@ TEST_F(Output, ADirectoryIsReplacedWholeOrNotAtAll) {
   EXPECT_TRUE(fs::is_symlink(path("latest")));
   EXPECT_EQ(read(d / "report.json"), "3");
   // a failure at any stage before the exchange leaves the earlier report
-  for (const output_stage stage : {output_stage::create, output_stage::write,
-                                   output_stage::flush, output_stage::commit}) {
+  for (const output_stage stage :
+       {output_stage::create, output_stage::write, output_stage::flush, output_stage::commit}) {
     cli::output_fault = [stage](output_stage s) { return s == stage ? EIO : 0; };
     EXPECT_THROW(cli::write_directory(d.string(), {{"report.json", "4"}}), output_error);
     EXPECT_EQ(read(d / "report.json"), "3") << static_cast<int>(stage);
@@ -263,9 +254,8 @@ TEST_F(Output, ADirectoryIsReplacedWholeOrNotAtAll) {
 // A stop asked for while the output is being written: before the rename, nothing is written;
 // after it, the new output is whole.
 TEST_F(Output, AStopAtEveryStageLeavesOneWholeOutput) {
-  for (const output_stage stage : {output_stage::create, output_stage::write,
-                                   output_stage::flush, output_stage::commit,
-                                   output_stage::sync_directory}) {
+  for (const output_stage stage : {output_stage::create, output_stage::write, output_stage::flush,
+                                   output_stage::commit, output_stage::sync_directory}) {
     const fs::path f = path("out.json");
     std::ofstream(f, std::ios::trunc) << "earlier";
     verify::clear_cancel();
@@ -289,7 +279,8 @@ TEST_F(Output, AFailedWriteToAStreamIsNoticed) {
   int fds[2];
   ASSERT_EQ(::pipe(fds), 0);
   ::close(fds[0]); // nobody reads: EPIPE (SIGPIPE is ignored here)
-  struct sigaction ignore {}, old {};
+  struct sigaction ignore {
+  }, old{};
   ignore.sa_handler = SIG_IGN;
   sigaction(SIGPIPE, &ignore, &old);
   {

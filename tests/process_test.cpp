@@ -9,6 +9,7 @@
 // may not make one, or the file system does not honour device nodes, the case says so and skips.
 
 #include "qmpc_test_paths.hpp"
+#include "support/read.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -40,13 +41,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 const std::string quad = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 /// How a child ended: its exit code, or the signal that ended it.
 struct ended {

@@ -3,6 +3,7 @@
 // load) and draw every plot as an SVG of non-zero size. A screenshot is kept as an artefact.
 
 #include "qmpc_test_paths.hpp"
+#include "support/read.hpp"
 #include "support/run_app.hpp"
 
 #include <gtest/gtest.h>
@@ -20,13 +21,6 @@ namespace qmpc::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 /// Runs headless Chromium on `url` with `flags`; returns its exit status, stdout and stderr.
 int chromium(const std::string& flags, const std::string& url, std::string& out,

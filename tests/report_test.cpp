@@ -3,6 +3,7 @@
 // half-written.
 
 #include "qmpc_test_paths.hpp"
+#include "support/read.hpp"
 #include "support/run_app.hpp"
 
 #include <qmpc/reports/report.hpp>
@@ -27,13 +28,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 outcome run(std::vector<std::string> args) { return run_qmpc(std::move(args)); }
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 /// The constrained double integrator with an envelope and a short run: small enough for the
 /// sanitizer build.

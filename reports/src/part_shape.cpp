@@ -37,7 +37,10 @@ shape kkt() {
 }
 
 shape divergence() {
-  return object({{"absolute", number()}, {"relative_to_range", number()}, {"bits", number()}});
+  return object({{"absolute", maybe_number()},
+                 {"relative_to_range", maybe_number()},
+                 {"bits", maybe_number()},
+                 {"p99_relative_to_range", maybe_number()}});
 }
 
 shape percentiles() {
@@ -192,7 +195,8 @@ shape problem() {
 shape sweep_row() {
   const shape maybe_divergence = object({{"absolute", maybe_number()},
                                          {"relative_to_range", maybe_number()},
-                                         {"bits", maybe_number()}});
+                                         {"bits", maybe_number()},
+                                         {"p99_relative_to_range", maybe_number()}});
   return object({{"scalar", string()},
                  {"word_bits", integer(1, 64)},
                  {"integer_bits", integer(0, 63)},

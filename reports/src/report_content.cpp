@@ -229,8 +229,9 @@ std::string sweep_conclusion(const json& sweep, const json& nom) {
   std::string fewest, most;
   for (const json& e : sweep) {
     if (!e.at("fits").get<bool>()) continue;
-    const double rel = e.at("closed_loop_divergence_u").at("relative_to_range").get<double>();
-    if (rel <= warn && e.at("fixed_events").get<std::uint64_t>() == 0) {
+    const json& rel = e.at("closed_loop_divergence_u").at("relative_to_range");
+    if (rel.is_number() && rel.get<double>() <= warn &&
+        e.at("fixed_events").get<std::uint64_t>() == 0) {
       if (fewest.empty())
         fewest = fmt::format("F = {} ({})", integer(e.at("fraction_bits")),
                              e.at("scalar").get<std::string>());

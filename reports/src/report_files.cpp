@@ -5,6 +5,7 @@
 #include <qmpc/reports/report.hpp>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -46,14 +47,39 @@ report_files render_report(const nlohmann::json& report, const std::string& plot
   return files;
 }
 
+namespace {
+
+constexpr const char* plot_files[] = {"vega/build/vega.min.js", "vega-lite/build/vega-lite.min.js"};
+
+/// The installed layout: <prefix>/bin/qmpc and <prefix>/share/qmpc/plot/.
+std::string installed_plot_dir() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  return (exe.parent_path().parent_path() / "share" / "qmpc" / "plot").string();
+}
+
+bool has_plot_files(const std::string& dir) {
+  for (const char* file : plot_files)
+    if (!std::filesystem::is_regular_file(std::filesystem::path(dir) / file)) return false;
+  return true;
+}
+
+} // namespace
+
+std::string plot_library_dir() {
+  const char* env = std::getenv("QMPC_PLOT_LIBRARY_DIR");
+  if (env != nullptr && *env != '\0') return env;
+  // an installed program carries its own copy; a build tree uses the source tree's node_modules
+  if (const std::string installed = installed_plot_dir(); has_plot_files(installed))
+    return installed;
+  return QMPC_PLOT_LIBRARY_DIR;
+}
+
 std::string load_plot_library(const std::string& dir) {
-  std::string base = dir;
-  if (base.empty()) {
-    const char* env = std::getenv("QMPC_PLOT_LIBRARY_DIR");
-    base = env != nullptr && *env != '\0' ? env : QMPC_PLOT_LIBRARY_DIR;
-  }
+  const std::string base = dir.empty() ? plot_library_dir() : dir;
   std::string lib;
-  for (const char* file : {"vega/build/vega.min.js", "vega-lite/build/vega-lite.min.js"}) {
+  for (const char* file : plot_files) {
     const std::string path = base + "/" + file;
     const std::string text = read_file(path);
     if (text.empty())

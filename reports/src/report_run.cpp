@@ -114,7 +114,10 @@ json sweep_entry(const representation_check& r) {
             {"fraction_bits", spec.format.fraction_bits},
             {"verdict", to_string(r.result)}};
   if (r.unfit) {
-    const json none = {{"absolute", nullptr}, {"relative_to_range", nullptr}, {"bits", nullptr}};
+    const json none = {{"absolute", nullptr},
+                       {"relative_to_range", nullptr},
+                       {"bits", nullptr},
+                       {"p99_relative_to_range", nullptr}};
     e.update({{"fits", false},
               {"reason", r.unfit->message},
               {"closed_loop_divergence_u", none},
@@ -133,10 +136,10 @@ json sweep_entry(const representation_check& r) {
             {"reason", nullptr},
             {"closed_loop_divergence_u", to_json(r.loop_u)},
             {"closed_loop_divergence_y", to_json(r.loop_y)},
-            {"worst_divergence_dU", r.worst_divergence_dU},
-            {"worst_du_violation_fraction", r.worst_du.fraction},
-            {"worst_u_violation_fraction", r.worst_u.fraction},
-            {"worst_primal_violation", r.worst_kkt.primal_violation},
+            {"worst_divergence_dU", finite_or_null(r.worst_divergence_dU)},
+            {"worst_du_violation_fraction", finite_or_null(r.worst_du.fraction)},
+            {"worst_u_violation_fraction", finite_or_null(r.worst_u.fraction)},
+            {"worst_primal_violation", finite_or_null(r.worst_kkt.primal_violation)},
             {"budget_hits", r.budget_hits},
             {"steps", r.steps},
             {"fixed_events", r.events.total()},

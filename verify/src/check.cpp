@@ -33,7 +33,8 @@ divergence divergence_of(double absolute, double range) {
 /// Everything about the scenario that every representation shares, in reference precision.
 struct shared_context {
   const scenario& sc;
-  controller_offline offline; ///< what every representation's data is rounded from
+  controller_offline offline;                  ///< what every representation's data is rounded from
+  std::optional<controller_offline> perturbed; ///< the same with check_settings::perturb
   const qp_structure<R>& qp;
   active_set_data<R> exact;
   hildreth_data<R> same_budget; ///< Hildreth in reference precision with the scenario's budget
@@ -243,18 +244,30 @@ void compare_loops(representation_check& out, const check_report& base, const sh
   double dy = 0;
   double du_loop = 0;
   double y_span = 0;
+  std::vector<double> y_steps, u_steps; // each step's worst divergence
   for (std::size_t k = 0; k < out.per_step.size() && k < base.reference_y.size(); ++k) {
+    double y_k = 0;
+    double u_k = 0;
     for (std::size_t i = 0; i < out.per_step[k].y.size(); ++i) {
-      dy = std::max(dy, std::fabs(out.per_step[k].y[i] - base.reference_y[k][i]));
+      y_k = std::max(y_k, std::fabs(out.per_step[k].y[i] - base.reference_y[k][i]));
       y_span = std::max(y_span, std::fabs(base.reference_y[k][i] - base.reference_y[0][i]));
     }
     for (std::size_t i = 0; i < out.per_step[k].u.size(); ++i)
-      du_loop = std::max(du_loop, std::fabs(out.per_step[k].u[i] - base.reference_u[k][i]));
+      u_k = std::max(u_k, std::fabs(out.per_step[k].u[i] - base.reference_u[k][i]));
+    // NaN compares false: a step that is not finite is the worst one
+    dy = std::isnan(y_k) ? y_k : std::max(dy, y_k);
+    du_loop = std::isnan(u_k) ? u_k : std::max(du_loop, u_k);
+    y_steps.push_back(std::isnan(y_k) ? std::numeric_limits<double>::infinity() : y_k);
+    u_steps.push_back(std::isnan(u_k) ? std::numeric_limits<double>::infinity() : u_k);
   }
   double u_range = std::numeric_limits<double>::infinity();
   for (const double r : c.u_range) u_range = std::min(u_range, r);
-  out.loop_y = divergence_of(dy, y_span > 0 ? y_span : 1.0);
-  out.loop_u = divergence_of(du_loop, std::isfinite(u_range) ? u_range : 1.0);
+  const double y_scale = y_span > 0 ? y_span : 1.0;
+  const double u_scale = std::isfinite(u_range) ? u_range : 1.0;
+  out.loop_y = divergence_of(dy, y_scale);
+  out.loop_u = divergence_of(du_loop, u_scale);
+  out.loop_y.p99_relative = percentiles_of(y_steps).p99 / y_scale;
+  out.loop_u.p99_relative = percentiles_of(u_steps).p99 / u_scale;
 }
 
 /// The measured ranges against the format's.
@@ -289,7 +302,7 @@ representation_check check_representation(const shared_context& c, const std::st
   const scalar_spec spec = parse_scalar_name(name);
   std::unique_ptr<controller_runner> runner;
   try {
-    runner = make_runner(spec, c.offline);
+    runner = make_runner(spec, c.perturbed ? *c.perturbed : c.offline);
   } catch (const format_range_error& e) {
     return unfit_representation(spec, e, base.max_sweeps, base.thresholds);
   }
@@ -421,7 +434,47 @@ check_session::check_session(const scenario& sc, const check_settings& settings)
   base_.tolerance = sc.problem.solver.tolerance;
   base_.options = options_in_force(sc.problem);
   shared_ = std::make_unique<shared>(sc);
+  if (settings.perturb) {
+    const offline_perturbation& p = *settings.perturb;
+    controller_offline off = shared_->offline;
+    hildreth_matrices& h = off.solver;
+    const std::vector<std::pair<std::string, matrix<R>*>> named = {{"Kx", &h.Kx},
+                                                                   {"Kr", &h.Kr},
+                                                                   {"M", &h.M},
+                                                                   {"g0", &h.g0},
+                                                                   {"Gu", &h.Gu},
+                                                                   {"Gx", &h.Gx},
+                                                                   {"Tdual", &h.Tdual},
+                                                                   {"EinvMt", &h.EinvMt},
+                                                                   {"neg_diag", &h.neg_diag},
+                                                                   {"inv_diag", &h.inv_diag}};
+    matrix<R>* target = nullptr;
+    for (const auto& [name, m] : named)
+      if (name == p.matrix) target = m;
+    if (target == nullptr) {
+      std::string all;
+      for (const auto& n : offline_matrix_names()) all += (all.empty() ? "" : ", ") + n;
+      throw setup_error("perturb.matrix",
+                        "expected one of " + all + ", found '" + printable(p.matrix) + "'");
+    }
+    if (p.row < 1 || p.col < 1 || p.row > target->rows() || p.col > target->cols())
+      throw setup_error("perturb",
+                        fmt::format("expected an entry of {} ({} x {}), found ({}, {})", p.matrix,
+                                    target->rows(), target->cols(), p.row, p.col));
+    (*target)(p.row - 1, p.col - 1) *= R(p.factor);
+    shared_->perturbed = std::move(off);
+    base_.options.push_back(fmt::format(
+        "offline data perturbed: {}({}, {}) multiplied by {} in every representation, not in the "
+        "50-digit reference",
+        p.matrix, p.row, p.col, p.factor));
+  }
   run_reference_loop(base_, *shared_, std::max(base_.steps, 1));
+}
+
+const std::vector<std::string>& offline_matrix_names() {
+  static const std::vector<std::string> names = {"Kx", "Kr",    "M",      "g0",       "Gu",
+                                                 "Gx", "Tdual", "EinvMt", "neg_diag", "inv_diag"};
+  return names;
 }
 
 check_session::~check_session() = default;

@@ -9,7 +9,10 @@ namespace qmpc::verify {
 using json = nlohmann::json;
 
 json to_json(const divergence& d) {
-  return {{"absolute", d.absolute}, {"relative_to_range", d.relative}, {"bits", d.bits}};
+  return {{"absolute", finite_or_null(d.absolute)},
+          {"relative_to_range", finite_or_null(d.relative)},
+          {"bits", finite_or_null(d.bits)},
+          {"p99_relative_to_range", finite_or_null(d.p99_relative)}};
 }
 json to_json(const fixed_event_counts& e) {
   return {{"saturations", e.saturations},

@@ -24,10 +24,10 @@ work_estimate estimate_check(const scenario& sc, const check_settings& s,
     m += b->has_value() ? nu : 0;
   for (const auto* b : {&pb.limits.y_min, &pb.limits.y_max})
     m += b->has_value() ? q * pb.prediction_horizon : 0;
-  const double sweep = m * (m + 2);                                    // rows, pairs, the norm
-  const double outside = nu * (nx + q) + m * (p + nx + nu) + nu * m;   // x_unc, K, dU
-  const double step = outside + pb.solver.max_sweeps * sweep;          // one controller step
-  const double exact = 2 * m * (m * m * m / 3 + m * m) + m * m * nu;   // active set, KKT
+  const double sweep = m * (m + 2);                                  // rows, pairs, the norm
+  const double outside = nu * (nx + q) + m * (p + nx + nu) + nu * m; // x_unc, K, dU
+  const double step = outside + pb.solver.max_sweeps * sweep;        // one controller step
+  const double exact = 2 * m * (m * m * m / 3 + m * m) + m * m * nu; // active set, KKT
   const int steps = std::max(s.steps < 0 ? sc.steps : s.steps, 1);
   // the reference loop: its step, the exact optimum, and the run-on to the cap
   const double reference = step + exact + s.sweep_cap * sweep;
@@ -42,7 +42,7 @@ work_estimate estimate_check(const scenario& sc, const check_settings& s,
 
 void require_within(const work_estimate& w, double max_macs, const std::string& option) {
   if (max_macs > 0 && w.macs > max_macs)
-    throw std::invalid_argument(
+    throw over_work_cap(
         fmt::format("expected at most {:.2g} multiply-accumulates, and this run may take {}; "
                     "lower --steps, --sweep-cap, --monte-carlo or the scenario's "
                     "solver.max_sweeps, or raise {}",

@@ -101,9 +101,13 @@ std::string html_escape(const std::string& text);
 /// Escapes text for Markdown (table cells included): no markup, no raw HTML survives.
 std::string markdown_escape(const std::string& text);
 
+/// Where the plotting library is read from: $QMPC_PLOT_LIBRARY_DIR when set; else the copy an
+/// installed program carries (<prefix>/share/qmpc/plot beside <prefix>/bin); else the
+/// node_modules directory set at build time.
+std::string plot_library_dir();
+
 /// Reads the plotting library (vega.min.js, vega-lite.min.js) from `dir`, or from
-/// $QMPC_PLOT_LIBRARY_DIR, or from the directory set at build time; throws report_error naming
-/// the missing file and how to install it.
+/// plot_library_dir(); throws report_error naming the missing file and how to install it.
 std::string load_plot_library(const std::string& dir = "");
 
 } // namespace qmpc::reports

@@ -25,8 +25,21 @@
 
 namespace qmpc::verify {
 
+/// What-if, not in the source: one entry of the controller's offline data multiplied by a factor
+/// in every representation (the 50-digit reference keeps the true value), as when a constant is
+/// copied wrongly into target code. `matrix` is one of offline_matrix_names().
+struct offline_perturbation {
+  std::string matrix;
+  int row = 1, col = 1; ///< from 1
+  double factor = 1;
+};
+
+/// Kx, Kr, M, g0, Gu, Gx, Tdual, EinvMt, neg_diag, inv_diag (core/hildreth.hpp).
+const std::vector<std::string>& offline_matrix_names();
+
 struct check_settings {
   std::vector<std::string> scalars = {"f64", "f32", "q15.16", "q7.24"};
+  std::optional<offline_perturbation> perturb; ///< none by default
   int steps = -1;         ///< closed-loop steps; -1: the scenario's; 0: the single QP at its state
   int sweep_cap = 20000;  ///< limit of the run-on that counts the sweeps the method needs
   double accuracy = 0.01; ///< stated accuracy: applied move within this fraction of its limit
@@ -72,9 +85,10 @@ struct percentiles {
 percentiles percentiles_of(std::vector<double> values);
 
 struct divergence {
-  double absolute = 0; ///< max |value - reference|
-  double relative = 0; ///< absolute / range (constraint range, or the reference's span)
-  double bits = 0;     ///< -log2(relative): bits of agreement at the range's scale (53 = exact)
+  double absolute = 0;     ///< max |value - reference|
+  double relative = 0;     ///< absolute / range (constraint range, or the reference's span)
+  double bits = 0;         ///< -log2(relative): bits of agreement at the range's scale (53 = exact)
+  double p99_relative = 0; ///< 99th percentile over the steps of each step's relative divergence
 };
 
 struct range_entry {

@@ -7,6 +7,7 @@
 #include <qmpc/core/scenario.hpp>
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 
 namespace qmpc::verify {
@@ -32,8 +33,13 @@ struct work_estimate {
 work_estimate estimate_check(const scenario& sc, const check_settings& s,
                              std::size_t representations);
 
-/// Throws std::invalid_argument saying what to change when the bound exceeds `max_macs`
-/// (0: no cap).
+/// A run refused because its bound exceeds the cap; what() says what to change.
+class over_work_cap : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Throws over_work_cap saying what to change when the bound exceeds `max_macs` (0: no cap).
 void require_within(const work_estimate& w, double max_macs, const std::string& option);
 
 } // namespace qmpc::verify

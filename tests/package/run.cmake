@@ -1,0 +1,78 @@
+# The Debian package: made by CPack from the build tree, unpacked into a scratch root with
+# dpkg-deb -x, and used from there: --version says the plotting library is the package's own,
+# `report` writes a report and `gate` makes and checks a baseline, with nothing from the source
+# tree. Arguments: BUILD_DIR, WORK_DIR, SCENARIO.
+foreach(v BUILD_DIR WORK_DIR SCENARIO)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "run.cmake: ${v} is not set")
+  endif()
+endforeach()
+file(REMOVE_RECURSE ${WORK_DIR})
+file(MAKE_DIRECTORY ${WORK_DIR})
+
+function(run)
+  cmake_parse_arguments(PARSE_ARGV 0 a "" "EXPECT;OUTPUT" "COMMAND")
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=QMPC_PLOT_LIBRARY_DIR ${a_COMMAND}
+                  WORKING_DIRECTORY ${WORK_DIR} RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+  if(NOT DEFINED a_EXPECT)
+    set(a_EXPECT 0)
+  endif()
+  if(NOT rc STREQUAL a_EXPECT)
+    message(FATAL_ERROR "${a_COMMAND}: exit ${rc}, expected ${a_EXPECT}\n${out}\n${err}")
+  endif()
+  if(a_OUTPUT)
+    set(${a_OUTPUT} "${out}" PARENT_SCOPE)
+  endif()
+endfunction()
+
+string(TIMESTAMP t0 "%s")
+run(COMMAND cpack -G DEB -B ${WORK_DIR}/pkg --config ${BUILD_DIR}/CPackConfig.cmake)
+file(GLOB debs ${WORK_DIR}/pkg/*.deb)
+list(LENGTH debs n)
+if(NOT n EQUAL 1)
+  message(FATAL_ERROR "expected one .deb in ${WORK_DIR}/pkg, found ${n}")
+endif()
+string(TIMESTAMP t1 "%s")
+run(COMMAND dpkg-deb -x ${debs} ${WORK_DIR}/root)
+string(TIMESTAMP t2 "%s")
+math(EXPR made "${t1} - ${t0}")
+math(EXPR unpacked "${t2} - ${t1}")
+message(STATUS "package made in ${made} s, unpacked in ${unpacked} s: ${debs}")
+run(COMMAND dpkg-deb -f ${debs} Depends OUTPUT depends)
+if(NOT depends MATCHES "libmpfr")
+  message(FATAL_ERROR "the package's Depends lacks libmpfr: ${depends}")
+endif()
+
+set(qmpc ${WORK_DIR}/root/usr/bin/qmpc)
+foreach(f ${qmpc} ${WORK_DIR}/root/usr/share/qmpc/plot/vega/build/vega.min.js
+          ${WORK_DIR}/root/usr/share/qmpc/plot/vega-lite/build/vega-lite.min.js
+          ${WORK_DIR}/root/usr/include/qmpc/reports/gate.hpp)
+  if(NOT EXISTS ${f})
+    message(FATAL_ERROR "the package lacks ${f}")
+  endif()
+endforeach()
+file(GLOB_RECURSE config ${WORK_DIR}/root/usr/lib/*/qmpcConfig.cmake ${WORK_DIR}/root/usr/lib/qmpcConfig.cmake)
+if(NOT config)
+  message(FATAL_ERROR "the package lacks the CMake package file qmpcConfig.cmake")
+endif()
+
+run(COMMAND ${qmpc} --version OUTPUT version)
+string(FIND "${version}" "plotting library: ${WORK_DIR}/root/usr/share/qmpc/plot" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "the installed qmpc does not use its own plotting library:\n${version}")
+endif()
+
+# a scenario outside the source tree
+configure_file(${SCENARIO} ${WORK_DIR}/s.json COPYONLY)
+run(COMMAND ${qmpc} report s.json --steps 5 --scalar f32 --no-precision-sweep --out report)
+file(READ ${WORK_DIR}/report/index.html html)
+if(NOT html MATCHES "vega-lite")
+  message(FATAL_ERROR "the report's index.html does not carry the plotting library")
+endif()
+run(COMMAND ${qmpc} gate s.json --baseline b.json --scalar f32 --update-baseline)
+run(COMMAND ${qmpc} gate s.json --baseline b.json --scalar f32 OUTPUT gate_out)
+if(NOT gate_out MATCHES "^qmpc gate: PASS")
+  message(FATAL_ERROR "the installed gate did not pass against its own baseline:\n${gate_out}")
+endif()
+message(STATUS "the installed qmpc ran report and gate from ${WORK_DIR}/root")
