@@ -1,18 +1,22 @@
 // Fuzz harness 3: every input path of the CLI. The first byte picks the path:
 //  0-4: the bytes are a scenario file's text: parsed and validated; a valid small scenario is
 //       then solved and checked (one step);
-//  5-6: the bytes are a scalar name: parsed, then looked up among the built-in scalars;
+//  5:   the bytes are a scalar name: parsed, then looked up among the built-in scalars;
+//  6:   the bytes are a gate config and a gate baseline: each is read, or refused in one line
+//       naming the file;
 //  7:   the bytes are a command line (arguments separated by NUL): the whole program runs on
 //       it; the argument "@" stands for a shipped scenario; --output and --out always point
 //       to an unwritable path (fuzzed arguments never write files; report and merge get one
 //       when none is given), check and report run one step unless --steps is given, report
-//       leaves out the precision sweep and draws at most two Monte-Carlo samples.
+//       leaves out the precision sweep and draws at most two Monte-Carlo samples; the gate's
+//       outputs and baseline go to the unwritable path too, and it may exit 1 (a failing gate).
 // Only the documented errors may come out: scenario_error, scalar_name_error, setup_error, and
 // exit code 2 with one line on stderr from the program.
 
 #include "app.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/reports/gate.hpp>
 #include <qmpc/verify/check.hpp>
 
 #include <cstdint>
@@ -80,6 +84,30 @@ void scalar_path(const std::string& name) {
   }
 }
 
+/// A gate config or baseline is read whole or refused in one line naming the file and the field.
+void gate_text_path(const std::string& text) {
+  namespace gate = qmpc::reports::gate;
+  const auto one_line = [](const gate::gate_error& e) {
+    const std::string m = e.what();
+    if (m.rfind("fuzz.json: ", 0) != 0 || m.find('\n') != std::string::npos)
+      fail("a gate error that is not one line naming the file: " + m);
+  };
+  try {
+    (void)gate::parse_config(text, "fuzz.json");
+  } catch (const gate::gate_error& e) {
+    one_line(e);
+  }
+  try {
+    const gate::measurement m = gate::parse_baseline(text, "fuzz.json");
+    // what was read writes back and reads again as the same
+    const std::string again = gate::baseline_text(m);
+    if (gate::baseline_text(gate::parse_baseline(again, "fuzz.json")) != again)
+      fail("a baseline that does not read back as itself");
+  } catch (const gate::gate_error& e) {
+    one_line(e);
+  }
+}
+
 void command_line_path(const std::string& bytes) {
   std::vector<std::string> args = {"qmpc"};
   std::string cur;
@@ -104,6 +132,13 @@ void command_line_path(const std::string& bytes) {
       has_out = true;
       if (i + 1 < args.size()) args[i + 1] = "/nonexistent-qmpc-fuzz/out";
     }
+    // the gate's files too (its baseline is written with --update-baseline)
+    if (args.size() > 1 && args[1] == "gate")
+      for (const std::string opt : {"--baseline", "--junit", "--markdown", "--json"})
+        if (args[i].rfind(opt, 0) == 0) {
+          args[i] = opt;
+          if (i + 1 < args.size()) args[i + 1] = "/nonexistent-qmpc-fuzz/out";
+        }
     // keep each run short
     if (args[i].rfind("--monte-carlo", 0) == 0) {
       args[i] = "--monte-carlo";
@@ -126,7 +161,8 @@ void command_line_path(const std::string& bytes) {
   std::ostringstream err;
   const int code = qmpc::cli::run_app(static_cast<int>(argv.size()), argv.data(), out, err);
   const std::string e = err.str();
-  if (code != 0 && code != 2) fail("exit code " + std::to_string(code));
+  if (code != 0 && code != 2 && !(command == "gate" && code == 1))
+    fail("exit code " + std::to_string(code));
   if (code == 2 && (e.empty() || e.find('\n') != e.size() - 1))
     fail("an error that is not exactly one line: " + e);
 }
@@ -139,8 +175,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int path = data[0] % 8;
   if (path <= 4) {
     scenario_path(rest);
-  } else if (path <= 6) {
+  } else if (path == 5) {
     scalar_path(rest);
+  } else if (path == 6) {
+    gate_text_path(rest);
   } else {
     command_line_path(rest);
   }
