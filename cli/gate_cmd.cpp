@@ -45,12 +45,19 @@ int run_gate(const gate_request& request, std::ostream& out, std::ostream& err, 
   for (const auto& s : cfg.scalars) (void)gate::parse_representation(s);
   // the baseline is read before any work: a missing or broken one is an input error
   std::optional<gate::measurement> baseline;
-  if (const auto text = read_if_present(request.baseline, "baseline"))
-    baseline = gate::parse_baseline(*text, request.baseline);
-  else if (!request.update_baseline)
+  if (const auto text = read_if_present(request.baseline, "baseline")) {
+    try {
+      baseline = gate::parse_baseline(*text, request.baseline);
+    } catch (const gate::gate_error& e) {
+      if (!request.update_baseline) throw;
+      // an unreadable or older baseline is what --update-baseline replaces
+      err << "qmpc: warning: " << e.what() << "; it is replaced\n";
+    }
+  } else if (!request.update_baseline) {
     throw gate::gate_error(request.baseline +
                            ": (baseline): expected a baseline file, found none; make one with "
                            "--update-baseline and commit it");
+  }
   for (const auto& f : request.scenarios) (void)load_scenario(f); // bad input before any work
 
   const verify::work_estimate work = gate::estimate(request.scenarios, cfg);

@@ -31,6 +31,9 @@ set_source_files_properties(src/report_run.cpp PROPERTIES COMPILE_DEFINITIONS
 # What a gate baseline records about the build that made its numbers.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" qmpc_build_type)
 string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${qmpc_build_type}}" qmpc_flags)
+if(QMPC_SANITIZE)
+  string(APPEND qmpc_flags " -fsanitize=${QMPC_SANITIZE}")
+endif()
 set_source_files_properties(src/gate.cpp PROPERTIES COMPILE_DEFINITIONS
   "QMPC_VERSION=\"${PROJECT_VERSION}\";QMPC_BUILD_FLAGS=\"${qmpc_flags}\";QMPC_FP_CONTRACT_MODE=\"${QMPC_FP_CONTRACT}\"")
 # An installed qmpc carries the plotting library (and its licences) in share/qmpc/plot.

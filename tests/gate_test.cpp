@@ -131,25 +131,31 @@ TEST_F(Gate, TheBaselineReviewsWell) {
   }
   EXPECT_EQ(metric_lines,
             metrics.size() + doc["scenarios"]["quad"]["representations"]["f32"]["metrics"].size());
-  // keys in order at every level
-  const std::function<void(const json&)> sorted = [&](const json& j) {
-    if (!j.is_object()) return;
-    std::string last;
-    for (const auto& item : j.items()) {
-      EXPECT_LT(last, item.key());
-      last = item.key();
-      sorted(item.value());
+  // the text is the canonical form: read and written again it is the same bytes, and within
+  // each representation the metrics stand in sorted order
+  EXPECT_EQ(gate::baseline_text(gate::parse_baseline(text, "b.json")), text);
+  const std::string ctrl_block = text.substr(text.find("\"ctrl\": {"));
+  std::size_t last = 0;
+  for (const auto& item : metrics.items()) { // nlohmann iterates sorted
+    const std::size_t at = ctrl_block.find("\"" + item.key() + "\": ");
+    ASSERT_NE(at, std::string::npos) << item.key();
+    EXPECT_GT(at, last) << item.key() << " out of order";
+    last = at;
+  }
+  // the numbers are those the engine measures, exactly (not through the gate's own output)
+  verify::check_settings cs;
+  cs.scalars = {"q15.16"};
+  cs.steps = 40;
+  const verify::check_report rep = verify::run_check(load_scenario(path("quad.json")), cs);
+  const auto engine = gate::metrics_of(rep.representations.at(0), {});
+  ASSERT_EQ(engine.size(), metrics.size());
+  for (const auto& [name, v] : engine) {
+    if (std::isfinite(v)) {
+      EXPECT_EQ(metrics.at(name).get<double>(), v) << name;
+    } else {
+      EXPECT_TRUE(metrics.at(name).is_string()) << name;
     }
-  };
-  sorted(doc);
-  // the numbers are those the engine measured, exactly
-  const outcome o = gate_run(ctrl, {"--json", path("result.json")});
-  ASSERT_EQ(o.code, 0);
-  for (const json& f : findings())
-    if (f.at("representation") == "ctrl" && f.at("now").is_number()) {
-      EXPECT_EQ(f.at("now").get<double>(), metrics.at(f.at("metric").get<std::string>()))
-          << f.at("metric");
-    }
+  }
   // bits of agreement are those of the divergence
   EXPECT_NEAR(metrics.at("u_divergence_bits").get<double>(),
               std::min(53.0, -std::log2(metrics.at("u_divergence_max").get<double>())), 1e-12);
@@ -209,10 +215,11 @@ TEST_F(Gate, FewerSweepsFailNamingTheBudgetAndTheChangedField) {
   const auto held = md.find("checks held");
   EXPECT_NE(failures, std::string::npos);
   EXPECT_LT(failures, held);
+  // fewer sweeps per step is what the sweep metrics see: an improvement, listed after failures
   const auto improvements = md.find("### Improvements");
-  if (improvements != std::string::npos) {
-    EXPECT_LT(failures, improvements);
-  }
+  ASSERT_NE(improvements, std::string::npos) << md;
+  EXPECT_LT(failures, improvements);
+  EXPECT_LT(improvements, held);
   EXPECT_NE(md.find("| solver.max\\_sweeps | 40 | 30 |"), std::string::npos) << md;
 }
 
@@ -243,7 +250,11 @@ TEST_F(Gate, AChangedWeightFailsAndIsListed) {
   scenario(s);
   const outcome o = gate_run(ctrl, {"--json", path("result.json")});
   EXPECT_EQ(o.code, 1) << o.out;
-  EXPECT_FALSE(failing_metrics().empty());
+  // in the first 40 steps the moves sit on their rate limits whatever the weight, so the
+  // applied u does not move; a smaller weight makes E worse conditioned, and f32's stationarity
+  // residual grows by half (measured: 2.84e-5 -> 4.32e-5), q15.16's by 2% (within tolerance)
+  EXPECT_EQ(failing_metrics(), std::set<std::string>{"kkt_stationarity"});
+  EXPECT_NE(o.out.find("quad / f32 / kkt_stationarity: "), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("weights.input_rate[1]: 0.05 -> 0.02"), std::string::npos) << o.out;
   // every failing metric really moved by more than its tolerance
   for (const json& f : findings()) {
@@ -295,6 +306,27 @@ TEST_F(Gate, RequirementsHoldWhateverTheBaselineSays) {
   EXPECT_NE(o.out.find("required at most 1e-09: requirement broken"), std::string::npos) << o.out;
 }
 
+// A requirement that matches no representation, or whose metric this run does not measure,
+// fails: it would otherwise loosen the gate unseen.
+TEST_F(Gate, ARequirementThatCannotBeCheckedFails) {
+  config({{"qmpc_gate", 1},
+          {"steps", 40},
+          {"requirements",
+           {{{"representation", "q15.16"}, {"metric", "events_saturations"}, {"at_most", 0}},
+            {{"representation", "ctrl"}, {"metric", "mc_u_divergence_max"}, {"at_most", 1}}}}});
+  make_baseline(ctrl);
+  const outcome o = gate_run(ctrl, {"--json", path("result.json")});
+  EXPECT_EQ(o.code, 1) << o.out;
+  EXPECT_NE(o.out.find("requirements[0] (events_saturations at most 0, scenario *, representation "
+                       "q15.16) matches no scenario and representation of this run"),
+            std::string::npos)
+      << o.out;
+  EXPECT_NE(o.out.find("quad / ctrl / mc_u_divergence_max: not measured (no Monte Carlo in this "
+                       "run), required at most 1: requirement broken"),
+            std::string::npos)
+      << o.out;
+}
+
 TEST_F(Gate, WhatIsOnOneSideOnlyFailsUnlessAllowed) {
   make_baseline(ctrl);
   outcome o = gate_run({"ctrl=q15.16"}, {"--json", path("result.json")});
@@ -305,6 +337,20 @@ TEST_F(Gate, WhatIsOnOneSideOnlyFailsUnlessAllowed) {
   o = gate_run({"ctrl=q15.16", "f32", "f64"});
   EXPECT_EQ(o.code, 1) << o.out;
   EXPECT_NE(o.out.find("quad / f64: the representation is in this run but not in the baseline"),
+            std::string::npos)
+      << o.out;
+  // a scenario on one side only
+  std::ofstream(path("other.json")) << quadcopter().dump();
+  o = run_qmpc({"gate", path("quad.json"), path("other.json"), "--baseline", path("baseline.json"),
+                "--config", path("gate.json"), "--scalar", "ctrl=q15.16", "--scalar", "f32"});
+  EXPECT_EQ(o.code, 1) << o.out;
+  EXPECT_NE(o.out.find("other: the scenario is in this run but not in the baseline"),
+            std::string::npos)
+      << o.out;
+  o = run_qmpc({"gate", path("other.json"), "--baseline", path("baseline.json"), "--config",
+                path("gate.json"), "--scalar", "ctrl=q15.16", "--scalar", "f32"});
+  EXPECT_EQ(o.code, 1) << o.out;
+  EXPECT_NE(o.out.find("quad: the scenario is in the baseline but not in this run"),
             std::string::npos)
       << o.out;
   config({{"qmpc_gate", 1}, {"steps", 40}, {"allow_missing", true}, {"allow_new", true}});
@@ -369,14 +415,39 @@ TEST_F(Gate, JUnitReadsBackInJunitparser) {
 }
 
 TEST_F(Gate, MonteCarloWorstCasesWhenTheConfigAsks) {
+  config({{"qmpc_gate", 1}, {"steps", 20}});
+  make_baseline({"ctrl=q15.16"});
+  const json plain = json::parse(read(path("baseline.json")));
+  for (const auto& item : plain["scenarios"]["quad"]["representations"]["ctrl"]["metrics"].items())
+    EXPECT_NE(item.key().rfind("mc_", 0), 0U) << "no Monte Carlo asked for: " << item.key();
   config({{"qmpc_gate", 1}, {"steps", 20}, {"monte_carlo", {{"samples", 3}, {"seed", 7}}}});
+  // the baseline has no mc_ metrics: each is new, and fails
+  const outcome fresh = gate_run({"ctrl=q15.16"});
+  EXPECT_EQ(fresh.code, 1);
+  EXPECT_NE(fresh.out.find("quad / ctrl / mc_u_divergence_max: the metric is in this run but not "
+                           "in the baseline"),
+            std::string::npos)
+      << fresh.out;
   make_baseline({"ctrl=q15.16"});
   const json b = json::parse(read(path("baseline.json")));
   const json& m = b["scenarios"]["quad"]["representations"]["ctrl"]["metrics"];
   for (const char* k : {"mc_u_divergence_max", "mc_du_violation_max", "mc_budget_hit_rate",
                         "mc_verdict_worst", "mc_fail_samples"})
     EXPECT_TRUE(m.contains(k)) << k;
-  EXPECT_LE(m.at("mc_fail_samples").get<double>(), 3);
+  // the worst case over the samples is at least as bad as each sample's: recomputed here
+  verify::check_settings cs;
+  cs.scalars = {"q15.16"};
+  cs.steps = 20;
+  const qmpc::scenario sc = load_scenario(path("quad.json"));
+  double worst = 0;
+  double fails = 0;
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    const auto r = verify::run_check(draw_from_envelope(sc, 7, i), cs).representations.at(0);
+    worst = std::max(worst, r.loop_u.relative);
+    fails += r.result == verify::verdict::fail ? 1 : 0;
+  }
+  EXPECT_EQ(m.at("mc_u_divergence_max").get<double>(), worst);
+  EXPECT_EQ(m.at("mc_fail_samples").get<double>(), fails);
   EXPECT_EQ(b["settings"]["monte_carlo"], 3);
   const outcome o = gate_run({"ctrl=q15.16"});
   EXPECT_EQ(o.code, 0) << o.out;
@@ -386,6 +457,17 @@ TEST_F(Gate, MonteCarloWorstCasesWhenTheConfigAsks) {
   EXPECT_NE(other.out.find("the gate's settings differ from the baseline's: seed: 7 -> 8"),
             std::string::npos)
       << other.out;
+  EXPECT_TRUE(other.code == 0 || other.code == 1) << other.err;
+  // other samples, so the Monte-Carlo metrics moved and were compared
+  EXPECT_NE(other.out.find("quad / ctrl / mc_u_divergence_max: "), std::string::npos) << other.out;
+  // and without Monte Carlo, the baseline's mc_ metrics are missing
+  config({{"qmpc_gate", 1}, {"steps", 20}});
+  const outcome without = gate_run({"ctrl=q15.16"});
+  EXPECT_EQ(without.code, 1);
+  EXPECT_NE(without.out.find("quad / ctrl / mc_u_divergence_max: the metric is in the baseline but "
+                             "not in this run"),
+            std::string::npos)
+      << without.out;
 }
 
 TEST_F(Gate, BadInputIsOneLineAndExit2) {
@@ -473,11 +555,41 @@ TEST(GateTolerance, DefaultsThenRulesInOrder) {
   res = gate::compare(base, now, c);
   EXPECT_EQ(res.findings[0].what, gate::outcome::improved);
   EXPECT_TRUE(res.passed());
-  // not finite is the worst there is
+  // not finite is the worst there is, infinity included
   now.scenarios[0].representations[0].metrics["u_divergence_max"] =
       std::numeric_limits<double>::quiet_NaN();
   res = gate::compare(base, now, c);
   EXPECT_EQ(res.findings[0].what, gate::outcome::regressed);
+  base.scenarios[0].representations[0].metrics["u_divergence_max"] =
+      std::numeric_limits<double>::infinity();
+  res = gate::compare(base, now, c);
+  EXPECT_EQ(res.findings[0].what, gate::outcome::regressed) << "inf -> nan";
+  // later rules win: a third rule sets the relative tolerance again
+  const gate::config c3 = gate::parse_config(
+      R"({"qmpc_gate": 1, "tolerances": [{"metric": "divergence", "relative": 0.5},
+          {"metric": "u_divergence_max", "absolute": 0.25}, {"metric": "divergence",
+           "relative": 0.3}]})",
+      "c.json");
+  base.scenarios[0].representations[0].metrics["u_divergence_max"] = 1.0;
+  now.scenarios[0].representations[0].metrics["u_divergence_max"] = 1.4;
+  res = gate::compare(base, now, c3);
+  EXPECT_EQ(res.findings[0].tol.relative, 0.3);
+  EXPECT_EQ(res.findings[0].tol.absolute, 0.25);
+  EXPECT_EQ(res.findings[0].what, gate::outcome::regressed);
+  // a metric's name matches that metric only: "verdict" does not loosen mc_verdict_worst
+  const gate::config cv = gate::parse_config(
+      R"({"qmpc_gate": 1, "tolerances": [{"metric": "verdict", "absolute": 5}]})", "c.json");
+  gate::measurement vb, vn;
+  gate::measured_representation v{"ctrl", "q15.16", {{"verdict", 0}, {"mc_verdict_worst", 0}}};
+  vb.scenarios.push_back({"quad", "quad.json", "q", nullptr, {v}, {}});
+  v.metrics = {{"verdict", 2}, {"mc_verdict_worst", 2}};
+  vn.scenarios.push_back({"quad", "quad.json", "q", nullptr, {v}, {}});
+  res = gate::compare(vb, vn, cv);
+  ASSERT_EQ(res.findings.size(), 2U);
+  for (const auto& f : res.findings)
+    EXPECT_EQ(f.what,
+              f.metric == "verdict" ? gate::outcome::within_tolerance : gate::outcome::regressed)
+        << f.metric;
 }
 
 TEST(GateInputs, DiffNamesEachChangedField) {

@@ -147,8 +147,12 @@ bool matches(const std::string& pattern, const std::string& value) {
   return pattern.empty() || pattern == "*" || pattern == value;
 }
 
+/// A metric's own name matches only that metric ("verdict" is not also mc_verdict_worst); a
+/// kind's name matches every metric of the kind.
 bool metric_matches(const std::string& pattern, const metric_info& m) {
-  return pattern.empty() || pattern == "*" || pattern == m.name || pattern == to_string(m.kind);
+  if (pattern.empty() || pattern == "*") return true;
+  if (find_metric(pattern) != nullptr) return pattern == m.name;
+  return pattern == to_string(m.kind);
 }
 
 std::string scenario_id(const std::string& file) {
@@ -439,7 +443,12 @@ std::map<std::string, double> metrics_of(const verify::representation_check& r,
     double headroom = inf;
     for (const auto& q : r.ranges) headroom = std::min(headroom, q.headroom_bits);
     m["headroom_bits_min"] = headroom;
-    if (r.non_finite) m["u_divergence_max"] = std::numeric_limits<double>::quiet_NaN();
+    if (r.non_finite) // an input that is not finite: no measured number means anything
+      for (const char* k :
+           {"u_divergence_max", "u_divergence_p99", "u_divergence_bits", "y_divergence_max",
+            "du_violation_max", "u_violation_max", "kkt_stationarity", "kkt_primal", "kkt_dual",
+            "kkt_complementarity", "distance_to_optimum_max"})
+        m[k] = std::numeric_limits<double>::quiet_NaN();
   }
   if (!samples.empty()) {
     double worst = 0, fails = 0, div = 0, du = 0, u = 0, sweeps = 0;
@@ -452,10 +461,10 @@ std::map<std::string, double> metrics_of(const verify::representation_check& r,
       const auto worst_of = [](double acc, double v) {
         return std::isnan(v) ? v : std::max(acc, v);
       };
-      div = worst_of(div,
-                     s.non_finite ? std::numeric_limits<double>::quiet_NaN() : s.loop_u.relative);
-      du = worst_of(du, s.worst_du.fraction);
-      u = worst_of(u, s.worst_u.fraction);
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      div = worst_of(div, s.non_finite ? nan : s.loop_u.relative);
+      du = worst_of(du, s.non_finite ? nan : s.worst_du.fraction);
+      u = worst_of(u, s.non_finite ? nan : s.worst_u.fraction);
       sweeps = std::max(sweeps, s.sweeps.max);
       hits += s.budget_hits;
       steps += s.steps;
@@ -562,26 +571,38 @@ measurement measure(const std::vector<std::string>& files, const config& cfg, in
     if (progress) progress(done, total);
   };
 
-  for (const loaded& in : inputs) {
+  // the nominal runs: several scenarios share the workers, one scenario its representations
+  std::vector<verify::check_report> nominal(inputs.size());
+  const bool across = inputs.size() > 1 && threads > 1;
+  const auto nominal_run = [&](std::size_t i) {
+    std::size_t seen = 0; // run_check counts from 0 for each scenario
+    nominal[i] = verify::run_check(inputs[i].sc, settings, across ? 1 : threads,
+                                   [&](std::size_t d, std::size_t) {
+                                     step(d - seen);
+                                     seen = d;
+                                   });
+  };
+  if (across)
+    verify::parallel_for(inputs.size(), threads, nominal_run);
+  else
+    for (std::size_t i = 0; i < inputs.size(); ++i) nominal_run(i);
+
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const loaded& in = inputs[i];
     measured_scenario ms;
     ms.id = scenario_id(in.file);
     ms.file = in.file;
     ms.name = in.sc.name;
     ms.inputs = in.inputs;
-    std::size_t seen = 0; // run_check counts from 0 for each scenario
-    const verify::check_report rep =
-        verify::run_check(in.sc, settings, threads, [&](std::size_t d, std::size_t) {
-          step(d - seen);
-          seen = d;
-        });
+    const verify::check_report& rep = nominal[i];
     std::vector<std::vector<verify::representation_check>> samples(specs.size());
     if (cfg.monte_carlo > 0 && !in.sc.envelope)
       ms.notes.push_back("monte_carlo: " + ms.id +
                          " has no envelope; its Monte-Carlo metrics are left out");
     if (cfg.monte_carlo > 0 && in.sc.envelope) {
       std::vector<verify::check_report> runs(static_cast<std::size_t>(cfg.monte_carlo));
-      verify::parallel_for(runs.size(), threads, [&](std::size_t i) {
-        runs[i] = verify::run_check(draw_from_envelope(in.sc, cfg.seed, i), settings, 1);
+      verify::parallel_for(runs.size(), threads, [&](std::size_t k) {
+        runs[k] = verify::run_check(draw_from_envelope(in.sc, cfg.seed, k), settings, 1);
         step(1 + specs.size());
       });
       for (auto& run : runs)
@@ -607,8 +628,10 @@ std::string baseline_text(const measurement& m) {
       for (const auto& [name, v] : r.metrics) metrics[name] = encode(v);
       reps[r.label] = {{"scalar", r.scalar}, {"metrics", metrics}};
     }
-    scenarios[s.id] = {
-        {"file", s.file}, {"name", s.name}, {"inputs", s.inputs}, {"representations", reps}};
+    scenarios[s.id] = {{"file", std::filesystem::path(s.file).filename().string()},
+                       {"name", s.name},
+                       {"inputs", s.inputs},
+                       {"representations", reps}};
   }
   const json doc = {{"schema", "qmpc-gate-baseline"},
                     {"schema_version", baseline_schema_version},
@@ -783,7 +806,14 @@ finding compare_metric(const std::string& scenario, const measured_representatio
   const double allowed = t.allowed(base);
   f.rule = fmt::format("no worse than the baseline by more than {} ({} is better)",
                        show_tolerance(t), m.direction == better::lower ? "lower" : "higher");
-  if (b == n || (std::isnan(base) && std::isnan(now))) {
+  // NaN is worse than anything, +-inf included
+  const bool nan_base = std::isnan(base);
+  const bool nan_now = std::isnan(now);
+  if (nan_base || nan_now) {
+    f.what = nan_base == nan_now ? outcome::unchanged
+             : nan_now           ? outcome::regressed
+                                 : outcome::improved;
+  } else if (b == n) {
     f.what = outcome::unchanged;
   } else if (n > b) {
     f.what = !(n - b <= allowed) ? outcome::regressed : outcome::within_tolerance;
@@ -829,10 +859,48 @@ finding presence(const std::string& scenario, const std::string& rep, const std:
   return f;
 }
 
+std::string requirement_words(const requirement& q) {
+  std::string rule;
+  if (q.at_most) rule = "at most " + show(*q.at_most);
+  if (q.at_least)
+    rule += (rule.empty() ? "" : " and ") + std::string("at least ") + show(*q.at_least);
+  return rule;
+}
+
+finding check_requirement(const requirement& q, const std::string& scenario,
+                          const measured_representation& r) {
+  finding f = named(scenario, r.label, q.metric);
+  const std::string rule = requirement_words(q);
+  f.rule = "required: " + rule;
+  f.limit = q.at_most ? *q.at_most : *q.at_least;
+  const auto it = r.metrics.find(q.metric);
+  if (it == r.metrics.end()) {
+    f.what = outcome::requirement_broken;
+    f.fails = true;
+    f.message =
+        fmt::format("{} / {} / {}: not measured ({}), required {}: {}", scenario, r.label, q.metric,
+                    r.metrics.count("data_fits") != 0 && r.metrics.at("data_fits") == 0
+                        ? "the format cannot hold the data"
+                        : "no Monte Carlo in this run",
+                    rule, to_string(f.what));
+    return f;
+  }
+  const double v = it->second;
+  f.now = v;
+  const bool most_ok = !q.at_most || (!std::isnan(v) && v <= *q.at_most);
+  const bool least_ok = !q.at_least || (!std::isnan(v) && v >= *q.at_least);
+  f.what = most_ok && least_ok ? outcome::requirement_met : outcome::requirement_broken;
+  f.fails = f.what == outcome::requirement_broken;
+  f.message = fmt::format("{} / {} / {}: {}, required {}: {}", scenario, r.label, q.metric, show(v),
+                          rule, to_string(f.what));
+  return f;
+}
+
 } // namespace
 
 result compare(const measurement& baseline, const measurement& now, const config& cfg) {
   result out;
+  std::vector<bool> matched(cfg.requirements.size(), false);
   const auto env_diff = [&](const char* what, const std::string& a, const std::string& b) {
     if (a != b)
       out.warnings.push_back(fmt::format(
@@ -880,28 +948,13 @@ result compare(const measurement& baseline, const measurement& now, const config
           else if (here != there)
             out.findings.push_back(presence(s.id, r.label, std::string(m.name), there, cfg));
         }
-        if (!here) continue;
-        for (const requirement& q : cfg.requirements) {
-          if (q.metric != m.name || !matches(q.scenario, s.id) ||
-              !matches(q.representation, r.label))
-            continue;
-          const double v = it->second;
-          finding f = named(s.id, r.label, std::string(m.name));
-          f.now = v;
-          const bool most_ok = !q.at_most || (!std::isnan(v) && v <= *q.at_most);
-          const bool least_ok = !q.at_least || (!std::isnan(v) && v >= *q.at_least);
-          f.what = most_ok && least_ok ? outcome::requirement_met : outcome::requirement_broken;
-          f.fails = f.what == outcome::requirement_broken;
-          std::string rule;
-          if (q.at_most) rule = "at most " + show(*q.at_most);
-          if (q.at_least)
-            rule += (rule.empty() ? "" : " and ") + std::string("at least ") + show(*q.at_least);
-          f.limit = q.at_most ? *q.at_most : *q.at_least;
-          f.rule = "required: " + rule;
-          f.message = fmt::format("{} / {} / {}: {}, required {}: {}", s.id, r.label, m.name,
-                                  show(v), rule, to_string(f.what));
-          out.findings.push_back(std::move(f));
-        }
+      }
+      // requirements: a matched one whose metric was not measured is broken, not skipped
+      for (std::size_t qi = 0; qi < cfg.requirements.size(); ++qi) {
+        const requirement& q = cfg.requirements[qi];
+        if (!matches(q.scenario, s.id) || !matches(q.representation, r.label)) continue;
+        matched[qi] = true;
+        out.findings.push_back(check_requirement(q, s.id, r));
       }
     }
     if (b != nullptr)
@@ -912,6 +965,20 @@ result compare(const measurement& baseline, const measurement& now, const config
   for (const auto& b : baseline.scenarios)
     if (find_scenario(now, b.id) == nullptr)
       out.findings.push_back(presence(b.id, "", "", true, cfg));
+  // a requirement that matches nothing would loosen the gate unseen
+  for (std::size_t qi = 0; qi < cfg.requirements.size(); ++qi) {
+    if (matched[qi]) continue;
+    const requirement& q = cfg.requirements[qi];
+    finding f = named(q.scenario.empty() ? "*" : q.scenario,
+                      q.representation.empty() ? "*" : q.representation, q.metric);
+    f.what = outcome::requirement_broken;
+    f.fails = true;
+    f.rule = "requirements[" + std::to_string(qi) + "]: " + requirement_words(q);
+    f.message = fmt::format("requirements[{}] ({} {}, scenario {}, representation {}) matches no "
+                            "scenario and representation of this run",
+                            qi, q.metric, requirement_words(q), f.scenario, f.representation);
+    out.findings.push_back(std::move(f));
+  }
   return out;
 }
 

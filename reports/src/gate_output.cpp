@@ -134,6 +134,18 @@ std::string to_junit(const result& r) {
     const auto& list = by_scenario[scenario];
     pugi::xml_node suite = suites.append_child("testsuite");
     suite.append_attribute("name") = scenario.c_str();
+    // the environment's and the settings' differences, where a JUnit reader looks
+    if (!r.warnings.empty()) {
+      pugi::xml_node props = suite.append_child("properties");
+      std::string all;
+      for (const auto& w : r.warnings) {
+        pugi::xml_node p = props.append_child("property");
+        p.append_attribute("name") = "warning";
+        p.append_attribute("value") = w.c_str();
+        all += "warning: " + w + "\n";
+      }
+      suite.append_child("system-err").append_child(pugi::node_pcdata).set_value(all.c_str());
+    }
     std::size_t suite_failures = 0;
     for (const finding* f : list) {
       pugi::xml_node tc = suite.append_child("testcase");
