@@ -50,8 +50,8 @@ if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
 endif()
 
 # Test programs and the corpus replays are built at -O1 in a release build: they run quickly
-# enough and compile in half the time of -O3 (the libraries they test keep the build's own). The
-# sanitizer preset builds them at -O0, a quarter less compile time under ASan.
+# enough and compile in half the time of -O3 (the libraries they test keep the build's own).
+# (-O0 under ASan compiles a quarter faster but runs the exhaustive tests four times slower.)
 set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
 
