@@ -14,9 +14,8 @@ public:
     if (out_ == nullptr || total == 0) return;
     constexpr std::size_t width = 30;
     const std::size_t filled = done * width / total;
-    *out_ << "\r" << label_ << ": [" << std::string(filled, '#')
-          << std::string(width - filled, '.') << "] " << done << "/" << total << " runs"
-          << (done == total ? "\n" : "") << std::flush;
+    *out_ << "\r" << label_ << ": [" << std::string(filled, '#') << std::string(width - filled, '.')
+          << "] " << done << "/" << total << " runs" << (done == total ? "\n" : "") << std::flush;
   }
 
 private:

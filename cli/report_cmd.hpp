@@ -23,8 +23,7 @@ struct report_request {
 /// Runs `qmpc report`: scenario warnings go to `err`, and the work estimate and a progress bar
 /// too when `progress` (err is a terminal); a part given as "-" goes to `out`. Returns the path
 /// written.
-std::string run_report(report_request request, std::ostream& out, std::ostream& err,
-                       bool progress);
+std::string run_report(report_request request, std::ostream& out, std::ostream& err, bool progress);
 
 /// Runs `qmpc merge`: parts in, report directory out. Returns the path written.
 std::string run_merge(const std::vector<std::string>& parts, const std::string& out);

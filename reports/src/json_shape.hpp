@@ -45,9 +45,9 @@ private:
   std::shared_ptr<const check_fn> check_;
 };
 
-shape number();                                ///< a finite number
+shape number();                                  ///< a finite number
 shape integer(std::int64_t lo, std::int64_t hi); ///< an integer in [lo, hi]
-shape count();                                 ///< a non-negative integer
+shape count();                                   ///< a non-negative integer
 shape boolean();
 shape string();
 shape one_of(std::vector<std::string> values); ///< one of these strings

@@ -33,14 +33,20 @@ inline int integer_bits_needed(double v) {
 /// What a format that cannot hold the offline data is told: the matrix, the entry, and for a Q
 /// format the integer bits the value needs against those the format has.
 inline unfit_data unfit_from(const format_range_error& e, const scalar_spec& spec) {
-  unfit_data u{e.quantity(), static_cast<int>(e.row()) + 1, static_cast<int>(e.col()) + 1,
-               e.value(),    e.lowest(), e.highest(), -1, -1, e.what()};
+  unfit_data u{e.quantity(),
+               static_cast<int>(e.row()) + 1,
+               static_cast<int>(e.col()) + 1,
+               e.value(),
+               e.lowest(),
+               e.highest(),
+               -1,
+               -1,
+               e.what()};
   if (spec.kind == scalar_spec::family::fixed) {
     u.integer_bits_needed = integer_bits_needed(e.value());
     u.integer_bits_available = spec.format.integer_bits;
-    u.message += "; the value needs " + std::to_string(u.integer_bits_needed) +
-                 " integer bits, " + spec.canonical_name() + " has " +
-                 std::to_string(u.integer_bits_available);
+    u.message += "; the value needs " + std::to_string(u.integer_bits_needed) + " integer bits, " +
+                 spec.canonical_name() + " has " + std::to_string(u.integer_bits_available);
   }
   return u;
 }

@@ -12,8 +12,9 @@ namespace qmpc::verify {
 class cancelled : public std::runtime_error {
 public:
   explicit cancelled(int signal)
-      : std::runtime_error("stopped on request" +
-                           (signal != 0 ? " (signal " + std::to_string(signal) + ")" : std::string())),
+      : std::runtime_error("stopped on request" + (signal != 0
+                                                       ? " (signal " + std::to_string(signal) + ")"
+                                                       : std::string())),
         signal_(signal) {}
   [[nodiscard]] int signal() const noexcept { return signal_; }
 
