@@ -7,6 +7,7 @@
 #include "qmpc_test_paths.hpp"
 #include "support/read.hpp"
 #include "support/run_app.hpp"
+#include "support/test_dir.hpp"
 
 #include <qmpc/reports/gate.hpp>
 
@@ -42,10 +43,7 @@ json quadcopter() {
 class Gate : public ::testing::Test {
 protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(QMPC_TEST_TMP) / (std::string("gate_") + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = fresh_test_dir("gate");
     // 40 closed-loop steps: the step response and its constrained stretch
     config({{"qmpc_gate", 1}, {"steps", 40}});
     scenario(quadcopter());

@@ -6,6 +6,7 @@
 #include "output.hpp"
 #include "qmpc_test_paths.hpp"
 #include "support/read.hpp"
+#include "support/test_dir.hpp"
 
 #include <qmpc/verify/cancel.hpp>
 
@@ -33,15 +34,13 @@ namespace fs = std::filesystem;
 using cli::output_error;
 using cli::output_stage;
 
+constexpr output_stage every_stage[] = {output_stage::create, output_stage::write,
+                                        output_stage::flush, output_stage::commit,
+                                        output_stage::sync_directory};
+
 class Output : public ::testing::Test {
 protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(QMPC_TEST_TMP) /
-           ("output_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = fresh_test_dir("output"); }
   void TearDown() override {
     cli::output_fault = nullptr;
     verify::clear_cancel();
@@ -208,8 +207,7 @@ TEST_F(Output, AFullFileSystemLeavesTheEarlierFileWhole) {
 // A failure at every stage of an atomic write: before the rename the earlier file is whole;
 // after it (the flush of the directory) the new one is.
 TEST_F(Output, AFailureAtEveryStageLeavesOneWholeFile) {
-  for (const output_stage stage : {output_stage::create, output_stage::write, output_stage::flush,
-                                   output_stage::commit, output_stage::sync_directory}) {
+  for (const output_stage stage : every_stage) {
     const fs::path f = path("out.json");
     std::ofstream(f, std::ios::trunc) << "earlier";
     cli::output_fault = [stage](output_stage s) { return s == stage ? EIO : 0; };
@@ -254,8 +252,7 @@ TEST_F(Output, ADirectoryIsReplacedWholeOrNotAtAll) {
 // A stop asked for while the output is being written: before the rename, nothing is written;
 // after it, the new output is whole.
 TEST_F(Output, AStopAtEveryStageLeavesOneWholeOutput) {
-  for (const output_stage stage : {output_stage::create, output_stage::write, output_stage::flush,
-                                   output_stage::commit, output_stage::sync_directory}) {
+  for (const output_stage stage : every_stage) {
     const fs::path f = path("out.json");
     std::ofstream(f, std::ios::trunc) << "earlier";
     verify::clear_cancel();

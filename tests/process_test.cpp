@@ -10,6 +10,7 @@
 
 #include "qmpc_test_paths.hpp"
 #include "support/read.hpp"
+#include "support/test_dir.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -58,10 +59,7 @@ std::ostream& operator<<(std::ostream& os, const ended& e) {
 class Program : public ::testing::Test {
 protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(QMPC_TEST_TMP) /
-           ("program_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
+    dir_ = fresh_test_dir("program");
     fs::create_directories(dir_ / "work");
     fs::create_directories(dir_ / "captured");
   }

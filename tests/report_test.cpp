@@ -5,6 +5,7 @@
 #include "qmpc_test_paths.hpp"
 #include "support/read.hpp"
 #include "support/run_app.hpp"
+#include "support/test_dir.hpp"
 
 #include <qmpc/reports/report.hpp>
 #include <qmpc/reports/text.hpp>
@@ -42,12 +43,7 @@ json small_scenario() {
 
 class Report : public ::testing::Test {
 protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(QMPC_TEST_TMP) / (std::string("report_") + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = fresh_test_dir("report"); }
   void TearDown() override { fs::remove_all(dir_); }
   std::string file(const std::string& name, const json& j) const {
     const fs::path p = dir_ / name;

@@ -108,13 +108,6 @@ const std::vector<std::pair<metric_kind, std::string_view>> kind_names = {
   throw gate_error(file + ": " + field + ": expected " + expected);
 }
 
-/// A number as the baseline writes it: non-finite ones as strings.
-json encode(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
 std::optional<double> decode(const json& v) {
   if (v.is_number()) return v.get<double>();
   if (v == "nan") return std::numeric_limits<double>::quiet_NaN();
@@ -129,12 +122,7 @@ double badness(double v, better dir) {
   return dir == better::lower ? v : -v;
 }
 
-std::string show(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  if (v == std::floor(v) && std::fabs(v) < 1e9) return fmt::format("{:.0f}", v);
-  return fmt::format("{:.3g}", v);
-}
+std::string show(double v) { return show_value(v); }
 
 std::string show_tolerance(const tolerance& t) {
   if (t.absolute == 0 && t.relative == 0) return "none";
@@ -203,6 +191,19 @@ void check_metric_pattern(const std::string& pattern, const std::string& file,
 }
 
 } // namespace
+
+json encode_value(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+std::string show_value(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  if (v == std::floor(v) && std::fabs(v) < 1e9) return fmt::format("{:.0f}", v);
+  return fmt::format("{:.3g}", v);
+}
 
 const std::vector<metric_info>& metrics() { return all_metrics; }
 
@@ -625,7 +626,7 @@ std::string baseline_text(const measurement& m) {
     json reps = json::object();
     for (const auto& r : s.representations) {
       json metrics = json::object();
-      for (const auto& [name, v] : r.metrics) metrics[name] = encode(v);
+      for (const auto& [name, v] : r.metrics) metrics[name] = encode_value(v);
       reps[r.label] = {{"scalar", r.scalar}, {"metrics", metrics}};
     }
     scenarios[s.id] = {{"file", std::filesystem::path(s.file).filename().string()},

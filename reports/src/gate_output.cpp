@@ -18,20 +18,9 @@ using json = nlohmann::json;
 
 namespace {
 
-std::string show(const std::optional<double>& v) {
-  if (!v) return "-";
-  if (std::isnan(*v)) return "nan";
-  if (std::isinf(*v)) return *v > 0 ? "inf" : "-inf";
-  if (*v == std::floor(*v) && std::fabs(*v) < 1e9) return fmt::format("{:.0f}", *v);
-  return fmt::format("{:.3g}", *v);
-}
+std::string show(const std::optional<double>& v) { return v ? show_value(*v) : "-"; }
 
-json number(const std::optional<double>& v) {
-  if (!v) return nullptr;
-  if (std::isnan(*v)) return "nan";
-  if (std::isinf(*v)) return *v > 0 ? "inf" : "-inf";
-  return *v;
-}
+json number(const std::optional<double>& v) { return v ? encode_value(*v) : json(nullptr); }
 
 bool is_comparison(const finding& f) {
   return f.what == outcome::unchanged || f.what == outcome::within_tolerance ||

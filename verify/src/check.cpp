@@ -295,6 +295,20 @@ representation_check unfit_representation(const scalar_spec& spec, const format_
   return out;
 }
 
+/// The offline matrices by the names check_settings::perturb uses (core/hildreth.hpp).
+std::vector<std::pair<std::string, matrix<R>*>> named_offline(hildreth_matrices& h) {
+  return {{"Kx", &h.Kx},
+          {"Kr", &h.Kr},
+          {"M", &h.M},
+          {"g0", &h.g0},
+          {"Gu", &h.Gu},
+          {"Gx", &h.Gx},
+          {"Tdual", &h.Tdual},
+          {"EinvMt", &h.EinvMt},
+          {"neg_diag", &h.neg_diag},
+          {"inv_diag", &h.inv_diag}};
+}
+
 /// One representation's closed loop (or single QP), every step judged.
 representation_check check_representation(const shared_context& c, const std::string& name,
                                           int steps, const check_report& base) {
@@ -437,19 +451,8 @@ check_session::check_session(const scenario& sc, const check_settings& settings)
   if (settings.perturb) {
     const offline_perturbation& p = *settings.perturb;
     controller_offline off = shared_->offline;
-    hildreth_matrices& h = off.solver;
-    const std::vector<std::pair<std::string, matrix<R>*>> named = {{"Kx", &h.Kx},
-                                                                   {"Kr", &h.Kr},
-                                                                   {"M", &h.M},
-                                                                   {"g0", &h.g0},
-                                                                   {"Gu", &h.Gu},
-                                                                   {"Gx", &h.Gx},
-                                                                   {"Tdual", &h.Tdual},
-                                                                   {"EinvMt", &h.EinvMt},
-                                                                   {"neg_diag", &h.neg_diag},
-                                                                   {"inv_diag", &h.inv_diag}};
     matrix<R>* target = nullptr;
-    for (const auto& [name, m] : named)
+    for (const auto& [name, m] : named_offline(off.solver))
       if (name == p.matrix) target = m;
     if (target == nullptr) {
       std::string all;
@@ -472,8 +475,12 @@ check_session::check_session(const scenario& sc, const check_settings& settings)
 }
 
 const std::vector<std::string>& offline_matrix_names() {
-  static const std::vector<std::string> names = {"Kx", "Kr",    "M",      "g0",       "Gu",
-                                                 "Gx", "Tdual", "EinvMt", "neg_diag", "inv_diag"};
+  static const std::vector<std::string> names = [] {
+    hildreth_matrices none;
+    std::vector<std::string> out;
+    for (const auto& entry : named_offline(none)) out.push_back(entry.first);
+    return out;
+  }();
   return names;
 }
 

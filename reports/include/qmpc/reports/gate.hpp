@@ -207,6 +207,11 @@ result compare(const measurement& baseline, const measurement& now, const config
 /// The differences between two scenario documents, field by field ("weights.input_rate[1]").
 std::vector<input_change> diff_inputs(const nlohmann::json& before, const nlohmann::json& after);
 
+/// A value as the baseline and the JSON write it: a number, or "inf", "-inf", "nan".
+nlohmann::json encode_value(double v);
+/// A value for people: an integer as such, else 3 significant digits; "inf", "-inf", "nan".
+std::string show_value(double v);
+
 std::string to_text(const result& r);
 /// Failures first, then improvements, then a count of what held.
 std::string to_markdown(const result& r);
