@@ -5,6 +5,7 @@
 # built, by the harness linked with replay_main.cpp elsewhere.
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
 set(QMPC_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
+set(QMPC_FUZZ_SMOKE_SEED 1 CACHE STRING "libFuzzer's -seed in the ctest smoke (fixed: reproducible)")
 
 set(harnesses fixed controller scenario)
 set(fixed_sources fuzz_fixed.cpp)
@@ -41,7 +42,7 @@ foreach(name IN LISTS harnesses)
                        ${CMAKE_CURRENT_SOURCE_DIR}/smoke.sh $<TARGET_FILE:fuzz_${name}>
                        ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
                        ${CMAKE_CURRENT_SOURCE_DIR}/dictionaries/${name}.dict
-                       ${QMPC_FUZZ_SMOKE_SECONDS})
+                       ${QMPC_FUZZ_SMOKE_SECONDS} ${QMPC_FUZZ_SMOKE_SEED})
       set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300 COST 100)
     endif()
   elseif(QMPC_BUILD_TESTS)

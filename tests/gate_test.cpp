@@ -485,6 +485,9 @@ TEST_F(Gate, BadInputIsOneLineAndExit2) {
   refused(ctrl, path("gate.json") + ": qmpc_gate: expected 1");
   config({{"qmpc_gate", 1}, {"requirements", {{{"metric", "verdict"}}}}});
   refused(ctrl, path("gate.json") + ": requirements[0]: expected at_most or at_least");
+  // a number beyond double's range is refused like a syntax error (found by fuzz_scenario)
+  std::ofstream(path("gate.json")) << R"({"qmpc_gate": 1, "steps": 1e400})";
+  refused(ctrl, path("gate.json") + ": (document): expected a JSON gate config");
   config({{"qmpc_gate", 1}});
   refused({"ctrl=q15.99"}, "--scalar: ");
   refused({"a=f32", "a=f64"}, "expected each label once");
@@ -494,6 +497,8 @@ TEST_F(Gate, BadInputIsOneLineAndExit2) {
   refused(ctrl, path("baseline.json") +
                     ": scenarios.quad.representations.ctrl.metrics.verdict: expected a number");
   std::ofstream(path("baseline.json")) << "{";
+  refused(ctrl, path("baseline.json") + ": (document): expected a qmpc gate baseline");
+  std::ofstream(path("baseline.json")) << R"({"schema": "qmpc-gate-baseline", "x": -1e400})";
   refused(ctrl, path("baseline.json") + ": (document): expected a qmpc gate baseline");
 }
 

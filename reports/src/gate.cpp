@@ -279,7 +279,7 @@ config parse_config(const std::string& text, const std::string& file) {
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) { // a syntax error, or a number beyond double's range
     fail(file, "(document)", std::string("a JSON gate config (") + e.what() + ")");
   }
   only_keys(doc, file, "",
@@ -653,7 +653,7 @@ measurement parse_baseline(const std::string& text, const std::string& file) {
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) { // a syntax error, or a number beyond double's range
     fail(file, "(document)", std::string("a qmpc gate baseline (") + e.what() + ")");
   }
   if (!doc.is_object() || doc.value("schema", json()) != "qmpc-gate-baseline")
