@@ -49,16 +49,22 @@ if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
   target_compile_options(qmpc_build_flags INTERFACE ${qmpc_fuzz_instrument})
 endif()
 
-# Test programs and the corpus replays are built at -O1 in a release build: they run quickly
-# enough and compile in half the time of -O3 (the libraries they test keep the build's own).
-# (-O0 under ASan compiles a quarter faster but runs the exhaustive tests four times slower.)
-set(QMPC_TEST_OPTIMIZATION "$<$<CONFIG:Release>:-O1>" CACHE STRING
+# Test programs and the corpus replays are built at -O0 (after the build type's own flags): most
+# of their time goes into the libraries they test, which keep the build's optimisation, and at
+# -O0 they compile in half the time (the sanitizer build's tests: 731 s of compile jobs at -O1,
+# 341 s at -O0). The programs whose time goes into code they compile themselves (the exhaustive
+# and random fixed-point tests) get QMPC_HEAVY_TEST_OPTIMIZATION: at -O0 they ran four times
+# slower under ASan.
+set(QMPC_TEST_OPTIMIZATION "-O0" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
+set(QMPC_HEAVY_TEST_OPTIMIZATION "-O1" CACHE STRING
+    "Extra compile options of the test programs that spend their time in their own code")
 
 add_subdirectory(numerics)
 add_subdirectory(core)
 add_subdirectory(verify)
 add_subdirectory(reports)
+add_subdirectory(target)
 if(QMPC_BUILD_CLI)
   add_subdirectory(cli)
 endif()

@@ -1,3 +1,6 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_scalars bench_scalars.cpp)
 target_link_libraries(bench_scalars PRIVATE qmpc_build_flags qmpc::numerics benchmark::benchmark)
+add_executable(bench_step bench_step.cpp)
+target_link_libraries(bench_step PRIVATE qmpc_build_flags qmpc::target benchmark::benchmark)
+target_compile_definitions(bench_step PRIVATE QMPC_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

@@ -4,11 +4,14 @@
 #include "output.hpp"
 #include "progress.hpp"
 #include "report_cmd.hpp"
+#include "target_cmd.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/reports/gate.hpp>
 #include <qmpc/reports/report.hpp>
 #include <qmpc/reports/text.hpp>
+#include <qmpc/target/export.hpp>
+#include <qmpc/target/measure.hpp>
 #include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/work.hpp>
@@ -180,6 +183,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       ->check(CLI::Range(1, 256));
   gate->add_option("--max-work", gate_req.max_work, max_work_help())->check(CLI::PositiveNumber);
 
+  target_commands targets(app);
+
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
     return exit_bad_input;
@@ -198,7 +203,9 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   } catch (const CLI::ParseError& e) {
     return fail(e.what());
   }
-  for (CLI::App* sub : {solve, check, report, merge, gate}) {
+  std::vector<CLI::App*> subcommands = {solve, check, report, merge, gate};
+  for (CLI::App* sub : targets.subcommands()) subcommands.push_back(sub);
+  for (CLI::App* sub : subcommands) {
     if (sub->parsed() && sub->get_help_ptr() != nullptr && sub->get_help_ptr()->count() > 0) {
       out << sub->help();
       return exit_ok;
@@ -264,6 +271,10 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         return fail("--max-work: " + std::string(e.what()));
       }
     }
+    if (targets.parsed()) {
+      scenario_path = targets.scenario_path();
+      return targets.run(out, err);
+    }
     if (merge->parsed()) {
       scenario_path = "merge";
       out << "qmpc: wrote " << run_merge(merge_parts, merge_out) << '\n';
@@ -285,6 +296,10 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
     return fail(e.what());
   } catch (const reports::gate::gate_error& e) {
     return fail(e.what());
+  } catch (const target::toolchain_error& e) {
+    return fail(e.what());
+  } catch (const target::export_error& e) {
+    return fail("--scalar: " + std::string(e.what()));
   } catch (const std::exception& e) {
     return fail(scenario_path + ": " + e.what());
   }

@@ -192,7 +192,8 @@ void write_output(const std::string& path, std::string_view text, std::ostream& 
 }
 
 void write_directory(const std::string& dir,
-                     const std::vector<std::pair<std::string, std::string>>& files) {
+                     const std::vector<std::pair<std::string, std::string>>& files,
+                     const std::string& kind, const std::string& marker) {
   fs::path given(dir);
   while (!given.empty() && given.filename().empty()) given = given.parent_path(); // "a/b/"
   if (given.empty()) fail(dir, "expected a directory path");
@@ -200,9 +201,9 @@ void write_directory(const std::string& dir,
   if (r.exists) {
     if (!S_ISDIR(r.st.st_mode)) fail(dir, "expected a directory, found a file there");
     std::error_code ec;
-    if (!fs::is_empty(r.path, ec) && !fs::exists(r.path / "report.json", ec))
-      fail(dir, "expected an empty directory or an earlier report (no report.json in it; "
-                "nothing was changed)");
+    if (!fs::is_empty(r.path, ec) && !fs::exists(r.path / marker, ec))
+      fail(dir, "expected an empty directory or an earlier " + kind + " (no " + marker +
+                    " in it; nothing was changed)");
   }
   const fs::path tmp = temporary_beside(r.path, ".tmp");
   struct remove_unless_committed {
@@ -217,8 +218,15 @@ void write_directory(const std::string& dir,
     fail(dir, "expected a writable location (" + why(e) + ")");
   if (::mkdir(tmp.c_str(), 0777) != 0)
     fail(dir, "expected a writable location (" + why(errno) + ")");
+  std::vector<fs::path> subdirectories; // made under tmp, flushed with it
   for (const auto& [name, text] : files) {
     const fs::path f = tmp / name;
+    if (f.parent_path() != tmp && !fs::exists(f.parent_path())) {
+      std::error_code ec;
+      fs::create_directories(f.parent_path(), ec);
+      if (ec) fail(dir, "the write of " + name + " failed (" + ec.message() + ")");
+      for (fs::path d = f.parent_path(); d != tmp; d = d.parent_path()) subdirectories.push_back(d);
+    }
     const int fd = ::open(f.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0) fail(dir, "the write of " + name + " failed (" + why(errno) + ")");
     int e = write_all(fd, text);
@@ -226,6 +234,8 @@ void write_directory(const std::string& dir,
     if (::close(fd) != 0 && e == 0) e = errno;
     if (e != 0) fail(dir, "the write of " + name + " failed (" + why(e) + ")");
   }
+  for (const fs::path& d : subdirectories)
+    if (const int e = sync_directory(d)) fail(dir, "the flush to disk failed (" + why(e) + ")");
   if (const int e = sync_directory(tmp)) fail(dir, "the flush to disk failed (" + why(e) + ")");
   if (const int e = fault(output_stage::commit)) fail(dir, "the rename failed (" + why(e) + ")");
   verify::throw_if_cancelled(); // the last moment a stop leaves the earlier report as it was

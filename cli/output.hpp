@@ -37,10 +37,12 @@ void write_output(const std::string& path, std::string_view text, std::ostream& 
 /// directory beside it, each flushed to disk, which then takes the place of `dir` in one step
 /// (an exchange of the two names, so that `dir` is never missing), and the parent is flushed.
 /// An existing `dir` (or the directory a symlink names) is replaced only when it is empty or
-/// holds an earlier report (a report.json); otherwise, and on any failure, nothing at `dir`
-/// changes and no temporary is left.
+/// holds an earlier output of the same kind (one with the file `marker` in it);
+/// otherwise, and on any failure, nothing at `dir` changes and no temporary is left. Names may
+/// hold subdirectories ("include/qmpc/core/x.hpp").
 void write_directory(const std::string& dir,
-                     const std::vector<std::pair<std::string, std::string>>& files);
+                     const std::vector<std::pair<std::string, std::string>>& files,
+                     const std::string& kind = "report", const std::string& marker = "report.json");
 
 /// The stages of a write, for tests that fail or interrupt one of them on purpose.
 enum class output_stage { create, write, flush, commit, sync_directory };

@@ -9,7 +9,8 @@
 //       to an unwritable path (fuzzed arguments never write files; report and merge get one
 //       when none is given), check and report run one step unless --steps is given, report
 //       leaves out the precision sweep and draws at most two Monte-Carlo samples; the gate's
-//       outputs and baseline go to the unwritable path too, and it may exit 1 (a failing gate).
+//       outputs and baseline go to the unwritable path too, and it may exit 1 (a failing gate);
+//       cost and recommend find no target runtime (QMPC_TARGET_DIR points nowhere).
 // Only the documented errors may come out: scenario_error, scalar_name_error, setup_error, and
 // exit code 2 with one line on stderr from the program.
 
@@ -109,6 +110,9 @@ void gate_text_path(const std::string& text) {
 }
 
 void command_line_path(const std::string& bytes) {
+  // cost and recommend stop at the toolchain (a cross build and QEMU take seconds): their
+  // arguments and the scenario are still read and refused as usual
+  setenv("QMPC_TARGET_DIR", "/nonexistent-qmpc-fuzz/target", 1);
   std::vector<std::string> args = {"qmpc"};
   std::string cur;
   for (const char c : bytes) {

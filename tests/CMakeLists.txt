@@ -39,10 +39,12 @@ target_link_libraries(qmpc_test_support PRIVATE qmpc_build_flags GTest::gtest GT
 target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
 
-# qmpc_test(NAME [COST N] SOURCES...): COST orders a fresh run (ctest starts costly tests first,
-# so that the long ones do not end a parallel run alone).
+# qmpc_test(NAME [COST N] [HEAVY] SOURCES...): COST orders a fresh run (ctest starts costly tests
+# first, so that the long ones do not end a parallel run alone). HEAVY: the program spends its
+# time in code it compiles itself, so it is optimised (QMPC_HEAVY_TEST_OPTIMIZATION) and parses
+# its own headers (the shared precompiled header is built at the other level).
 function(qmpc_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "" "COST" "")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "HEAVY" "COST" "")
   if(NOT arg_COST)
     set(arg_COST 0)
   endif()
@@ -50,13 +52,17 @@ function(qmpc_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
                         rapidcheck rapidcheck_gtest qmpc_test_support ${qmpc_test_libs})
-  target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
-  target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
+  if(arg_HEAVY)
+    target_compile_options(${name} PRIVATE ${QMPC_HEAVY_TEST_OPTIMIZATION})
+  else()
+    target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
+    target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "RC_PARAMS=${QMPC_RC_PARAMS}" COST ${arg_COST})
 endfunction()
 
-qmpc_test(numerics_tests COST 10 fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
+qmpc_test(numerics_tests COST 10 HEAVY fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
           fixed_properties_test.cpp qvalue_twin_test.cpp)
 
 # find_package(qmpc) from an installed tree, proven by a separate consumer project.
@@ -80,6 +86,7 @@ if(QMPC_BUILD_CLI)
   qmpc_test(report_tests report_test.cpp)
   qmpc_test(output_tests output_test.cpp)
   qmpc_test(gate_tests gate_test.cpp)
+  qmpc_test(target_tests target_test.cpp)
 
   # The project's own gate: the built-in scenarios against the committed baseline. After a
   # change that is meant to move a number: qmpc gate ... --update-baseline, and review the diff.
@@ -155,6 +162,13 @@ if(NOT QMPC_TARGET_TESTS STREQUAL "OFF")
                        ${CMAKE_CURRENT_SOURCE_DIR}/target/step_instances.cpp
                        -o ${CMAKE_CURRENT_BINARY_DIR}/step-${t}.o)
     endforeach()
+    # the step measured in QEMU, bit for bit against the host
+    find_program(QMPC_QEMU_SYSTEM_ARM qemu-system-arm)
+    if(QMPC_BUILD_CLI AND QMPC_QEMU_SYSTEM_ARM)
+      qmpc_test(target_cost_tests COST 80 target_cost_test.cpp)
+    elseif(QMPC_TARGET_TESTS STREQUAL "ON")
+      message(FATAL_ERROR "QMPC_TARGET_TESTS=ON but qemu-system-arm was not found (run scripts/setup)")
+    endif()
     # what the step includes: its own headers and the standard library's, nothing else
     add_test(NAME target.step_includes_only_portable_headers
              COMMAND ${CMAKE_COMMAND} -DCXX=${QMPC_ARM_GXX} "-DFLAGS=${QMPC_TARGET_BASE_FLAGS}"

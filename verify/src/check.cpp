@@ -159,6 +159,9 @@ public:
     const kkt_residuals<R> k = kkt(qp, rec.dU, rec.lambda);
     m.kkt = detail::in_double(k);
     m.distance_to_optimum = d(max_abs_diff(rec.dU, opt.x));
+    const Eigen::Index p = pb.model.inputs();
+    m.move_error =
+        d(max_abs_diff(vector<R>(rec.dU.head(p)), vector<R>(opt.x.head(p)))) / c_.du_scale;
     m.objective_gap = objective(qp, rec.dU) - objective(qp, opt.x);
     for (Eigen::Index i = 0; i < rec.lambda.size(); ++i) {
       if (rec.lambda(i) > 0) ++m.active_rows;
@@ -189,7 +192,6 @@ public:
     m.u_violation_fraction = v.u_fraction;
     du_row = v.du_row;
     u_row = v.u_row;
-    const Eigen::Index p = pb.model.inputs();
     const move_violation rv =
         violation_of(pb.limits, u_prev_d, matrix_cast<double>(vector<R>(ref_dU.head(p))));
     m.reference_du_violation_fraction = rv.du_fraction;
@@ -221,6 +223,7 @@ void accumulate(representation_check& out, step_metrics m, const step_judge& jud
   out.worst_kkt.dual_violation = std::max(out.worst_kkt.dual_violation, m.kkt.dual_violation);
   out.worst_kkt.complementarity = std::max(out.worst_kkt.complementarity, m.kkt.complementarity);
   out.worst_distance_to_optimum = std::max(out.worst_distance_to_optimum, m.distance_to_optimum);
+  out.worst_move_error = std::max(out.worst_move_error, m.move_error);
   out.worst_objective_gap = std::max(out.worst_objective_gap, m.objective_gap);
   if (m.du_violation > out.worst_du.amount)
     out.worst_du = {m.du_violation, m.du_violation_fraction, judge.du_row, m.k};

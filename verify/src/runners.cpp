@@ -1,6 +1,14 @@
 #include "runners.hpp"
 
+#include <stdexcept>
+
 namespace qmpc::verify {
+
+const raw_array& controller_image::array(const std::string& name) const {
+  for (const raw_array& a : data)
+    if (a.name == name) return a;
+  throw std::out_of_range("controller_image: no array named " + name);
+}
 
 std::unique_ptr<controller_runner>
 make_runner(const scalar_spec& spec, const controller_offline& off, const runner_options& options) {

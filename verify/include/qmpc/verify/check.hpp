@@ -59,10 +59,11 @@ struct step_metrics {
   hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
   double last_dlambda2 = 0;
-  std::vector<double> dlambda2;                       ///< per sweep
-  kkt_residuals<double> kkt{};                        ///< on the exact QP
-  double distance_to_optimum = 0;                     ///< ||dU - dU*||_inf
-  double objective_gap = 0;                           ///< J(dU) - J(dU*)
+  std::vector<double> dlambda2;   ///< per sweep
+  kkt_residuals<double> kkt{};    ///< on the exact QP
+  double distance_to_optimum = 0; ///< ||dU - dU*||_inf
+  double move_error = 0;    ///< max_j |du_j - du*_j| / smallest |rate limit|: the first move's
+  double objective_gap = 0; ///< J(dU) - J(dU*)
   double du_violation = 0, du_violation_fraction = 0; ///< applied move vs rate limits
   double u_violation = 0, u_violation_fraction = 0;   ///< applied input vs input limits
   double reference_du_violation_fraction = 0;         ///< the same-budget reference on the same QP
@@ -121,6 +122,7 @@ struct representation_check {
   percentiles sweeps;
   kkt_residuals<double> worst_kkt{};
   double worst_distance_to_optimum = 0;
+  double worst_move_error = 0; ///< the largest step_metrics::move_error (vs settings.accuracy)
   double worst_objective_gap = 0;
   limit_violation worst_du, worst_u;
   bool extra_violation = false; ///< some step breaks a limit beyond the reference's threshold

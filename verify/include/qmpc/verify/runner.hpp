@@ -55,6 +55,29 @@ struct quantity_range {
   fixed_event_counts events; ///< events since the previous observation, attributed to this one
 };
 
+/// A named array as the representation stores it: raw bit patterns (a Q format's integer, a
+/// float's IEEE bits), row-major.
+struct raw_array {
+  std::string name; ///< the member of controller_view / hildreth_view it fills
+  int rows = 0, cols = 0;
+  std::vector<std::int64_t> bits;
+};
+
+/// The controller as a target holds it, bit for bit: the offline data rounded into the type and
+/// the state between two steps. What `qmpc export` writes and a target build runs.
+struct controller_image {
+  step_dims dims;
+  std::vector<raw_array> data; ///< Kx, Kr, M, g0, Gu, Gx, Tdual, neg_diag, inv_diag, EinvMt,
+                               ///< Cm, du_lo, du_hi, u_lo, u_hi
+  std::int64_t tolerance = 0;  ///< the stop test's tolerance in the type
+  int max_sweeps = 0;
+  bool warm_start = false;
+  bool project_applied_move = false;
+  std::vector<std::int64_t> xm_prev, u_prev, lambda, r; ///< the state the next step starts from
+  std::vector<std::int64_t> xm, dU;                     ///< the last step's input and move sequence
+  [[nodiscard]] const raw_array& array(const std::string& name) const;
+};
+
 /// A controller in one representation.
 class controller_runner {
 public:
@@ -69,6 +92,8 @@ public:
                      step_record& out) = 0;
   /// The ranges of the named quantities since the runner was made, in order of first sight.
   [[nodiscard]] virtual std::vector<quantity_range> ranges() const = 0;
+  /// The offline data and the state as raw bits (after step(): its input and answer too).
+  [[nodiscard]] virtual controller_image image() const = 0;
 };
 
 struct runner_options {

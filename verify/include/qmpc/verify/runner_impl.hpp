@@ -10,6 +10,7 @@
 #include <qmpc/verify/runner.hpp>
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -157,8 +158,66 @@ public:
 
   [[nodiscard]] std::vector<quantity_range> ranges() const override { return trace_.ranges(); }
 
+  [[nodiscard]] controller_image image() const override {
+    const step_dims& d = data_.solver.dims;
+    const auto array = [](const char* name, int rows, int cols, const std::vector<T>& v) {
+      return raw_array{name, rows, cols, raw_bits(v.data(), v.size())};
+    };
+    const hildreth_data<T>& s = data_.solver;
+    controller_image im;
+    im.dims = d;
+    im.data = {array("Kx", d.nu, d.nx(), s.Kx),
+               array("Kr", d.nu, d.q, s.Kr),
+               array("M", d.m, d.nu, s.M),
+               array("g0", d.m, 1, s.g0),
+               array("Gu", d.m, d.p, s.Gu),
+               array("Gx", d.m, d.nx(), s.Gx),
+               array("Tdual", d.m, d.m, s.Tdual),
+               array("neg_diag", d.m, 1, s.neg_diag),
+               array("inv_diag", d.m, 1, s.inv_diag),
+               array("EinvMt", d.nu, d.m, s.EinvMt),
+               array("Cm", d.q, d.n, data_.Cm),
+               array("du_lo", d.p, 1, data_.du_lo),
+               array("du_hi", d.p, 1, data_.du_hi),
+               array("u_lo", d.p, 1, data_.u_lo),
+               array("u_hi", d.p, 1, data_.u_hi)};
+    im.tolerance = raw_bits(&s.tolerance, 1).front();
+    im.max_sweeps = s.max_sweeps;
+    im.warm_start = data_.options.warm_start;
+    im.project_applied_move = data_.options.project_applied_move;
+    im.xm_prev = raw_bits(xm_prev_);
+    im.u_prev = raw_bits(u_prev_);
+    im.lambda = raw_bits(ws_.lambda);
+    im.r = raw_bits(r_);
+    im.xm = raw_bits(xm_);
+    im.dU = raw_bits(ws_.dU);
+    return im;
+  }
+
 private:
   static vector<T> zeros(int n) { return vector<T>::Constant(n, T{}); }
+
+  /// A value's storage as an integer: a Q format's raw integer, a float's bits (zero-extended).
+  static std::vector<std::int64_t> raw_bits(const T* v, std::size_t n) {
+    std::vector<std::int64_t> out(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point) {
+        out[i] = scalar_traits<T>::to_raw(v[i]);
+      } else if constexpr (sizeof(T) == 8) {
+        out[i] = std::bit_cast<std::int64_t>(v[i]);
+      } else if constexpr (sizeof(T) == 4) {
+        out[i] = std::bit_cast<std::uint32_t>(v[i]);
+      } else if constexpr (sizeof(T) == 2) {
+        out[i] = std::bit_cast<std::uint16_t>(v[i]);
+      } else {
+        out[i] = 0; // the 50-digit reference has no fixed-width storage
+      }
+    }
+    return out;
+  }
+  static std::vector<std::int64_t> raw_bits(const vector<T>& v) {
+    return raw_bits(v.data(), static_cast<std::size_t>(v.size()));
+  }
 
   controller_data<T> make_data(const controller_offline& off) {
     [[maybe_unused]] const auto scope = enter(context_);

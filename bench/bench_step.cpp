@@ -1,0 +1,90 @@
+// The controller step on the host, at the states the target measurement uses (qmpc cost): the
+// built-in quadcopter scenario's first unconstrained step, first constrained step and first step
+// with the most sweeps, in f64, f32, q15.16 and q7.8 (the same controller_step, no trace). For
+// the host's own figures only: x86 has a double FPU, so these say nothing about a Cortex-M.
+// Report them as ratios measured in one run.
+//   build/release/bench/bench_step --benchmark_min_time=0.2
+
+#include <qmpc/core/controller.hpp>
+#include <qmpc/numerics/fixed.hpp>
+#include <qmpc/target/measure.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <bit>
+#include <cstring>
+
+#ifndef QMPC_SCENARIO_DIR
+#error "QMPC_SCENARIO_DIR is set by bench/CMakeLists.txt"
+#endif
+
+namespace {
+
+using namespace qmpc;
+
+template <class T>
+T from_bits(std::int64_t raw) {
+  if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point) {
+    return T::from_raw(static_cast<typename T::rep>(raw));
+  } else if constexpr (sizeof(T) == 8) {
+    return std::bit_cast<T>(raw);
+  } else {
+    return std::bit_cast<T>(static_cast<std::uint32_t>(raw));
+  }
+}
+
+template <class T>
+std::vector<T> values(const std::vector<std::int64_t>& raw) {
+  std::vector<T> v;
+  for (const std::int64_t r : raw) v.push_back(from_bits<T>(r));
+  return v;
+}
+
+template <class T>
+void step(benchmark::State& state, const char* name, std::size_t which) {
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  const std::vector<target::step_case> cases = target::recorded_cases(sc, parse_scalar_name(name));
+  if (which >= cases.size()) {
+    state.SkipWithError("the loop has no such step");
+    return;
+  }
+  const target::step_case& c = cases[which];
+  const controller_data<T> data = make_controller_data<T>(prepare_controller(sc.problem));
+  hildreth_workspace<T> ws(data.solver.dims);
+  const std::vector<T> xm = values<T>(c.xm), r = values<T>(c.r);
+  const std::vector<T> xm_prev0 = values<T>(c.xm_prev), u_prev0 = values<T>(c.u_prev);
+  std::vector<T> x(static_cast<std::size_t>(data.solver.dims.nx())),
+      xm_prev = xm_prev0, u_prev = u_prev0, u(u_prev0.size()), du(u_prev0.size());
+  int sweeps = 0;
+  for (auto _ : state) {
+    xm_prev = xm_prev0; // the recorded state again (no allocation: same sizes)
+    u_prev = u_prev0;
+    const controller_buffers<T> b{ws.buffers(),  x.data(), xm_prev.data(),
+                                  u_prev.data(), u.data(), du.data()};
+    const controller_outcome<T> o = controller_step(data.view(), b, xm.data(), r.data());
+    sweeps = o.sweeps;
+    benchmark::DoNotOptimize(ws.dU.data());
+  }
+  state.SetLabel(c.name + ", " + std::to_string(sweeps) + " sweeps");
+}
+
+void register_all() {
+  const char* cases[] = {"unconstrained", "constrained", "most_sweeps"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string n = cases[i];
+    benchmark::RegisterBenchmark(("step/f64/" + n).c_str(), step<double>, "f64", i);
+    benchmark::RegisterBenchmark(("step/f32/" + n).c_str(), step<float>, "f32", i);
+    benchmark::RegisterBenchmark(("step/q15.16/" + n).c_str(), step<fixed<15, 16>>, "q15.16", i);
+    benchmark::RegisterBenchmark(("step/q7.8/" + n).c_str(), step<fixed<7, 8>>, "q7.8", i);
+  }
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

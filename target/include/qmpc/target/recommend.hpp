@@ -1,0 +1,72 @@
+#pragma once
+// Float or fixed point for this target: every candidate representation judged by the
+// verification engine over the scenario's closed loop, at the scenario's sweep budget and at the
+// smallest budget that brings the applied move within the stated accuracy, cold and warm
+// started; the cost of each that meets the accuracy measured on the target (measure.hpp); then
+// a ranked table and a recommendation in words.
+
+#include <qmpc/target/measure.hpp>
+#include <qmpc/verify/verdict.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace qmpc::target {
+
+struct recommend_settings {
+  std::string target = "cortex-m4f";
+  std::optional<double> clock_mhz; ///< default: the part the target is usually sold as
+  double rate_hz = 250;            ///< the control rate
+  double accuracy = 0.01;          ///< applied move within this fraction of the smallest rate limit
+  int threads = 1;
+};
+
+/// The clock of a typical part: M0+ 48 MHz, M3 72, M4F 168, M7 216.
+double default_clock_mhz(const std::string& target);
+
+struct candidate {
+  std::string scalar;
+  int max_sweeps = 40;
+  bool warm_start = false;
+  bool scenario_budget = true; ///< the scenario's budget (else the one accuracy needs)
+  // accuracy and safety, from the engine over the closed loop
+  verify::verdict result = verify::verdict::pass;
+  double worst_move_error = 0; ///< fraction of the smallest rate limit
+  int budget_hits = 0, steps = 0;
+  double worst_du_violation = 0, worst_u_violation = 0; ///< fractions of the limits
+  std::uint64_t fixed_events = 0;
+  std::string unfit; ///< why the format cannot hold the data, if so
+  bool accurate = false;
+  // cost, measured on the target (when accurate)
+  std::optional<measurement> cost;
+  std::uint64_t instructions = 0; ///< the most over the measured steps
+  double modelled_cycles = 0;     ///< likewise (a model)
+  double step_us = 0;             ///< modelled cycles at the clock
+  double period_share = 0;        ///< step_us / sample period
+  bool fits = false;              ///< accurate, bit-identical on the target and within the period
+  std::string verdict_in_words;
+};
+
+struct recommendation {
+  std::string scenario, target;
+  double clock_mhz = 0, rate_hz = 0, accuracy = 0;
+  int scenario_budget = 40;
+  int needed_budget = 40; ///< the smallest that meets the accuracy in reference precision
+  std::vector<candidate> candidates; ///< ranked: fitting ones first, cheapest first
+  std::string summary;               ///< the recommendation and its reasons, in words
+  std::string compiler, qemu;
+  double seconds = 0;
+};
+
+/// The candidates: f64, f32 and the Q formats of 16- and 32-bit words (every split), screened
+/// at the scenario's budget; the two most accurate of each word go on. Throws toolchain_error
+/// without the cross compiler or QEMU.
+recommendation recommend(const scenario& sc, const recommend_settings& settings);
+
+std::string to_text(const recommendation& r);
+nlohmann::json to_json(const recommendation& r);
+
+} // namespace qmpc::target

@@ -1,0 +1,220 @@
+// qmpc export: the controller's data as constant arrays of the exact rounded values, and the
+// documented entry point around the templated step.
+
+#include "embedded.hpp"
+
+#include <qmpc/core/controller.hpp>
+#include <qmpc/target/export.hpp>
+
+#include <fmt/format.h>
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+
+#ifndef QMPC_VERSION
+#error "QMPC_VERSION is set by the build"
+#endif
+
+namespace qmpc::target {
+namespace {
+
+const char* rounding_tag(rounding_mode r) {
+  switch (r) {
+  case rounding_mode::floor: return "qmpc::round_floor";
+  case rounding_mode::nearest: return "qmpc::round_nearest";
+  case rounding_mode::even: return "qmpc::round_nearest_even";
+  }
+  return "?";
+}
+
+/// A literal of the type holding exactly the raw value (a hexadecimal float literal is exact).
+std::string literal(const scalar_spec& spec, std::int64_t raw) {
+  switch (spec.kind) {
+  case scalar_spec::family::f32: {
+    const float f = std::bit_cast<float>(static_cast<std::uint32_t>(raw));
+    return fmt::format("{:a}f", f);
+  }
+  case scalar_spec::family::f64: return fmt::format("{:a}", std::bit_cast<double>(raw));
+  default: break;
+  }
+  // the most negative raw value has no literal of its own type: spell it as (min + 1) - 1
+  if (raw == -(std::int64_t{1} << (storage_bits(spec) - 1)))
+    return fmt::format("raw({} - 1)", raw + 1);
+  return fmt::format("raw({})", raw);
+}
+
+std::string values(const scalar_spec& spec, const std::vector<std::int64_t>& bits, int cols) {
+  std::string out;
+  for (std::size_t i = 0; i < bits.size(); ++i) {
+    const bool row_start = cols > 0 && i % static_cast<std::size_t>(cols) == 0;
+    out += i == 0 ? "\n    " : (row_start ? ",\n    " : ", ");
+    out += literal(spec, bits[i]);
+  }
+  return out;
+}
+
+std::string array_definition(const scalar_spec& spec, const verify::raw_array& a) {
+  const std::string shape =
+      a.cols == 1 ? fmt::format("{}", a.rows) : fmt::format("{} x {}, row-major", a.rows, a.cols);
+  if (a.bits.empty())
+    return fmt::format("// {}: {} (empty)\ninline constexpr const scalar* {} = nullptr;\n", a.name,
+                       shape, a.name);
+  return fmt::format("// {}: {}\ninline constexpr scalar {}[{}] = {{{}}};\n", a.name, shape, a.name,
+                     a.bits.size(), values(spec, a.bits, a.cols));
+}
+
+constexpr const char* usage =
+    R"(// Use (C++20; no heap, no exceptions, no RTTI; the standard library's headers only):
+//   compile with -I <this directory>/include -ffp-contract=off (the host verified the step
+//   without contraction of a*b+c into fused multiply-adds, which would change its bits);
+//
+//   #include "qmpc_controller.hpp"
+//   static qmpc_controller::controller mpc;            // state and buffers, static storage
+//   mpc.reset(xm_prev, u_prev);                        // once: xm(-1) (n values), u(-1) (p)
+//   every sample:
+//     const auto outcome = mpc.step(xm, r);            // xm(k): n values, r(k): q values
+//     apply mpc.u;                                     // u(k): p values
+//     outcome.status: unconstrained_optimal, converged or budget_exhausted (the sweep budget
+//     ran out: the move is the budget's answer, not the optimum), outcome.sweeps.
+//   Values are in the type `scalar`; for a Q format make them with scalar::from_double (host)
+//   or from_raw (raw integers).
+)";
+
+} // namespace
+
+std::string target_type(const scalar_spec& spec) {
+  switch (spec.kind) {
+  case scalar_spec::family::f64: return "double";
+  case scalar_spec::family::f32: return "float";
+  case scalar_spec::family::f16:
+  case scalar_spec::family::bf16:
+    throw export_error(spec.canonical_name() +
+                       ": no Cortex-M up to the M7 computes in 16-bit floating point (the host "
+                       "runs it as Eigen's software type); use f32 or a Q format");
+  case scalar_spec::family::mp50:
+    throw export_error("mp50: the 50-digit reference is host-only (MPFR); use f64 or f32");
+  case scalar_spec::family::fixed: break;
+  }
+  const qformat& f = spec.format;
+  if (f.storage_bits() > 32)
+    throw export_error(spec.canonical_name() +
+                       ": a Q format of 64-bit storage needs a 128-bit product, which 32-bit "
+                       "ARM lacks; use a format of at most 32 bits");
+  if (f.overflow == overflow_mode::checked)
+    throw export_error(spec.canonical_name() +
+                       ": checked overflow is the host's test policy (it records every overflow); "
+                       "a target runs :saturate, which gives the same bits");
+  return fmt::format("qmpc::fixed<{}, {}, {}, {}>", f.integer_bits, f.fraction_bits,
+                     rounding_tag(f.rounding),
+                     f.overflow == overflow_mode::wrap ? "qmpc::wrap" : "qmpc::saturate");
+}
+
+int storage_bits(const scalar_spec& spec) {
+  switch (spec.kind) {
+  case scalar_spec::family::f64: return 64;
+  case scalar_spec::family::f32: return 32;
+  case scalar_spec::family::f16:
+  case scalar_spec::family::bf16: return 16;
+  case scalar_spec::family::mp50: return 64;
+  case scalar_spec::family::fixed: return spec.format.storage_bits();
+  }
+  return 64;
+}
+
+std::uint64_t storage_of(const scalar_spec& spec, std::int64_t raw) {
+  const int bits = storage_bits(spec);
+  const auto u = static_cast<std::uint64_t>(raw);
+  return bits == 64 ? u : u & ((std::uint64_t{1} << bits) - 1);
+}
+
+std::string controller_header(const verify::controller_image& im, const scalar_spec& spec,
+                              const std::string& origin) {
+  const std::string type = target_type(spec);
+  const step_dims& d = im.dims;
+  std::string h = fmt::format(
+      "// qmpc_controller.hpp: {}.\n"
+      "// Generated by qmpc {}; do not edit. The offline data below are the exact values qmpc's\n"
+      "// host verification rounded into the type: a target running this step computes, bit for\n"
+      "// bit, what `qmpc check` judged in {}.\n//\n{}\n#pragma once\n\n",
+      origin, QMPC_VERSION, spec.canonical_name(), usage);
+  h += "#include <qmpc/core/controller_step.hpp>\n";
+  if (spec.kind == scalar_spec::family::fixed) h += "#include <qmpc/numerics/fixed.hpp>\n";
+  h += "\nnamespace qmpc_controller {\n\n";
+  h += fmt::format("using scalar = {};\n", type);
+  h +=
+      fmt::format("inline constexpr const char* representation = \"{}\";\n", spec.canonical_name());
+  h += fmt::format("// n plant states, q outputs (and references), p inputs, nu = Nc p moves, m "
+                   "constraint rows\ninline constexpr int n = {}, q = {}, p = {}, nu = {}, m = "
+                   "{};\n\n",
+                   d.n, d.q, d.p, d.nu, d.m);
+  h += "namespace data {\n";
+  if (spec.kind == scalar_spec::family::fixed)
+    h +=
+        "constexpr scalar raw(long long r) { return scalar::from_raw(static_cast<scalar::rep>(r)); "
+        "}\n";
+  for (const verify::raw_array& a : im.data) h += array_definition(spec, a);
+  h += fmt::format("inline constexpr scalar tolerance = {};\n", literal(spec, im.tolerance));
+  h += "} // namespace data\n\n";
+  h += fmt::format(
+      "// the offline data as the step reads them; {} sweeps at most\n"
+      "inline constexpr qmpc::controller_view<scalar> view{{\n"
+      "    {{{{n, q, p, nu, m}}, data::Kx, data::Kr, data::M, data::g0, data::Gu, data::Gx,\n"
+      "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {}}},\n"
+      "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
+      "    /* warm_start */ {}, /* project_applied_move */ {}}};\n\n",
+      im.max_sweeps, im.max_sweeps, im.warm_start, im.project_applied_move);
+  h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
+
+/// The controller's state and buffers (static storage; nothing is allocated).
+struct controller {
+  scalar x[n + q]{};                    // augmented state [xm(k) - xm(k-1); Cm xm(k)]
+  scalar xm_prev[at_least_one(n)]{};    // xm(k-1)
+  scalar u_prev[at_least_one(p)]{};     // u(k-1)
+  scalar u[at_least_one(p)]{};          // u(k), to apply
+  scalar du[at_least_one(p)]{};         // du(k) = u(k) - u(k-1)
+  scalar x_unc[at_least_one(nu)]{};     // the unconstrained optimum -E^-1 F
+  scalar K[at_least_one(m)]{};          // gamma + M E^-1 F
+  scalar lambda[at_least_one(m)]{};     // the multipliers (kept for a warm start)
+  scalar lambda_prev[at_least_one(m)]{};
+  scalar dU[at_least_one(nu)]{};        // the whole move sequence
+
+  /// Starts from plant state xm(-1) and input u(-1); the multipliers start at zero.
+  void reset(const scalar* xm_prev0, const scalar* u_prev0) {
+    for (int i = 0; i < n; ++i) xm_prev[i] = xm_prev0[i];
+    for (int j = 0; j < p; ++j) u_prev[j] = u_prev0[j];
+    for (int i = 0; i < m; ++i) lambda[i] = scalar(0);
+  }
+
+  /// One sample: the measured plant state xm(k) and the reference r(k) in; u(k) in `u`.
+  qmpc::controller_outcome<scalar> step(const scalar* xm, const scalar* r) {
+    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, lambda_prev, dU},
+                                             x, xm_prev, u_prev, u, du};
+    return qmpc::controller_step(view, b, xm, r);
+  }
+};
+
+} // namespace qmpc_controller
+)";
+  return h;
+}
+
+std::vector<export_file> export_controller(const scenario& sc, const scalar_spec& spec) {
+  (void)target_type(spec); // refuses what a target cannot run before any work
+  const controller_offline off = prepare_controller(sc.problem);
+  const auto runner = verify::make_runner(spec, off, {false, false});
+  const std::string origin = fmt::format("the MPC of {} in {}", sc.file, spec.canonical_name());
+  std::vector<export_file> files = portable_headers();
+  files.insert(files.begin(),
+               {"qmpc_controller.hpp", controller_header(runner->image(), spec, origin)});
+  files.push_back(
+      {"README.md",
+       fmt::format("# {}\n\nGenerated by qmpc {}. `qmpc_controller.hpp` holds the offline data "
+                   "and the entry point (its first lines say how to use it); `include/` holds "
+                   "the portable headers of the step it calls. Add `-I include` and "
+                   "`-ffp-contract=off` to the firmware's C++20 flags.\n",
+                   origin, QMPC_VERSION)});
+  return files;
+}
+
+} // namespace qmpc::target

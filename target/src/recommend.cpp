@@ -1,0 +1,313 @@
+// qmpc recommend (recommend.hpp): screen, judge, measure, rank, say why.
+
+#include <qmpc/target/export.hpp>
+#include <qmpc/target/recommend.hpp>
+#include <qmpc/verify/check.hpp>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace qmpc::target {
+namespace {
+
+/// Every split of a word: q(w-1).0 ... q0.(w-1).
+std::vector<std::string> splits(int word) {
+  std::vector<std::string> out;
+  for (int i = word - 1; i >= 0; --i) out.push_back(fmt::format("q{}.{}", i, word - 1 - i));
+  return out;
+}
+
+bool fails_outright(const verify::representation_check& c) {
+  return c.unfit.has_value() || c.non_finite || c.events.wraps > 0;
+}
+
+/// The two most accurate formats of each word at the scenario's budget (among those that hold
+/// the data and neither wrap nor go non-finite), after f64 and f32.
+std::vector<std::string> shortlist(const verify::check_report& screen) {
+  std::vector<std::string> out = {"f64", "f32"};
+  for (const int bits : {16, 32}) {
+    std::vector<const verify::representation_check*> word;
+    for (const auto& c : screen.representations) {
+      if (c.scalar.front() != 'q' || fails_outright(c)) continue;
+      if (parse_scalar_name(c.scalar).format.total_bits() == bits) word.push_back(&c);
+    }
+    std::stable_sort(word.begin(), word.end(), [](const auto* a, const auto* b) {
+      return a->worst_move_error < b->worst_move_error;
+    });
+    for (std::size_t i = 0; i < word.size() && i < 2; ++i) out.push_back(word[i]->scalar);
+  }
+  return out;
+}
+
+candidate judged(const verify::representation_check& c, int budget, bool warm, bool scenario_budget,
+                 double accuracy) {
+  candidate k;
+  k.scalar = c.scalar;
+  k.max_sweeps = budget;
+  k.warm_start = warm;
+  k.scenario_budget = scenario_budget;
+  k.result = c.result;
+  k.worst_move_error = c.worst_move_error;
+  k.budget_hits = c.budget_hits;
+  k.steps = c.steps;
+  k.worst_du_violation = c.worst_du.fraction;
+  k.worst_u_violation = c.worst_u.fraction;
+  k.fixed_events = c.events.total();
+  if (c.unfit) k.unfit = c.unfit->message;
+  k.accurate =
+      !fails_outright(c) && c.result != verify::verdict::fail && c.worst_move_error <= accuracy;
+  return k;
+}
+
+std::string settings_in_words(const candidate& k) {
+  return fmt::format("{}, {} sweeps{}, {}", k.scalar, k.max_sweeps,
+                     k.scenario_budget ? " (the scenario's)" : "",
+                     k.warm_start ? "warm start" : "cold start");
+}
+
+std::string why_not(const candidate& k, double accuracy) {
+  if (!k.unfit.empty()) return k.unfit;
+  if (!k.accurate)
+    return fmt::format("the applied move departs from the exact optimum by {:.3g} of the smallest "
+                       "rate limit (required: {:.3g}){}",
+                       k.worst_move_error, accuracy,
+                       k.budget_hits > 0 ? fmt::format("; the budget runs out on {} of {} steps",
+                                                       k.budget_hits, k.steps)
+                                         : "");
+  if (k.cost && !k.cost->bits_match) {
+    for (const case_cost& c : k.cost->cases)
+      if (!c.bits_match) return "the target's answer differs from the host's: " + c.mismatch;
+  }
+  if (!k.fits) return fmt::format("{:.0f}% of the sample period", 100 * k.period_share);
+  return {};
+}
+
+void rank(std::vector<candidate>& all) {
+  const auto tier = [](const candidate& k) { return k.fits ? 0 : (k.accurate ? 1 : 2); };
+  std::stable_sort(all.begin(), all.end(), [&](const candidate& a, const candidate& b) {
+    if (tier(a) != tier(b)) return tier(a) < tier(b);
+    if (tier(a) < 2) return a.modelled_cycles < b.modelled_cycles;
+    return a.worst_move_error < b.worst_move_error;
+  });
+}
+
+std::string summary(const recommendation& r) {
+  const auto period_us = 1e6 / r.rate_hz;
+  std::string s;
+  const candidate* best = nullptr;
+  for (const candidate& k : r.candidates)
+    if (k.fits) {
+      best = &k;
+      break;
+    }
+  if (best == nullptr) {
+    s = fmt::format("Nothing meets the requirement on {} at {:g} MHz and {:g} Hz.", r.target,
+                    r.clock_mhz, r.rate_hz);
+    const candidate* cheapest_accurate = nullptr;
+    for (const candidate& k : r.candidates)
+      if (k.accurate && k.cost && k.cost->bits_match &&
+          (cheapest_accurate == nullptr || k.modelled_cycles < cheapest_accurate->modelled_cycles))
+        cheapest_accurate = &k;
+    if (cheapest_accurate != nullptr) {
+      const double needed_mhz = cheapest_accurate->modelled_cycles * r.rate_hz / 1e6;
+      s += fmt::format(" The cheapest accurate one, {}, takes {:.0f} us of the {:.0f} us period: "
+                       "it needs a part of at least {:.0f} MHz, or a rate of at most {:.0f} Hz.",
+                       settings_in_words(*cheapest_accurate), cheapest_accurate->step_us, period_us,
+                       std::ceil(needed_mhz), 1e6 / cheapest_accurate->step_us);
+    } else {
+      s += fmt::format(" No candidate brings the applied move within {:g} of the smallest rate "
+                       "limit at {} sweeps; Hildreth needs {} sweeps in exact arithmetic, and "
+                       "the formats do not reach it: a larger budget or a better-conditioned "
+                       "problem is needed.",
+                       r.accuracy, r.needed_budget, r.needed_budget);
+    }
+    return s;
+  }
+  s = fmt::format("Recommended: {}: {:.3g} M instructions, {:.0f} us of the {:.0f} us period at "
+                  "{:g} MHz ({:.0f}%, modelled cycles), applied moves within {:.2g} of the "
+                  "smallest rate limit of the exact optimum.",
+                  settings_in_words(*best), static_cast<double>(best->instructions) / 1e6,
+                  best->step_us, period_us, r.clock_mhz, 100 * best->period_share,
+                  best->worst_move_error);
+  for (const candidate& k : r.candidates) {
+    if (&k == best || (k.scalar == best->scalar && k.fits)) continue;
+    if (k.fits) {
+      s += fmt::format(" {}: {:.2g}x the cycles.", settings_in_words(k),
+                       k.modelled_cycles / best->modelled_cycles);
+      continue;
+    }
+    if (k.cost && k.modelled_cycles > 0 && k.accurate)
+      s += fmt::format(" {}: rejected, {} ({:.2g}x the cycles).", settings_in_words(k),
+                       why_not(k, r.accuracy), k.modelled_cycles / best->modelled_cycles);
+  }
+  return s;
+}
+
+} // namespace
+
+double default_clock_mhz(const std::string& target) {
+  if (target == "cortex-m0plus") return 48;
+  if (target == "cortex-m3") return 72;
+  if (target == "cortex-m4f") return 168;
+  if (target == "cortex-m7") return 216;
+  return 100;
+}
+
+recommendation recommend(const scenario& sc, const recommend_settings& st) {
+  const auto start = std::chrono::steady_clock::now();
+  const target_spec& t = find_target(st.target);
+  const toolchain tools = find_toolchain();
+  recommendation r;
+  r.scenario = sc.file;
+  r.target = t.name;
+  r.clock_mhz = st.clock_mhz.value_or(default_clock_mhz(t.name));
+  r.rate_hz = st.rate_hz;
+  r.accuracy = st.accuracy;
+  r.scenario_budget = sc.problem.solver.max_sweeps;
+  r.compiler = tools.cxx_version;
+  r.qemu = tools.qemu_version;
+
+  verify::check_settings screen_settings;
+  screen_settings.accuracy = st.accuracy;
+  screen_settings.scalars = {"f64", "f32"};
+  for (const int word : {16, 32})
+    for (const std::string& q : splits(word)) screen_settings.scalars.push_back(q);
+  const verify::check_report screen = verify::run_check(sc, screen_settings, st.threads);
+  r.needed_budget = std::max(r.scenario_budget, static_cast<int>(screen.sweeps_needed.max));
+  const std::vector<std::string> names = shortlist(screen);
+
+  std::vector<int> budgets = {r.scenario_budget};
+  if (r.needed_budget > r.scenario_budget) budgets.push_back(r.needed_budget);
+  for (const int budget : budgets) {
+    for (const bool warm : {false, true}) {
+      scenario v = sc;
+      v.problem.solver.max_sweeps = budget;
+      v.problem.options.warm_start = warm;
+      verify::check_settings cs = screen_settings;
+      cs.scalars = names;
+      const verify::check_report rep = verify::run_check(v, cs, st.threads);
+      for (const auto& c : rep.representations) {
+        candidate k = judged(c, budget, warm, budget == r.scenario_budget, st.accuracy);
+        if (k.accurate) {
+          k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
+          for (const case_cost& cc : k.cost->cases) {
+            k.instructions = std::max(k.instructions, cc.instructions);
+            k.modelled_cycles = std::max(k.modelled_cycles, cc.modelled_cycles);
+          }
+          k.step_us = k.modelled_cycles / r.clock_mhz;
+          k.period_share = k.step_us * r.rate_hz / 1e6;
+          k.fits = k.cost->bits_match && k.period_share <= 1;
+        }
+        k.verdict_in_words = k.fits ? "fits" : why_not(k, st.accuracy);
+        r.candidates.push_back(std::move(k));
+      }
+    }
+  }
+  rank(r.candidates);
+  r.summary = summary(r);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+std::string to_text(const recommendation& r) {
+  std::string s = fmt::format(
+      "{} on {} at {:g} MHz, {:g} Hz ({:.0f} us period); accuracy: applied move within {:g} of "
+      "the smallest rate limit of the exact optimum, every step of the closed loop\n"
+      "the scenario's budget: {} sweeps; exact arithmetic needs {} to meet the accuracy on every "
+      "step\n{}; {}\n\n",
+      r.scenario, r.target, r.clock_mhz, r.rate_hz, 1e6 / r.rate_hz, r.accuracy, r.scenario_budget,
+      r.needed_budget, r.compiler, r.qemu);
+  s += fmt::format("{:<10} {:>7} {:<5} {:>9} {:>11} {:>13} {:>9} {:>7} {:>8} {:>8}  {}\n", "scalar",
+                   "sweeps", "start", "move err", "instr (max)", "cycles model", "us/step",
+                   "period", "code B", "data B", "verdict");
+  for (const candidate& k : r.candidates) {
+    const bool measured = k.cost.has_value();
+    s += fmt::format("{:<10} {:>7} {:<5} {:>9.3g} {:>11} {:>13} {:>9} {:>7} {:>8} {:>8}  {}\n",
+                     k.scalar, k.max_sweeps, k.warm_start ? "warm" : "cold", k.worst_move_error,
+                     measured ? fmt::format("{}", k.instructions) : "-",
+                     measured ? fmt::format("{:.0f}", k.modelled_cycles) : "-",
+                     measured ? fmt::format("{:.1f}", k.step_us) : "-",
+                     measured ? fmt::format("{:.0f}%", 100 * k.period_share) : "-",
+                     measured ? fmt::format("{}", k.cost->size.code_bytes) : "-",
+                     measured ? fmt::format("{}", k.cost->size.data_bytes) : "-",
+                     k.verdict_in_words);
+  }
+  s += "\n" + r.summary +
+       "\n(cycles and time are modelled from ARM's instruction timing tables; "
+       "instruction counts are measured exactly)\n";
+  return s;
+}
+
+nlohmann::json to_json(const measurement& m) {
+  nlohmann::json cases = nlohmann::json::array();
+  for (const case_cost& c : m.cases)
+    cases.push_back({{"case", c.host.name},
+                     {"step", c.host.step},
+                     {"host_status", c.host.status},
+                     {"host_sweeps", c.host.sweeps},
+                     {"instructions", c.instructions},
+                     {"modelled_cycles", c.modelled_cycles},
+                     {"by_class", c.classes},
+                     {"by_function", c.functions},
+                     {"by_mnemonic", c.mnemonics},
+                     {"bits_match", c.bits_match},
+                     {"mismatch", c.mismatch}});
+  return {{"target", m.target},
+          {"scalar", m.representation},
+          {"cases", cases},
+          {"bits_match", m.bits_match},
+          {"footprint",
+           {{"code_bytes", m.size.code_bytes},
+            {"data_bytes", m.size.data_bytes},
+            {"workspace_bytes", m.size.workspace_bytes},
+            {"code_by_function", m.size.code_by_function}}},
+          {"compiler", m.compiler},
+          {"qemu", m.qemu},
+          {"seconds", m.seconds}};
+}
+
+nlohmann::json to_json(const recommendation& r) {
+  nlohmann::json cands = nlohmann::json::array();
+  for (const candidate& k : r.candidates) {
+    nlohmann::json j = {{"scalar", k.scalar},
+                        {"max_sweeps", k.max_sweeps},
+                        {"warm_start", k.warm_start},
+                        {"scenario_budget", k.scenario_budget},
+                        {"verdict", verify::to_string(k.result)},
+                        {"worst_move_error", k.worst_move_error},
+                        {"budget_hits", k.budget_hits},
+                        {"steps", k.steps},
+                        {"worst_du_violation_fraction", k.worst_du_violation},
+                        {"worst_u_violation_fraction", k.worst_u_violation},
+                        {"fixed_events", k.fixed_events},
+                        {"unfit", k.unfit},
+                        {"accurate", k.accurate},
+                        {"fits", k.fits},
+                        {"verdict_in_words", k.verdict_in_words}};
+    if (k.cost) {
+      j["instructions_max"] = k.instructions;
+      j["modelled_cycles_max"] = k.modelled_cycles;
+      j["step_us_modelled"] = k.step_us;
+      j["period_share_modelled"] = k.period_share;
+      j["measurement"] = to_json(*k.cost);
+    }
+    cands.push_back(std::move(j));
+  }
+  return {{"scenario", r.scenario},
+          {"target", r.target},
+          {"clock_mhz", r.clock_mhz},
+          {"rate_hz", r.rate_hz},
+          {"accuracy", r.accuracy},
+          {"scenario_budget", r.scenario_budget},
+          {"needed_budget", r.needed_budget},
+          {"candidates", cands},
+          {"summary", r.summary},
+          {"compiler", r.compiler},
+          {"qemu", r.qemu},
+          {"seconds", r.seconds}};
+}
+
+} // namespace qmpc::target

@@ -1,0 +1,99 @@
+// The step measured on each Cortex-M in QEMU computes exactly what the host computed, with
+// repeatable counts, and a difference is caught. Built when arm-none-eabi-g++ and
+// qemu-system-arm are installed (scripts/setup).
+
+#include "qmpc_test_paths.hpp"
+
+#include <qmpc/target/measure.hpp>
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace qmpc::test {
+namespace {
+
+scenario builtin(const std::string& name) {
+  return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/" + name);
+}
+
+class TargetCost : public ::testing::TestWithParam<std::string> {};
+
+// Every representation a target runs computes, on every target, bit for bit what the host
+// computed from the same recorded states.
+TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
+  const target::toolchain tools = target::find_toolchain();
+  const target::target_spec& t = target::find_target(GetParam());
+  const scenario sc = builtin("quadcopter_rate.json");
+  std::vector<std::string> names = {"f32", "q15.16"};
+  if (t.name == "cortex-m4f") names.push_back("f64"); // double in software beside a float FPU
+  if (t.name == "cortex-m0plus") names.push_back("q7.8");
+  for (const std::string& name : names) {
+    const target::measurement m = target::measure_step(sc, parse_scalar_name(name), t, tools);
+    EXPECT_TRUE(m.bits_match) << name << " on " << t.name;
+    ASSERT_EQ(m.cases.size(), 3U) << "unconstrained, constrained, most sweeps";
+    for (const target::case_cost& c : m.cases) {
+      EXPECT_TRUE(c.bits_match) << name << " " << c.host.name << ": " << c.mismatch;
+      EXPECT_GT(c.instructions, 0U);
+      EXPECT_GT(c.modelled_cycles, 0.0);
+    }
+    // 40 sweeps cost more than none
+    EXPECT_GT(m.cases[2].instructions, 2 * m.cases[0].instructions) << name << " on " << t.name;
+    EXPECT_GT(m.size.code_bytes, 0U);
+    EXPECT_GT(m.size.data_bytes, 0U);
+    EXPECT_GT(m.size.workspace_bytes, 0U);
+    const auto& fns = m.cases[2].functions;
+    const bool soft_float = !t.single_fpu && name == "f32";
+    EXPECT_EQ(fns.count("__aeabi_fmul") + fns.count("__mulsf3") == 1, soft_float)
+        << name << " on " << t.name;
+    if (t.single_fpu && name == "f32") {
+      EXPECT_GT(m.cases[2].mnemonics.count("vmul.f32"), 0U) << t.name;
+    }
+    if (name == "f64" && !t.double_fpu) { // libgcc's two names of one function
+      EXPECT_EQ(fns.count("__aeabi_dmul") + fns.count("__muldf3"), 1U) << t.name;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryTarget, TargetCost,
+                         ::testing::Values("cortex-m0plus", "cortex-m3", "cortex-m4f", "cortex-m7"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+TEST(TargetCostRepeatability, TheSameStepCountsTheSameTwice) {
+  const target::toolchain tools = target::find_toolchain();
+  const scenario sc = builtin("quadcopter_rate.json");
+  const target::target_spec& t = target::find_target("cortex-m4f");
+  const target::measurement a = target::measure_step(sc, parse_scalar_name("q15.16"), t, tools);
+  const target::measurement b = target::measure_step(sc, parse_scalar_name("q15.16"), t, tools);
+  ASSERT_EQ(a.cases.size(), b.cases.size());
+  for (std::size_t i = 0; i < a.cases.size(); ++i) {
+    EXPECT_EQ(a.cases[i].instructions, b.cases[i].instructions) << a.cases[i].host.name;
+    EXPECT_EQ(a.cases[i].mnemonics, b.cases[i].mnemonics);
+    EXPECT_EQ(a.cases[i].functions, b.cases[i].functions);
+  }
+  EXPECT_EQ(a.size.code_bytes, b.size.code_bytes);
+}
+
+// The comparison can fail: contraction of a*b+c into fused multiply-adds on the M4F's FPU
+// changes the float step's bits, and the measurement says where.
+TEST(TargetCostNegativeControl, ContractionOnTheTargetIsCaught) {
+  const target::toolchain tools = target::find_toolchain();
+  const scenario sc = builtin("quadcopter_rate.json");
+  target::measure_options o;
+  o.extra_flags = {"-ffp-contract=fast"};
+  const target::measurement m = target::measure_step(sc, parse_scalar_name("f32"),
+                                                     target::find_target("cortex-m4f"), tools, o);
+  EXPECT_FALSE(m.bits_match);
+  bool said = false;
+  for (const target::case_cost& c : m.cases)
+    if (!c.bits_match) said = said || c.mismatch.find("on the target") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
+} // namespace
+} // namespace qmpc::test
