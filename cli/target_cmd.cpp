@@ -30,6 +30,19 @@ const target::target_spec& target_named(const std::string& name) {
   }
 }
 
+/// A function's name without its template arguments and parameters ("qmpc::controller_step<>").
+std::string short_name(const std::string& f) {
+  std::string out;
+  int depth = 0;
+  for (const char c : f) {
+    if (c == '(' && depth == 0) break;
+    if (c == '<' && depth++ == 0) out += "<>";
+    if (c == '>') --depth;
+    if (depth == 0 && c != '>') out += c;
+  }
+  return out;
+}
+
 std::string cost_text(const target::measurement& m, const target::target_spec& t) {
   std::string s =
       fmt::format("{} on {} (QEMU {}): {}\n{}; {}\n", m.representation, t.name, t.machine,
@@ -49,7 +62,8 @@ std::string cost_text(const target::measurement& m, const target::target_spec& t
     std::sort(fns.rbegin(), fns.rend());
     for (const auto& [n, f] : fns)
       s += fmt::format("  {:>10} {:5.1f}%  {}\n", n,
-                       100.0 * static_cast<double>(n) / static_cast<double>(c.instructions), f);
+                       100.0 * static_cast<double>(n) / static_cast<double>(c.instructions),
+                       short_name(f));
     s += "  by class:";
     for (const auto& [cls, n] : c.classes) s += fmt::format(" {} {},", cls, n);
     s.back() = '\n';

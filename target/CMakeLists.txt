@@ -34,6 +34,9 @@ target_compile_options(qmpc_qemu_count PRIVATE -Wall -Wextra -Wpedantic -Wconver
                        -Wsign-conversion -Wshadow $<$<BOOL:${QMPC_WERROR}>:-Werror>)
 # installed as the build tree has it: lib/qmpc/target/ holds the plugin, qmpc_rt.h and the
 # archives (what qmpc cost looks for next to the program)
+if(TARGET qmpc_target)
+  add_dependencies(qmpc_target qmpc_qemu_count)
+endif()
 install(TARGETS qmpc_qemu_count LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/qmpc/target)
 
 # ---- the runtime, one archive per target --------------------------------------------------------
@@ -73,6 +76,9 @@ foreach(t IN LISTS QMPC_TARGETS)
     COMMAND ${CMAKE_COMMAND} -E copy ${script} ${dir}/qmpc_rt.ld
     DEPENDS ${script} VERBATIM)
   add_custom_target(qmpc_rt_${t} ALL DEPENDS ${dir}/libqmpc_rt.a ${dir}/qmpc_rt.ld)
+  if(TARGET qmpc_target) # what qmpc cost finds in the build tree, built with the program
+    add_dependencies(qmpc_target qmpc_rt_${t})
+  endif()
   install(FILES ${dir}/libqmpc_rt.a ${dir}/qmpc_rt.ld
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/qmpc/target/${t})
 endforeach()

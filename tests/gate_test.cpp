@@ -521,8 +521,9 @@ TEST(GateMetrics, AreTheEnginesNumbers) {
   EXPECT_EQ(m.at("verdict"), static_cast<double>(r.result));
   // p99 over 30 steps is the largest step's divergence (nearest rank: ceil(0.99 * 30) = 30)
   EXPECT_EQ(m.at("u_divergence_p99"), m.at("u_divergence_max"));
+  // every metric but the Monte-Carlo and target ones (those need samples or a target)
   for (const auto& info : gate::metrics())
-    if (info.name.substr(0, 3) != "mc_") {
+    if (info.name.substr(0, 3) != "mc_" && info.name.substr(0, 7) != "target_") {
       EXPECT_EQ(m.count(std::string(info.name)), 1U) << info.name;
     }
 }

@@ -4,10 +4,16 @@
 
 #include "qmpc_test_paths.hpp"
 
+#include <qmpc/reports/gate.hpp>
 #include <qmpc/target/measure.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace qmpc::test {
@@ -31,23 +37,29 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
   for (const std::string& name : names) {
     const target::measurement m = target::measure_step(sc, parse_scalar_name(name), t, tools);
     EXPECT_TRUE(m.bits_match) << name << " on " << t.name;
-    ASSERT_EQ(m.cases.size(), 3U) << "unconstrained, constrained, most sweeps";
+    // the loop's first unconstrained step, first constrained one and first with the most
+    // sweeps (one step when the first constrained one has the most)
+    ASSERT_GE(m.cases.size(), 2U);
+    EXPECT_EQ(m.cases.front().host.name, "unconstrained");
     for (const target::case_cost& c : m.cases) {
       EXPECT_TRUE(c.bits_match) << name << " " << c.host.name << ": " << c.mismatch;
       EXPECT_GT(c.instructions, 0U);
       EXPECT_GT(c.modelled_cycles, 0.0);
     }
+    const target::case_cost& most = m.cases.back();
+    EXPECT_NE(most.host.name.find("most sweeps"), std::string::npos);
     // 40 sweeps cost more than none
-    EXPECT_GT(m.cases[2].instructions, 2 * m.cases[0].instructions) << name << " on " << t.name;
+    EXPECT_GT(most.instructions, 2 * m.cases.front().instructions) << name << " on " << t.name;
     EXPECT_GT(m.size.code_bytes, 0U);
     EXPECT_GT(m.size.data_bytes, 0U);
     EXPECT_GT(m.size.workspace_bytes, 0U);
-    const auto& fns = m.cases[2].functions;
+    EXPECT_TRUE(m.size.heap_symbols.empty()) << "no heap: " << m.size.heap_symbols.front();
+    const auto& fns = most.functions;
     const bool soft_float = !t.single_fpu && name == "f32";
     EXPECT_EQ(fns.count("__aeabi_fmul") + fns.count("__mulsf3") == 1, soft_float)
         << name << " on " << t.name;
     if (t.single_fpu && name == "f32") {
-      EXPECT_GT(m.cases[2].mnemonics.count("vmul.f32"), 0U) << t.name;
+      EXPECT_GT(most.mnemonics.count("vmul.f32"), 0U) << t.name;
     }
     if (name == "f64" && !t.double_fpu) { // libgcc's two names of one function
       EXPECT_EQ(fns.count("__aeabi_dmul") + fns.count("__muldf3"), 1U) << t.name;
@@ -55,14 +67,16 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
   }
 }
 
+std::string target_test_name(const ::testing::TestParamInfo<std::string>& p) {
+  std::string n = p.param;
+  for (char& c : n)
+    if (c == '-') c = '_';
+  return n;
+}
+
 INSTANTIATE_TEST_SUITE_P(EveryTarget, TargetCost,
                          ::testing::Values("cortex-m0plus", "cortex-m3", "cortex-m4f", "cortex-m7"),
-                         [](const auto& info) {
-                           std::string n = info.param;
-                           for (char& c : n)
-                             if (c == '-') c = '_';
-                           return n;
-                         });
+                         target_test_name);
 
 TEST(TargetCostRepeatability, TheSameStepCountsTheSameTwice) {
   const target::toolchain tools = target::find_toolchain();
@@ -93,6 +107,42 @@ TEST(TargetCostNegativeControl, ContractionOnTheTargetIsCaught) {
   for (const target::case_cost& c : m.cases)
     if (!c.bits_match) said = said || c.mismatch.find("on the target") != std::string::npos;
   EXPECT_TRUE(said);
+}
+
+// With a target in its config the gate measures the step there: more sweeps are a regression
+// of the instruction count, named; a representation a target does not run gets a note.
+TEST(TargetCostInTheGate, MoreSweepsAreARegressionOfTheInstructions) {
+  namespace gate = reports::gate;
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(QMPC_TEST_TMP) / ("target_gate_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ifstream in(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json");
+  nlohmann::json doc = nlohmann::json::parse(in);
+  const auto write = [&](int sweeps) {
+    doc["solver"]["max_sweeps"] = sweeps;
+    std::ofstream(dir / "di.json") << doc.dump(2);
+    return (dir / "di.json").string();
+  };
+  gate::config cfg;
+  cfg.scalars = {"q15.16", "f16"};
+  cfg.target = "cortex-m3";
+  const gate::measurement before = gate::measure({write(40)}, cfg, 1);
+  const auto& reps = before.scenarios.at(0).representations;
+  ASSERT_EQ(reps.size(), 2U);
+  EXPECT_GT(reps[0].metrics.at("target_instructions_max"), 0.0);
+  EXPECT_EQ(reps[0].metrics.at("target_bits_match"), 1.0);
+  EXPECT_EQ(reps[1].metrics.count("target_instructions_max"), 0U) << "f16 runs on no Cortex-M";
+  ASSERT_FALSE(before.scenarios.at(0).notes.empty());
+  EXPECT_NE(before.scenarios.at(0).notes.back().find("f16"), std::string::npos);
+  // the same again: unchanged; 80 sweeps: the instructions regress (when the budget binds)
+  EXPECT_TRUE(gate::compare(before, gate::measure({write(40)}, cfg, 1), cfg).passed());
+  const gate::result r = gate::compare(before, gate::measure({write(80)}, cfg, 1), cfg);
+  bool named = false;
+  for (const gate::finding& f : r.findings)
+    if (f.metric == "target_instructions_max" && f.representation == "q15.16")
+      named = f.what == gate::outcome::regressed && f.fails;
+  EXPECT_TRUE(named) << gate::to_text(r);
+  fs::remove_all(dir);
 }
 
 } // namespace

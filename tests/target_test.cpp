@@ -2,6 +2,8 @@
 // and refuses what a target cannot run; the cycle model classifies what QEMU prints.
 
 #include "qmpc_test_paths.hpp"
+#include "support/run_app.hpp"
+#include "support/test_dir.hpp"
 
 #include <qmpc/core/controller.hpp>
 #include <qmpc/target/cycle_model.hpp>
@@ -11,6 +13,8 @@
 
 #include <bit>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <string>
 
@@ -50,7 +54,7 @@ std::map<std::string, std::vector<std::int64_t>> arrays_in(const std::string& he
 TEST(TargetExport, TheHeaderHoldsTheHostsRoundedData) {
   const scenario sc = builtin("quadcopter_rate.json");
   const controller_offline off = prepare_controller(sc.problem);
-  for (const std::string name : {"q15.16", "f32", "f64", "q7.8:floor:wrap", "q0.15"}) {
+  for (const std::string name : {"q15.16", "f32", "f64", "q7.8:floor:wrap", "q9.6:even"}) {
     const scalar_spec spec = parse_scalar_name(name);
     const auto runner = verify::make_runner(spec, off, {false, false});
     const verify::controller_image image = runner->image();
@@ -117,6 +121,47 @@ TEST(TargetCycleModel, ClassifiesWhatQemuPrints) {
   // on the M7 a double divide is dearer than a float one
   EXPECT_GT(target::cycles_of(target::core_model::m7, ic::fp_divide, true),
             target::cycles_of(target::core_model::m7, ic::fp_divide, false));
+}
+
+/// Refused: exit 2 and one line holding `what`.
+void expect_refused(const std::vector<std::string>& args, const std::string& what) {
+  const outcome o = run_qmpc(args);
+  EXPECT_EQ(o.code, 2) << args.front() << ": " << o.out;
+  EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
+  EXPECT_NE(o.err.find(what), std::string::npos) << "expected '" << what << "' in " << o.err;
+}
+
+TEST(TargetCommands, BadInputIsOneLineAndExit2) {
+  const std::filesystem::path dir = fresh_test_dir("target_commands");
+  const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  const std::string out = (dir / "ctrl").string();
+  expect_refused({"export", sc, "--scalar", "f16", "--out", out}, "--scalar: f16: no Cortex-M");
+  expect_refused({"export", sc, "--scalar", "q31.32", "--out", out}, "128-bit product");
+  expect_refused({"export", sc, "--scalar", "q1.2.3", "--out", out}, "--scalar: ");
+  EXPECT_FALSE(std::filesystem::exists(out)) << "nothing written";
+  expect_refused({"cost", sc, "--target", "cortex-m9"},
+                 "--target: expected one of cortex-m0plus, cortex-m3, cortex-m4f, cortex-m7");
+  expect_refused({"cost", (dir / "missing.json").string()}, "missing.json");
+  expect_refused({"recommend", sc, "--target", "m4"}, "--target: expected one of");
+  // a directory that is not an export is not replaced
+  std::filesystem::create_directories(dir / "mine");
+  std::ofstream(dir / "mine" / "notes.txt") << "keep me";
+  expect_refused({"export", sc, "--out", (dir / "mine").string()},
+                 "expected an empty directory or an earlier export");
+  EXPECT_TRUE(std::filesystem::exists(dir / "mine" / "notes.txt"));
+}
+
+TEST(TargetCommands, ExportWritesTheDirectoryAndReplacesAnEarlierExport) {
+  const std::filesystem::path dir = fresh_test_dir("target_export");
+  const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  const std::string out = (dir / "ctrl").string();
+  ASSERT_EQ(run_qmpc({"export", sc, "--scalar", "f32", "--out", out}).code, 0);
+  ASSERT_EQ(run_qmpc({"export", sc, "--scalar", "q15.16", "--out", out}).code, 0);
+  std::ifstream in(dir / "ctrl" / "qmpc_controller.hpp");
+  const std::string header((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(header.find("representation = \"q15.16\""), std::string::npos);
+  for (const target::export_file& f : target::portable_headers())
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir / "ctrl" / f.path)) << f.path;
 }
 
 } // namespace

@@ -3,6 +3,8 @@
 
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/reports/gate.hpp>
+#include <qmpc/target/export.hpp>
+#include <qmpc/target/measure.hpp>
 #include <qmpc/verify/work.hpp>
 
 #include <fmt/format.h>
@@ -88,20 +90,25 @@ const std::vector<metric_info> all_metrics = {
      "Monte Carlo: fraction of all steps of all samples on which the budget ran out"},
     {"mc_sweeps_max", metric_kind::sweeps, better::lower,
      "Monte Carlo: most sweeps on a step of any sample"},
+    {"target_instructions_max", metric_kind::cost, better::lower,
+     "with a target: instructions of the costliest measured step (exact, from QEMU)"},
+    {"target_cycles_max", metric_kind::cost, better::lower,
+     "with a target: modelled cycles of the costliest measured step (a model)"},
+    {"target_code_bytes", metric_kind::cost, better::lower,
+     "with a target: code of the functions the measured steps ran"},
+    {"target_data_bytes", metric_kind::cost, better::lower,
+     "with a target: the offline data in flash"},
+    {"target_bits_match", metric_kind::fits, better::higher,
+     "with a target: 1 when the target computes the host's dU and lambda bit for bit"},
 };
 
 const std::vector<std::pair<metric_kind, std::string_view>> kind_names = {
-    {metric_kind::verdict, "verdict"},
-    {metric_kind::fits, "fits"},
-    {metric_kind::divergence, "divergence"},
-    {metric_kind::bits, "bits"},
-    {metric_kind::violation, "violation"},
-    {metric_kind::rate, "rate"},
-    {metric_kind::sweeps, "sweeps"},
-    {metric_kind::kkt, "kkt"},
-    {metric_kind::events, "events"},
-    {metric_kind::headroom, "headroom"},
-    {metric_kind::count, "count"}};
+    {metric_kind::verdict, "verdict"},       {metric_kind::fits, "fits"},
+    {metric_kind::divergence, "divergence"}, {metric_kind::bits, "bits"},
+    {metric_kind::violation, "violation"},   {metric_kind::rate, "rate"},
+    {metric_kind::sweeps, "sweeps"},         {metric_kind::kkt, "kkt"},
+    {metric_kind::events, "events"},         {metric_kind::headroom, "headroom"},
+    {metric_kind::count, "count"},           {metric_kind::cost, "cost"}};
 
 [[noreturn]] void fail(const std::string& file, const std::string& field,
                        const std::string& expected) {
@@ -271,6 +278,7 @@ tolerance default_tolerance(metric_kind kind, family f) {
   case metric_kind::sweeps: return {1, 0.05};
   case metric_kind::events: return {0, 0.05};
   case metric_kind::headroom: return {0.5, 0};
+  case metric_kind::cost: return {0, 0.03}; // counts move by a few instructions with the code
   }
   return {0, 0};
 }
@@ -284,7 +292,7 @@ config parse_config(const std::string& text, const std::string& file) {
   }
   only_keys(doc, file, "",
             {"qmpc_gate", "scalars", "steps", "monte_carlo", "perturb", "tolerances",
-             "requirements", "allow_missing", "allow_new"});
+             "requirements", "target", "allow_missing", "allow_new"});
   if (!doc.contains("qmpc_gate") || doc.at("qmpc_gate") != config_schema_version)
     fail(file, "qmpc_gate", fmt::format("{} (the version of the config)", config_schema_version));
   config c;
@@ -299,6 +307,18 @@ config parse_config(const std::string& text, const std::string& file) {
         fail(file, fmt::format("scalars[{}]", i), e.what());
       }
       c.scalars.push_back(s[i].get<std::string>());
+    }
+  }
+  if (doc.contains("target")) {
+    const json& t = doc.at("target");
+    std::string names;
+    for (const target::target_spec& spec : target::targets())
+      names += (names.empty() ? "" : ", ") + spec.name;
+    if (!t.is_string()) fail(file, "target", "one of " + names);
+    try {
+      c.target = target::find_target(t.get<std::string>()).name;
+    } catch (const std::invalid_argument&) {
+      fail(file, "target", "one of " + names);
     }
   }
   if (doc.contains("steps")) {
@@ -485,6 +505,40 @@ std::map<std::string, double> metrics_of(const verify::representation_check& r,
 
 namespace {
 
+/// The step measured on the target, for a representation a target runs and whose data fit (the
+/// others have no target metrics, and a note says why).
+void add_target_metrics(measured_scenario& ms, const scenario& sc,
+                        const verify::representation_check& r, const std::string& target_name,
+                        const target::toolchain& tools) {
+  measured_representation& mr = ms.representations.back();
+  const scalar_spec spec = parse_scalar_name(mr.scalar);
+  try {
+    (void)target::target_type(spec);
+  } catch (const target::export_error& e) {
+    ms.notes.push_back(
+        fmt::format("target: {} in {} is not measured ({})", mr.label, ms.id, e.what()));
+    return;
+  }
+  if (r.unfit) {
+    ms.notes.push_back(
+        fmt::format("target: {} in {} is not measured (its data do not fit)", mr.label, ms.id));
+    return;
+  }
+  const target::measurement t =
+      target::measure_step(sc, spec, target::find_target(target_name), tools);
+  double instructions = 0;
+  double cycles = 0;
+  for (const target::case_cost& c : t.cases) {
+    instructions = std::max(instructions, static_cast<double>(c.instructions));
+    cycles = std::max(cycles, c.modelled_cycles);
+  }
+  mr.metrics["target_instructions_max"] = instructions;
+  mr.metrics["target_cycles_max"] = cycles;
+  mr.metrics["target_code_bytes"] = static_cast<double>(t.size.code_bytes);
+  mr.metrics["target_data_bytes"] = static_cast<double>(t.size.data_bytes);
+  mr.metrics["target_bits_match"] = t.bits_match ? 1 : 0;
+}
+
 verify::check_settings settings_for(const config& cfg, std::vector<representation_spec>& specs) {
   const std::vector<std::string> names =
       cfg.scalars.empty() ? verify::check_settings{}.scalars : cfg.scalars;
@@ -543,6 +597,12 @@ measurement measure(const std::vector<std::string>& files, const config& cfg, in
   measurement m;
   m.env = this_environment();
   m.settings = {{"steps", cfg.steps}, {"monte_carlo", cfg.monte_carlo}, {"seed", cfg.seed}};
+  std::optional<target::toolchain> tools;
+  if (!cfg.target.empty()) {
+    m.settings["target"] = cfg.target;
+    tools = target::find_toolchain(); // before any work: a missing tool is an input error
+    m.settings["target_toolchain"] = tools->cxx_version + "; " + tools->qemu_version;
+  }
   if (cfg.perturb)
     m.settings["perturb"] = {{"matrix", cfg.perturb->matrix},
                              {"row", cfg.perturb->row},
@@ -612,9 +672,11 @@ measurement measure(const std::vector<std::string>& files, const config& cfg, in
           samples[r].push_back(std::move(run.representations[r]));
         }
     }
-    for (std::size_t r = 0; r < specs.size(); ++r)
+    for (std::size_t r = 0; r < specs.size(); ++r) {
       ms.representations.push_back(
           {specs[r].label, specs[r].scalar, metrics_of(rep.representations[r], samples[r])});
+      if (tools) add_target_metrics(ms, in.sc, rep.representations[r], cfg.target, *tools);
+    }
     m.scenarios.push_back(std::move(ms));
   }
   return m;

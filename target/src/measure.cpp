@@ -198,12 +198,12 @@ std::map<std::string, elf_symbol> symbols(const toolchain& tools, const fs::path
   std::istringstream in(r.output);
   for (std::string line; std::getline(in, line);) {
     std::istringstream f(line);
-    std::string addr, size;
-    char type = '?';
-    if (!(f >> addr >> size >> type)) continue; // a symbol without a size
+    std::string addr, size, type;
+    if (!(f >> addr >> size) || size.size() == 1) continue; // a symbol without a size
+    if (!(f >> type) || type.size() != 1) continue;
     std::string name;
     std::getline(f >> std::ws, name);
-    out[name] = {std::stoull(size, nullptr, 16), type};
+    out[name] = {std::stoull(size, nullptr, 16), type[0]};
   }
   return out;
 }
@@ -217,6 +217,8 @@ footprint size_of(const toolchain& tools, const fs::path& elf,
       if (const auto it = syms.find(fn); it != syms.end()) f.code_by_function[fn] = it->second.size;
   for (const auto& [fn, bytes] : f.code_by_function) f.code_bytes += bytes;
   for (const auto& [name, s] : syms) {
+    for (const char* heap : {"malloc", "free", "_sbrk", "_malloc_r", "operator new"})
+      if (name.rfind(heap, 0) == 0) f.heap_symbols.push_back(name);
     if (name.rfind("qmpc_controller::data::", 0) == 0) f.data_bytes += s.size;
     if (name == "(anonymous namespace)::mpc") f.workspace_bytes += s.size;
   }
@@ -372,15 +374,16 @@ std::vector<step_case> recorded_cases(const scenario& sc, const scalar_spec& spe
     if (auto i = first([&](const step_case& c) { return c.sweeps == most; }))
       picks.emplace_back("most sweeps", *i);
   std::vector<step_case> out;
-  for (const auto& [name, i] : picks) {
+  for (const auto& pick : picks) {
+    const step_case& chosen = all[pick.second];
     const auto same = std::find_if(out.begin(), out.end(),
-                                   [&](const step_case& c) { return c.step == all[i].step; });
+                                   [&](const step_case& c) { return c.step == chosen.step; });
     if (same != out.end()) {
-      same->name += ", " + name;
+      same->name += ", " + pick.first;
       continue;
     }
-    out.push_back(all[i]);
-    out.back().name = name;
+    out.push_back(chosen);
+    out.back().name = pick.first;
   }
   return out;
 }

@@ -118,11 +118,30 @@ std::string summary(const recommendation& r) {
                        settings_in_words(*cheapest_accurate), cheapest_accurate->step_us, period_us,
                        std::ceil(needed_mhz), 1e6 / cheapest_accurate->step_us);
     } else {
+      const candidate* closest = nullptr;
+      int largest = r.scenario_budget;
+      for (const candidate& k : r.candidates) {
+        largest = std::max(largest, k.max_sweeps);
+        if (closest == nullptr || k.worst_move_error < closest->worst_move_error) closest = &k;
+      }
       s += fmt::format(" No candidate brings the applied move within {:g} of the smallest rate "
-                       "limit at {} sweeps; Hildreth needs {} sweeps in exact arithmetic, and "
-                       "the formats do not reach it: a larger budget or a better-conditioned "
-                       "problem is needed.",
-                       r.accuracy, r.needed_budget, r.needed_budget);
+                       "limit of the exact optimum at any budget tried (up to {} sweeps; exact "
+                       "arithmetic needs {} on the reference loop's steps).",
+                       r.accuracy, largest, r.needed_budget);
+      if (closest != nullptr)
+        s += fmt::format(" The closest is {}: {:.3g} of the limit{}.", settings_in_words(*closest),
+                         closest->worst_move_error,
+                         closest->cost
+                             ? fmt::format(", {:.3g} M instructions, {:.0f}% of the "
+                                           "period",
+                                           static_cast<double>(closest->instructions) / 1e6,
+                                           100 * closest->period_share)
+                             : "");
+      if (closest != nullptr && closest->budget_hits == 0)
+        s += " Its sweeps end at the stop test (||dlambda||^2 < tolerance) on every step, not at "
+             "the budget: the test stops them short of the optimum.";
+      s += " Within the budgets tried, more sweeps did not close the gap: what would is a solver "
+           "that converges (a remedy beyond the seed) or a looser --accuracy.";
     }
     return s;
   }
@@ -179,9 +198,9 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   r.needed_budget = std::max(r.scenario_budget, static_cast<int>(screen.sweeps_needed.max));
   const std::vector<std::string> names = shortlist(screen);
 
-  std::vector<int> budgets = {r.scenario_budget};
-  if (r.needed_budget > r.scenario_budget) budgets.push_back(r.needed_budget);
-  for (const int budget : budgets) {
+  // the scenario's budget, the one exact arithmetic needs, and, while no candidate is accurate,
+  // twice and four times that
+  const auto judge_at = [&](int budget) {
     for (const bool warm : {false, true}) {
       scenario v = sc;
       v.problem.solver.max_sweeps = budget;
@@ -191,7 +210,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
       const verify::check_report rep = verify::run_check(v, cs, st.threads);
       for (const auto& c : rep.representations) {
         candidate k = judged(c, budget, warm, budget == r.scenario_budget, st.accuracy);
-        if (k.accurate) {
+        if (!fails_outright(c)) { // every candidate that runs is measured, accurate or not
           k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
           for (const case_cost& cc : k.cost->cases) {
             k.instructions = std::max(k.instructions, cc.instructions);
@@ -199,13 +218,21 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
           }
           k.step_us = k.modelled_cycles / r.clock_mhz;
           k.period_share = k.step_us * r.rate_hz / 1e6;
-          k.fits = k.cost->bits_match && k.period_share <= 1;
+          k.fits = k.accurate && k.cost->bits_match && k.period_share <= 1;
         }
         k.verdict_in_words = k.fits ? "fits" : why_not(k, st.accuracy);
         r.candidates.push_back(std::move(k));
       }
     }
-  }
+  };
+  judge_at(r.scenario_budget);
+  const auto any_accurate = [&] {
+    return std::any_of(r.candidates.begin(), r.candidates.end(),
+                       [](const candidate& k) { return k.accurate; });
+  };
+  if (r.needed_budget > r.scenario_budget) judge_at(r.needed_budget);
+  for (const int factor : {2, 4})
+    if (!any_accurate()) judge_at(factor * r.needed_budget);
   rank(r.candidates);
   r.summary = summary(r);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -263,7 +290,8 @@ nlohmann::json to_json(const measurement& m) {
            {{"code_bytes", m.size.code_bytes},
             {"data_bytes", m.size.data_bytes},
             {"workspace_bytes", m.size.workspace_bytes},
-            {"code_by_function", m.size.code_by_function}}},
+            {"code_by_function", m.size.code_by_function},
+            {"heap_symbols", m.size.heap_symbols}}},
           {"compiler", m.compiler},
           {"qemu", m.qemu},
           {"seconds", m.seconds}};

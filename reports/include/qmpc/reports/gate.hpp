@@ -48,6 +48,7 @@ enum class metric_kind {
   events,     ///< fixed-point event counts
   headroom,   ///< least range headroom, in bits
   count,      ///< samples (Monte Carlo)
+  cost,       ///< measured on a target: instructions, modelled cycles, bytes
 };
 
 struct metric_info {
@@ -101,6 +102,9 @@ struct config {
   std::optional<verify::offline_perturbation> perturb;
   std::vector<tolerance_rule> tolerances; ///< applied in order, later ones win
   std::vector<requirement> requirements;
+  /// A Cortex-M to measure each representation's step on (qmpc cost): its instruction counts,
+  /// modelled cycles and footprint become metrics. Empty: none.
+  std::string target;
   bool allow_missing = false; ///< a scenario, representation or metric only in the baseline
   bool allow_new = false;     ///< ... only in this run
 };

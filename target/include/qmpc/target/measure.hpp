@@ -81,6 +81,8 @@ struct footprint {
   std::uint64_t data_bytes = 0;      ///< the offline data (constant arrays, in flash)
   std::uint64_t workspace_bytes = 0; ///< the controller's state and buffers (RAM)
   std::map<std::string, std::uint64_t> code_by_function;
+  /// Allocation linked into the program (malloc, free, _sbrk, operator new): none expected.
+  std::vector<std::string> heap_symbols;
 };
 
 struct measurement {
