@@ -150,6 +150,13 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                      "(default qmpc-part-K-of-N.json)");
   report->add_option("--max-work", report_req.max_work, max_work_help())
       ->check(CLI::PositiveNumber);
+  report->add_option("--target", report_req.target,
+                     "also measure on this Cortex-M and recommend a representation (qmpc "
+                     "recommend), as each scenario's first section");
+  report->add_option("--clock-mhz", report_req.clock_mhz, "with --target: the part's clock")
+      ->check(CLI::PositiveNumber);
+  report->add_option("--rate-hz", report_req.rate_hz, "with --target: the control rate (250)")
+      ->check(CLI::PositiveNumber);
 
   std::vector<std::string> merge_parts;
   std::string merge_out;

@@ -4,6 +4,7 @@
 #include "progress.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/target/recommend.hpp>
 
 #include <fmt/format.h>
 
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace qmpc::cli {
 std::string run_report(report_request request, std::ostream& out, std::ostream& err,
@@ -26,6 +28,19 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
       std::replace(line.begin(), line.end(), '\n', ' ');
       err << "qmpc: warning: " << line << '\n';
     }
+  }
+  std::optional<target::toolchain> tools;
+  if (!request.target.empty()) {
+    if (!request.shard.empty())
+      throw reports::report_error("--target: not with --shard (the recommendation is made by the "
+                                  "run that writes the whole report)");
+    try {
+      (void)target::find_target(request.target);
+    } catch (const std::invalid_argument& e) {
+      throw reports::report_error("--target: expected " + std::string(e.what()) + ", found '" +
+                                  request.target + "'");
+    }
+    tools = target::find_toolchain(); // before any work
   }
   const verify::work_estimate work = reports::estimate_report(scenarios, s);
   verify::require_within(work, request.max_work, "--max-work");
@@ -48,7 +63,20 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
   }
   const std::string dir = request.out.empty() ? "qmpc-report" : request.out;
   const std::string library = reports::load_plot_library();
-  const nlohmann::json report = reports::compute_report(scenarios, s);
+  nlohmann::json report = reports::compute_report(scenarios, s);
+  if (tools) {
+    target::recommend_settings rs;
+    rs.target = request.target;
+    rs.clock_mhz = request.clock_mhz;
+    rs.rate_hz = request.rate_hz;
+    rs.accuracy = s.accuracy;
+    rs.threads = s.threads > 0
+                     ? s.threads
+                     : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+    for (std::size_t i = 0; i < scenarios.size(); ++i)
+      report["scenarios"][i]["recommendation"] =
+          target::to_json(target::recommend(scenarios[i].sc, rs));
+  }
   write_directory(dir, reports::render_report(report, library));
   return dir;
 }

@@ -4,6 +4,7 @@
 
 #include <qmpc/reports/report.hpp>
 
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -18,6 +19,10 @@ struct report_request {
   bool no_precision_sweep = false;
   int sweep_word = 32; ///< the precision sweep runs every split of a word of this many bits
   double max_work = 0; ///< refuse to start above this many multiply-accumulates (0: no cap)
+  /// With a target: each scenario's recommendation (qmpc recommend) is its first section.
+  std::string target;
+  std::optional<double> clock_mhz;
+  double rate_hz = 250;
 };
 
 /// Runs `qmpc report`: scenario warnings go to `err`, and the work estimate and a progress bar

@@ -31,7 +31,10 @@ const target::target_spec& target_named(const std::string& name) {
 }
 
 /// A function's name without its template arguments and parameters ("qmpc::controller_step<>").
-std::string short_name(const std::string& f) {
+std::string short_name(std::string f) {
+  const std::string anonymous = "(anonymous namespace)";
+  for (auto at = f.find(anonymous); at != std::string::npos; at = f.find(anonymous))
+    f.replace(at, anonymous.size(), "{anonymous}");
   std::string out;
   int depth = 0;
   for (const char c : f) {

@@ -285,6 +285,34 @@ doc::table monte_carlo_table(const json& mc) {
 
 } // namespace
 
+/// The recommendation's table (qmpc recommend --json): ranked, measured on the target.
+doc::table recommendation_table(const json& rec) {
+  doc::table t;
+  t.header = {"scalar",         "sweeps",      "start",  "move error", "instructions (max)",
+              "cycles (model)", "us per step", "period", "code B",     "data B",
+              "verdict"};
+  for (const json& k : rec.at("candidates")) {
+    const bool measured = k.contains("measurement");
+    const auto m = [&](const char* key, const char* spec) {
+      return measured ? num(k.at(key), spec) : std::string("-");
+    };
+    t.rows.push_back(
+        {k.at("scalar").get<std::string>(), integer(k.at("max_sweeps")),
+         k.at("warm_start").get<bool>() ? "warm" : "cold", num(k.at("worst_move_error"), "{:.3g}"),
+         measured ? integer(k.at("instructions_max")) : "-", m("modelled_cycles_max", "{:.0f}"),
+         m("step_us_modelled", "{:.1f}"),
+         measured ? fmt::format("{:.0f}%", 100 * k.at("period_share_modelled").get<double>()) : "-",
+         measured ? integer(k.at("measurement").at("footprint").at("code_bytes")) : "-",
+         measured ? integer(k.at("measurement").at("footprint").at("data_bytes")) : "-",
+         k.at("verdict_in_words").get<std::string>()});
+  }
+  t.caption = "Move error: the applied move's largest distance from the exact optimum's, as a "
+              "fraction of the smallest rate limit, over the closed loop. Instructions are "
+              "counted exactly in QEMU; cycles and time are modelled from ARM's instruction "
+              "timing tables.";
+  return t;
+}
+
 doc::document build_document(const json& report) {
   using doc::code;
   using doc::emphasis;
@@ -314,6 +342,17 @@ doc::document build_document(const json& report) {
     d.paragraph({text("File "), code(sc.at("file").get<std::string>()),
                  text(" (fingerprint " + sc.at("fingerprint").get<std::string>() + ")" +
                       (desc.empty() ? "." : ": " + desc))});
+    if (sc.contains("recommendation")) {
+      const json& rec = sc.at("recommendation");
+      d.heading(3, fmt::format("Recommendation for {} at {:g} MHz and {:g} Hz (measured on the "
+                               "target's instruction set)",
+                               rec.at("target").get<std::string>(),
+                               rec.at("clock_mhz").get<double>(), rec.at("rate_hz").get<double>()));
+      d.paragraph({text(rec.at("summary").get<std::string>())});
+      d.add_table(recommendation_table(rec));
+      d.note(
+          {text(rec.at("compiler").get<std::string>() + "; " + rec.at("qemu").get<std::string>())});
+    }
     d.heading(3, "Set-up");
     d.add_table(setup_table(sc));
     d.paragraph({text(reference_sentence(nom))});
