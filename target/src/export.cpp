@@ -28,28 +28,12 @@ const char* rounding_tag(rounding_mode r) {
   return "?";
 }
 
-/// A literal of the type holding exactly the raw value (a hexadecimal float literal is exact).
-std::string literal(const scalar_spec& spec, std::int64_t raw) {
-  switch (spec.kind) {
-  case scalar_spec::family::f32: {
-    const float f = std::bit_cast<float>(static_cast<std::uint32_t>(raw));
-    return fmt::format("{:a}f", f);
-  }
-  case scalar_spec::family::f64: return fmt::format("{:a}", std::bit_cast<double>(raw));
-  default: break;
-  }
-  // the most negative raw value has no literal of its own type: spell it as (min + 1) - 1
-  if (raw == -(std::int64_t{1} << (storage_bits(spec) - 1)))
-    return fmt::format("raw({} - 1)", raw + 1);
-  return fmt::format("raw({})", raw);
-}
-
 std::string values(const scalar_spec& spec, const std::vector<std::int64_t>& bits, int cols) {
   std::string out;
   for (std::size_t i = 0; i < bits.size(); ++i) {
     const bool row_start = cols > 0 && i % static_cast<std::size_t>(cols) == 0;
     out += i == 0 ? "\n    " : (row_start ? ",\n    " : ", ");
-    out += literal(spec, bits[i]);
+    out += value_literal(spec, bits[i]);
   }
   return out;
 }
@@ -82,6 +66,21 @@ constexpr const char* usage =
 )";
 
 } // namespace
+
+std::string value_literal(const scalar_spec& spec, std::int64_t raw, const std::string& raw_maker) {
+  switch (spec.kind) {
+  case scalar_spec::family::f32: {
+    const float f = std::bit_cast<float>(static_cast<std::uint32_t>(raw));
+    return fmt::format("{:a}f", f);
+  }
+  case scalar_spec::family::f64: return fmt::format("{:a}", std::bit_cast<double>(raw));
+  default: break;
+  }
+  // the most negative raw value has no literal of its own type: spell it as (min + 1) - 1
+  if (raw == -(std::int64_t{1} << (storage_bits(spec) - 1)))
+    return fmt::format("{}({} - 1)", raw_maker, raw + 1);
+  return fmt::format("{}({})", raw_maker, raw);
+}
 
 std::string target_type(const scalar_spec& spec) {
   switch (spec.kind) {
@@ -154,7 +153,7 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
         "constexpr scalar raw(long long r) { return scalar::from_raw(static_cast<scalar::rep>(r)); "
         "}\n";
   for (const verify::raw_array& a : im.data) h += array_definition(spec, a);
-  h += fmt::format("inline constexpr scalar tolerance = {};\n", literal(spec, im.tolerance));
+  h += fmt::format("inline constexpr scalar tolerance = {};\n", value_literal(spec, im.tolerance));
   h += "} // namespace data\n\n";
   h += fmt::format(
       "// the offline data as the step reads them; {} sweeps at most\n"

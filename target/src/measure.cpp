@@ -76,19 +76,8 @@ std::string first_line(const std::string& s) { return s.substr(0, s.find('\n'));
 std::string scalars(const scalar_spec& spec, const std::vector<std::int64_t>& raw) {
   if (raw.empty()) return "{}";
   std::string out = "{";
-  for (std::size_t i = 0; i < raw.size(); ++i) {
-    if (i > 0) out += ", ";
-    switch (spec.kind) {
-    case scalar_spec::family::f32:
-      out += fmt::format("{:a}f", std::bit_cast<float>(static_cast<std::uint32_t>(raw[i])));
-      break;
-    case scalar_spec::family::f64: out += fmt::format("{:a}", std::bit_cast<double>(raw[i])); break;
-    default:
-      out += raw[i] == -(std::int64_t{1} << (storage_bits(spec) - 1))
-                 ? fmt::format("qmpc_controller::data::raw({} - 1)", raw[i] + 1)
-                 : fmt::format("qmpc_controller::data::raw({})", raw[i]);
-    }
-  }
+  for (std::size_t i = 0; i < raw.size(); ++i)
+    out += (i > 0 ? ", " : "") + value_literal(spec, raw[i], "qmpc_controller::data::raw");
   return out + "}";
 }
 

@@ -122,7 +122,10 @@ std::string summary(const recommendation& r) {
       int largest = r.scenario_budget;
       for (const candidate& k : r.candidates) {
         largest = std::max(largest, k.max_sweeps);
-        if (closest == nullptr || k.worst_move_error < closest->worst_move_error) closest = &k;
+        if (closest == nullptr || k.worst_move_error < closest->worst_move_error ||
+            (k.worst_move_error == closest->worst_move_error &&
+             k.modelled_cycles < closest->modelled_cycles))
+          closest = &k;
       }
       s += fmt::format(" No candidate brings the applied move within {:g} of the smallest rate "
                        "limit of the exact optimum at any budget tried (up to {} sweeps; exact "

@@ -32,6 +32,11 @@ struct export_file {
 /// (with the reason and what to use instead) for the representations a target cannot run.
 std::string target_type(const scalar_spec& spec);
 
+/// A C++ literal of the type holding exactly this raw value: a hexadecimal float literal for
+/// f32/f64, `raw_maker(N)` for a Q format (qmpc_controller::data::raw in the header).
+std::string value_literal(const scalar_spec& spec, std::int64_t raw,
+                          const std::string& raw_maker = "raw");
+
 /// The storage width of a value in bits (16, 32 or 64): what the target prints per value.
 int storage_bits(const scalar_spec& spec);
 
