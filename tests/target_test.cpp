@@ -15,7 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
+#include <sstream>
 #include <string>
 
 namespace qmpc::test {
@@ -26,27 +26,35 @@ scenario builtin(const std::string& name) {
 }
 
 /// The values of each array the header defines, read back from its text on its own terms: a
-/// hexadecimal float literal through strtod, raw(N) and raw(N - 1) as integers.
+/// hexadecimal float literal through strtod, raw(N) and raw(N - 1) as integers. (By hand, not
+/// with std::regex, whose matcher recurses once per character of an array.)
 std::map<std::string, std::vector<std::int64_t>> arrays_in(const std::string& header,
                                                            const scalar_spec& spec) {
   std::map<std::string, std::vector<std::int64_t>> out;
-  const std::regex def(R"(inline constexpr scalar (\w+)\[(\d+)\] = \{([^}]*)\};)");
-  const std::regex value(R"(raw\((-?\d+)( - 1)?\)|(-?0x[0-9a-fp.+-]+)f?)");
-  for (auto it = std::sregex_iterator(header.begin(), header.end(), def);
-       it != std::sregex_iterator(); ++it) {
-    const std::string body = (*it)[3];
-    std::vector<std::int64_t>& v = out[(*it)[1]];
-    for (auto m = std::sregex_iterator(body.begin(), body.end(), value);
-         m != std::sregex_iterator(); ++m) {
-      if ((*m)[1].matched) {
-        v.push_back(std::stoll((*m)[1]) - ((*m)[2].matched ? 1 : 0));
+  const std::string intro = "inline constexpr scalar ";
+  for (std::size_t at = header.find(intro); at != std::string::npos;
+       at = header.find(intro, at + 1)) {
+    const std::size_t name_end = header.find('[', at);
+    const std::size_t open = header.find('{', at);
+    const std::size_t close = header.find("};", at);
+    if (name_end == std::string::npos || open == std::string::npos || close == std::string::npos ||
+        header.find('\n', at) < name_end)
+      continue; // not an array (the tolerance)
+    const std::string name = header.substr(at + intro.size(), name_end - at - intro.size());
+    const std::size_t count = std::stoul(header.substr(name_end + 1));
+    std::vector<std::int64_t>& v = out[name];
+    std::istringstream body(header.substr(open + 1, close - open - 1));
+    for (std::string item; std::getline(body, item, ',');) {
+      item.erase(0, item.find_first_not_of(" \n"));
+      if (item.rfind("raw(", 0) == 0) {
+        v.push_back(std::stoll(item.substr(4)) - (item.find(" - 1)") != std::string::npos ? 1 : 0));
       } else if (spec.kind == scalar_spec::family::f32) {
-        v.push_back(std::bit_cast<std::uint32_t>(std::strtof((*m)[3].str().c_str(), nullptr)));
+        v.push_back(std::bit_cast<std::uint32_t>(std::strtof(item.c_str(), nullptr)));
       } else {
-        v.push_back(std::bit_cast<std::int64_t>(std::strtod((*m)[3].str().c_str(), nullptr)));
+        v.push_back(std::bit_cast<std::int64_t>(std::strtod(item.c_str(), nullptr)));
       }
     }
-    EXPECT_EQ(v.size(), std::stoul((*it)[2])) << (*it)[1];
+    EXPECT_EQ(v.size(), count) << name;
   }
   return out;
 }
