@@ -49,13 +49,14 @@ if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
   target_compile_options(qmpc_build_flags INTERFACE ${qmpc_fuzz_instrument})
 endif()
 
-# Test programs and the corpus replays are built at -O0 (after the build type's own flags): most
-# of their time goes into the libraries they test, which keep the build's optimisation, and at
-# -O0 they compile in half the time (the sanitizer build's tests: 731 s of compile jobs at -O1,
-# 341 s at -O0). The programs whose time goes into code they compile themselves (the exhaustive
-# and random fixed-point tests) get QMPC_HEAVY_TEST_OPTIMIZATION: at -O0 they ran four times
-# slower under ASan.
-set(QMPC_TEST_OPTIMIZATION "-O0" CACHE STRING
+# Test programs and the corpus replays: most of their time goes into the libraries they test,
+# which keep the build's own optimisation. Under the sanitizers (clang, RelWithDebInfo) they are
+# built at -O0, which halves their compile time (731 s of compile jobs at -O1, 341 s at -O0);
+# GCC compiles the template-heavy tests no faster at -O0 than at -O1 (less inlining leaves more
+# code to emit), so a release build keeps -O1. The programs whose time goes into code they
+# compile themselves (the exhaustive and random fixed-point tests) always get -O1
+# (QMPC_HEAVY_TEST_OPTIMIZATION): at -O0 they ran four times slower under ASan.
+set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-O1,-O0>" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
 set(QMPC_HEAVY_TEST_OPTIMIZATION "-O1" CACHE STRING
     "Extra compile options of the test programs that spend their time in their own code")

@@ -19,6 +19,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <functional>
 #include <iostream>
@@ -55,6 +56,64 @@ std::string one_line(std::string s) {
     if (c == '\n' || c == '\r') c = ' ';
   while (!s.empty() && s.back() == ' ') s.pop_back();
   return s;
+}
+
+/// export, cost and recommend, their options bound to `r`.
+std::vector<CLI::App*> add_target_commands(CLI::App& app, target_request& r) {
+  CLI::App* export_cmd = app.add_subcommand(
+      "export", "Write the scenario's controller for firmware: qmpc_controller.hpp (the offline "
+                "data as constant arrays of the exact values the host rounded into the type, and "
+                "the entry point) and the portable headers of the step it calls");
+  export_cmd->add_option("scenario", r.scenario, "scenario file (JSON, qmpc_scenario 1)")
+      ->required();
+  export_cmd->add_option("--scalar", r.scalar,
+                         "representation: f64, f32 or a Q format of at most "
+                         "32 bits (default q15.16)");
+  export_cmd->add_option("--out", r.out_dir, "output directory (default qmpc-controller)");
+
+  CLI::App* cost = app.add_subcommand(
+      "cost", "Measure one representation's controller step on a Cortex-M in QEMU: the exact "
+              "instruction count of a step at the closed loop's unconstrained, constrained and "
+              "worst-sweeps states, by function and instruction class, modelled cycles, "
+              "footprint, and the target's answer compared bit for bit with the host's");
+  cost->add_option("scenario", r.scenario, "scenario file (JSON, qmpc_scenario 1)")->required();
+  cost->add_option("--scalar", r.scalar, "representation (default q15.16)");
+  cost->add_option("--target", r.target, "one of " + target_names() + " (default cortex-m4f)");
+  cost->add_option("--sweeps", r.sweeps, "sweep budget instead of the scenario's")
+      ->check(CLI::Range(1, 1000000));
+  cost->add_flag("--warm-start", r.warm_start, "start each step's sweeps from the previous lambda");
+  cost->add_flag("--json", r.json, "print every number as JSON");
+  cost->add_option("--output", r.output, "write the output to this file instead of stdout");
+
+  CLI::App* recommend = app.add_subcommand(
+      "recommend", "Float or fixed point for this target: every candidate judged over the closed "
+                   "loop at the scenario's budget and at the budget the accuracy needs, cold and "
+                   "warm started; the accurate ones measured on the target; a ranked table and "
+                   "a recommendation with its reasons");
+  recommend->add_option("scenario", r.scenario, "scenario file (JSON, qmpc_scenario 1)")
+      ->required();
+  recommend->add_option("--target", r.target, "one of " + target_names() + " (default cortex-m4f)");
+  recommend
+      ->add_option("--clock-mhz", r.clock_mhz,
+                   "the part's clock (default: M0+ 48, M3 72, M4F 168, M7 216)")
+      ->check(CLI::PositiveNumber);
+  recommend->add_option("--rate-hz", r.rate_hz, "control rate (default 250)")
+      ->check(CLI::PositiveNumber);
+  recommend
+      ->add_option("--accuracy", r.accuracy,
+                   "applied move within this fraction of the smallest rate limit of the exact "
+                   "optimum (default 0.01)")
+      ->check(CLI::Range(1e-12, 1e6));
+  recommend
+      ->add_option("--monte-carlo", r.monte_carlo,
+                   "with an envelope: judge each candidate on this many samples too (default 8)")
+      ->check(CLI::Range(0, 100000));
+  recommend->add_option("--seed", r.seed, "Monte-Carlo seed (default 1)");
+  recommend->add_option("--threads", r.threads, "worker threads (default: one per core)")
+      ->check(CLI::Range(1, 256));
+  recommend->add_flag("--json", r.json, "print every number as JSON");
+  recommend->add_option("--output", r.output, "write the output to this file instead of stdout");
+  return {export_cmd, cost, recommend};
 }
 
 } // namespace
@@ -190,7 +249,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       ->check(CLI::Range(1, 256));
   gate->add_option("--max-work", gate_req.max_work, max_work_help())->check(CLI::PositiveNumber);
 
-  target_commands targets(app);
+  target_request target_req;
+  const std::vector<CLI::App*> target_subcommands = add_target_commands(app, target_req);
 
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
@@ -211,7 +271,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
     return fail(e.what());
   }
   std::vector<CLI::App*> subcommands = {solve, check, report, merge, gate};
-  for (CLI::App* sub : targets.subcommands()) subcommands.push_back(sub);
+  for (CLI::App* sub : target_subcommands) subcommands.push_back(sub);
   for (CLI::App* sub : subcommands) {
     if (sub->parsed() && sub->get_help_ptr() != nullptr && sub->get_help_ptr()->count() > 0) {
       out << sub->help();
@@ -278,10 +338,14 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         return fail("--max-work: " + std::string(e.what()));
       }
     }
-    if (targets.parsed()) {
-      scenario_path = targets.scenario_path();
-      return targets.run(out, err);
-    }
+    for (std::size_t i = 0; i < target_subcommands.size(); ++i)
+      if (target_subcommands[i]->parsed()) {
+        target_req.what =
+            std::array{target_request::command::export_controller, target_request::command::cost,
+                       target_request::command::recommend}[i];
+        scenario_path = target_req.scenario;
+        return run_target_command(target_req, out, err);
+      }
     if (merge->parsed()) {
       scenario_path = "merge";
       out << "qmpc: wrote " << run_merge(merge_parts, merge_out) << '\n';

@@ -1,3 +1,5 @@
+// The target commands (target_cmd.hpp), run on a request app.cpp fills in.
+
 #include "target_cmd.hpp"
 
 #include "output.hpp"
@@ -13,13 +15,14 @@
 #include <thread>
 
 namespace qmpc::cli {
-namespace {
 
 std::string target_names() {
   std::string s;
   for (const target::target_spec& t : target::targets()) s += (s.empty() ? "" : ", ") + t.name;
   return s;
 }
+
+namespace {
 
 const target::target_spec& target_named(const std::string& name) {
   try {
@@ -77,98 +80,46 @@ std::string cost_text(const target::measurement& m, const target::target_spec& t
 
 } // namespace
 
-target_commands::target_commands(CLI::App& app) {
-  export_ = app.add_subcommand(
-      "export", "Write the scenario's controller for firmware: qmpc_controller.hpp (the offline "
-                "data as constant arrays of the exact values the host rounded into the type, and "
-                "the entry point) and the portable headers of the step it calls");
-  export_->add_option("scenario", scenario_, "scenario file (JSON, qmpc_scenario 1)")->required();
-  export_->add_option("--scalar", scalar_,
-                      "representation: f64, f32 or a Q format of at most "
-                      "32 bits (default q15.16)");
-  export_->add_option("--out", out_dir_, "output directory (default qmpc-controller)");
-
-  cost_ = app.add_subcommand(
-      "cost", "Measure one representation's controller step on a Cortex-M in QEMU: the exact "
-              "instruction count of a step at the closed loop's unconstrained, constrained and "
-              "worst-sweeps states, by function and instruction class, modelled cycles, "
-              "footprint, and the target's answer compared bit for bit with the host's");
-  cost_->add_option("scenario", scenario_, "scenario file (JSON, qmpc_scenario 1)")->required();
-  cost_->add_option("--scalar", scalar_, "representation (default q15.16)");
-  cost_->add_option("--target", target_, "one of " + target_names() + " (default cortex-m4f)");
-  cost_->add_option("--sweeps", sweeps_, "sweep budget instead of the scenario's")
-      ->check(CLI::Range(1, 1000000));
-  cost_->add_flag("--warm-start", warm_, "start each step's sweeps from the previous lambda");
-  cost_->add_flag("--json", json_, "print every number as JSON");
-  cost_->add_option("--output", output_, "write the output to this file instead of stdout");
-
-  recommend_ = app.add_subcommand(
-      "recommend", "Float or fixed point for this target: every candidate judged over the closed "
-                   "loop at the scenario's budget and at the budget the accuracy needs, cold and "
-                   "warm started; the accurate ones measured on the target; a ranked table and "
-                   "a recommendation with its reasons");
-  recommend_->add_option("scenario", scenario_, "scenario file (JSON, qmpc_scenario 1)")
-      ->required();
-  recommend_->add_option("--target", target_, "one of " + target_names() + " (default cortex-m4f)");
-  recommend_
-      ->add_option("--clock-mhz", clock_mhz_,
-                   "the part's clock (default: M0+ 48, M3 72, M4F 168, M7 216)")
-      ->check(CLI::PositiveNumber);
-  recommend_->add_option("--rate-hz", rate_hz_, "control rate (default 250)")
-      ->check(CLI::PositiveNumber);
-  recommend_
-      ->add_option("--accuracy", accuracy_,
-                   "applied move within this fraction of the smallest rate limit of the exact "
-                   "optimum (default 0.01)")
-      ->check(CLI::Range(1e-12, 1e6));
-  recommend_->add_option("--threads", threads_, "worker threads (default: one per core)")
-      ->check(CLI::Range(1, 256));
-  recommend_->add_flag("--json", json_, "print every number as JSON");
-  recommend_->add_option("--output", output_, "write the output to this file instead of stdout");
-}
-
-bool target_commands::parsed() const {
-  return export_->parsed() || cost_->parsed() || recommend_->parsed();
-}
-
-int target_commands::run(std::ostream& out, std::ostream& err) {
-  const scalar_spec spec = parse_scalar_name(scalar_);
-  if (export_->parsed()) {
+int run_target_command(const target_request& r, std::ostream& out, std::ostream& err) {
+  const scalar_spec spec = parse_scalar_name(r.scalar);
+  if (r.what == target_request::command::export_controller) {
     (void)target::target_type(spec); // refused before any work
-    const scenario sc = load_scenario(scenario_);
+    const scenario sc = load_scenario(r.scenario);
     for (const auto& w : sc.warnings) err << "qmpc: warning: " << w << '\n';
     std::vector<std::pair<std::string, std::string>> files;
     for (const auto& f : target::export_controller(sc, spec)) files.emplace_back(f.path, f.content);
-    const std::string dir = out_dir_.empty() ? "qmpc-controller" : out_dir_;
+    const std::string dir = r.out_dir.empty() ? "qmpc-controller" : r.out_dir;
     write_directory(dir, files, "export", "qmpc_controller.hpp");
     out << "qmpc: wrote " << dir << "\n";
     return 0;
   }
-  const target::target_spec& t = target_named(target_);
-  const scenario sc = load_scenario(scenario_);
+  const target::target_spec& t = target_named(r.target);
+  const scenario sc = load_scenario(r.scenario);
   for (const auto& w : sc.warnings) err << "qmpc: warning: " << w << '\n';
   const target::toolchain tools = target::find_toolchain();
   std::string text;
-  if (cost_->parsed()) {
+  if (r.what == target_request::command::cost) {
     (void)target::target_type(spec);
     target::measure_options o;
-    o.max_sweeps = sweeps_;
-    if (warm_) o.warm_start = true;
+    o.max_sweeps = r.sweeps;
+    if (r.warm_start) o.warm_start = true;
     const target::measurement m = target::measure_step(sc, spec, t, tools, o);
-    text = json_ ? target::to_json(m).dump(2) + "\n" : cost_text(m, t);
-    write_output(output_.empty() ? "-" : output_, text, out);
+    text = r.json ? target::to_json(m).dump(2) + "\n" : cost_text(m, t);
+    write_output(r.output.empty() ? "-" : r.output, text, out);
     return m.bits_match ? 0 : 1;
   }
   target::recommend_settings rs;
   rs.target = t.name;
-  rs.clock_mhz = clock_mhz_;
-  rs.rate_hz = rate_hz_;
-  rs.accuracy = accuracy_;
-  rs.threads =
-      threads_ > 0 ? threads_ : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
-  const target::recommendation r = target::recommend(sc, rs);
-  text = json_ ? target::to_json(r).dump(2) + "\n" : target::to_text(r);
-  write_output(output_.empty() ? "-" : output_, text, out);
+  rs.clock_mhz = r.clock_mhz;
+  rs.rate_hz = r.rate_hz;
+  rs.accuracy = r.accuracy;
+  rs.monte_carlo = r.monte_carlo;
+  rs.seed = r.seed;
+  rs.threads = r.threads > 0 ? r.threads
+                             : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  const target::recommendation rec = target::recommend(sc, rs);
+  text = r.json ? target::to_json(rec).dump(2) + "\n" : target::to_text(rec);
+  write_output(r.output.empty() ? "-" : r.output, text, out);
   return 0;
 }
 

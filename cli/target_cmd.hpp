@@ -1,36 +1,39 @@
 #pragma once
 // The target commands: `qmpc export` (the controller for firmware), `qmpc cost` (one
 // representation's step measured on a Cortex-M) and `qmpc recommend` (float or fixed point for
-// this target, ranked, with reasons).
+// this target, ranked, with reasons). Their options are declared in app.cpp.
 
-#include <CLI/CLI.hpp>
-
+#include <cstdint>
 #include <optional>
 #include <ostream>
 #include <string>
 
 namespace qmpc::cli {
 
-class target_commands {
-public:
-  explicit target_commands(CLI::App& app);
-  /// Whether one of them was given (after parsing).
-  [[nodiscard]] bool parsed() const;
-  [[nodiscard]] std::vector<CLI::App*> subcommands() const { return {export_, cost_, recommend_}; }
-  [[nodiscard]] const std::string& scenario_path() const { return scenario_; }
-  /// Runs the one given; throws on bad input (the caller prints the one line and exits 2).
-  int run(std::ostream& out, std::ostream& err);
-
-private:
-  CLI::App* export_ = nullptr;
-  CLI::App* cost_ = nullptr;
-  CLI::App* recommend_ = nullptr;
-  std::string scenario_, scalar_ = "q15.16", out_dir_, target_ = "cortex-m4f", output_;
-  std::optional<double> clock_mhz_;
-  double rate_hz_ = 250, accuracy_ = 0.01;
-  std::optional<int> sweeps_;
-  bool warm_ = false, json_ = false;
-  int threads_ = 0;
+struct target_request {
+  enum class command { export_controller, cost, recommend };
+  command what = command::cost;
+  std::string scenario;
+  std::string scalar = "q15.16";
+  std::string out_dir; ///< export: the directory (default qmpc-controller)
+  std::string target = "cortex-m4f";
+  std::string output; ///< cost, recommend: the file instead of stdout
+  std::optional<double> clock_mhz;
+  double rate_hz = 250;
+  double accuracy = 0.01;
+  int monte_carlo = 8;
+  std::uint64_t seed = 1;
+  std::optional<int> sweeps;
+  bool warm_start = false;
+  bool json = false;
+  int threads = 0; ///< 0: one per core
 };
+
+/// The target names, for help texts: "cortex-m0plus, cortex-m3, ...".
+std::string target_names();
+
+/// Runs the command; exit status 0, or 1 when the target's answer differs from the host's
+/// (cost). Throws on bad input (the caller prints the one line and exits with 2).
+int run_target_command(const target_request& request, std::ostream& out, std::ostream& err);
 
 } // namespace qmpc::cli

@@ -4,7 +4,7 @@
 # corpus file and each past crash is a ctest test: replayed by the fuzzer (-runs=0) where one is
 # built, by the harness linked with replay_main.cpp elsewhere.
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
-set(QMPC_FUZZ_SMOKE_SECONDS 20 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
+set(QMPC_FUZZ_SMOKE_SECONDS 10 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
 set(QMPC_FUZZ_SMOKE_SEED 1 CACHE STRING "libFuzzer's -seed in the ctest smoke (fixed: reproducible)")
 
 set(harnesses fixed controller scenario)

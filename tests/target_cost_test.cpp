@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -91,6 +92,24 @@ TEST(TargetCostRepeatability, TheSameStepCountsTheSameTwice) {
     EXPECT_EQ(a.cases[i].functions, b.cases[i].functions);
   }
   EXPECT_EQ(a.size.code_bytes, b.size.code_bytes);
+}
+
+// Code beside the step (a function it never runs) moves its counts by less than the gate's 3%.
+TEST(TargetCostRepeatability, UnrelatedCodeMovesTheCountsByLessThanTheTolerance) {
+  const target::toolchain tools = target::find_toolchain();
+  const scenario sc = builtin("quadcopter_rate.json");
+  const target::target_spec& t = target::find_target("cortex-m3");
+  target::measure_options o;
+  o.extra_flags = {"-DQMPC_MEASURE_UNRELATED_CODE"};
+  const target::measurement a = target::measure_step(sc, parse_scalar_name("f32"), t, tools);
+  const target::measurement b = target::measure_step(sc, parse_scalar_name("f32"), t, tools, o);
+  ASSERT_EQ(a.cases.size(), b.cases.size());
+  EXPECT_TRUE(b.bits_match);
+  for (std::size_t i = 0; i < a.cases.size(); ++i) {
+    const auto x = static_cast<double>(a.cases[i].instructions);
+    const auto y = static_cast<double>(b.cases[i].instructions);
+    EXPECT_LE(std::fabs(x - y), 0.03 * x) << a.cases[i].host.name << ": " << x << " -> " << y;
+  }
 }
 
 // The comparison can fail: contraction of a*b+c into fused multiply-adds on the M4F's FPU

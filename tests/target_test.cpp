@@ -159,6 +159,18 @@ TEST(TargetCommands, BadInputIsOneLineAndExit2) {
   EXPECT_TRUE(std::filesystem::exists(dir / "mine" / "notes.txt"));
 }
 
+// Without qmpc's target runtime (or the cross compiler, or QEMU) cost and recommend say what is
+// missing and exit 2; export needs none of them.
+TEST(TargetCommands, WithoutTheToolsTheyExit2) {
+  const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  setenv("QMPC_TARGET_DIR", "/nonexistent-qmpc-target", 1);
+  expect_refused({"cost", sc}, "QMPC_TARGET_DIR=/nonexistent-qmpc-target: expected a directory");
+  expect_refused({"recommend", sc}, "QMPC_TARGET_DIR=");
+  const std::filesystem::path dir = fresh_test_dir("target_no_tools");
+  EXPECT_EQ(run_qmpc({"export", sc, "--out", (dir / "c").string()}).code, 0);
+  unsetenv("QMPC_TARGET_DIR");
+}
+
 TEST(TargetCommands, ExportWritesTheDirectoryAndReplacesAnEarlierExport) {
   const std::filesystem::path dir = fresh_test_dir("target_export");
   const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";

@@ -61,9 +61,22 @@ measured_step(const qmpc_measure::step_case& c, unsigned index) {
   return o;
 }
 
+#ifdef QMPC_MEASURE_UNRELATED_CODE
+// For the test that code beside the step moves its counts by less than the gate's tolerance: a
+// function the measured steps never run, laid out before them.
+[[gnu::noinline]] unsigned unrelated(unsigned v) {
+  for (unsigned i = 0; i < 7U; ++i) v = v * 2654435761U + i;
+  return v;
+}
+#endif
+
 } // namespace
 
 int main() {
+#ifdef QMPC_MEASURE_UNRELATED_CODE
+  print_unsigned(unrelated(3U) % 2U); // outside the markers
+  print("\n");
+#endif
   load(qmpc_measure::cases[0]);
   (void)mpc.step(qmpc_measure::cases[0].xm, qmpc_measure::cases[0].r); // warm-up
   for (unsigned i = 0; i < qmpc_measure::case_count; ++i) {

@@ -71,12 +71,17 @@ std::string settings_in_words(const candidate& k) {
 std::string why_not(const candidate& k, double accuracy) {
   if (!k.unfit.empty()) return k.unfit;
   if (!k.accurate)
-    return fmt::format("the applied move departs from the exact optimum by {:.3g} of the smallest "
-                       "rate limit (required: {:.3g}){}",
-                       k.worst_move_error, accuracy,
-                       k.budget_hits > 0 ? fmt::format("; the budget runs out on {} of {} steps",
-                                                       k.budget_hits, k.steps)
-                                         : "");
+    return fmt::format(
+        "the applied move departs from the exact optimum by {:.3g} of the smallest "
+        "rate limit{} (required: {:.3g}){}",
+        k.worst_move_error,
+        k.mc_worst_move_error >= 0
+            ? fmt::format(", {:.3g} over the Monte-Carlo samples", k.mc_worst_move_error)
+            : "",
+        accuracy,
+        k.budget_hits > 0
+            ? fmt::format("; the budget runs out on {} of {} steps", k.budget_hits, k.steps)
+            : "");
   if (k.cost && !k.cost->bits_match) {
     for (const case_cost& c : k.cost->cases)
       if (!c.bits_match) return "the target's answer differs from the host's: " + c.mismatch;
@@ -189,6 +194,8 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   r.rate_hz = st.rate_hz;
   r.accuracy = st.accuracy;
   r.scenario_budget = sc.problem.solver.max_sweeps;
+  r.monte_carlo = sc.envelope ? st.monte_carlo : 0;
+  r.seed = st.seed;
   r.compiler = tools.cxx_version;
   r.qemu = tools.qemu_version;
 
@@ -211,8 +218,23 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
       verify::check_settings cs = screen_settings;
       cs.scalars = names;
       const verify::check_report rep = verify::run_check(v, cs, st.threads);
-      for (const auto& c : rep.representations) {
+      // the same candidates from the envelope's samples: accurate only when accurate in all
+      std::vector<double> mc_worst(rep.representations.size(), r.monte_carlo > 0 ? 0.0 : -1.0);
+      std::vector<bool> mc_bad(rep.representations.size(), false);
+      for (int i = 0; i < r.monte_carlo; ++i) {
+        const verify::check_report s = verify::run_check(
+            draw_from_envelope(v, st.seed, static_cast<std::uint64_t>(i)), cs, st.threads);
+        for (std::size_t j = 0; j < s.representations.size(); ++j) {
+          const verify::representation_check& c = s.representations[j];
+          mc_worst[j] = std::max(mc_worst[j], c.worst_move_error);
+          if (fails_outright(c) || c.result == verify::verdict::fail) mc_bad[j] = true;
+        }
+      }
+      for (std::size_t j = 0; j < rep.representations.size(); ++j) {
+        const verify::representation_check& c = rep.representations[j];
         candidate k = judged(c, budget, warm, budget == r.scenario_budget, st.accuracy);
+        k.mc_worst_move_error = mc_worst[j];
+        if (r.monte_carlo > 0 && (mc_bad[j] || mc_worst[j] > st.accuracy)) k.accurate = false;
         if (!fails_outright(c)) { // every candidate that runs is measured, accurate or not
           k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
           for (const case_cost& cc : k.cost->cases) {
@@ -245,11 +267,14 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
 std::string to_text(const recommendation& r) {
   std::string s = fmt::format(
       "{} on {} at {:g} MHz, {:g} Hz ({:.0f} us period); accuracy: applied move within {:g} of "
-      "the smallest rate limit of the exact optimum, every step of the closed loop\n"
+      "the smallest rate limit of the exact optimum, every step of the closed loop{}\n"
       "the scenario's budget: {} sweeps; exact arithmetic needs {} to meet the accuracy on every "
       "step\n{}; {}\n\n",
-      r.scenario, r.target, r.clock_mhz, r.rate_hz, 1e6 / r.rate_hz, r.accuracy, r.scenario_budget,
-      r.needed_budget, r.compiler, r.qemu);
+      r.scenario, r.target, r.clock_mhz, r.rate_hz, 1e6 / r.rate_hz, r.accuracy,
+      r.monte_carlo > 0 ? fmt::format(" and of {} Monte-Carlo samples from the envelope (seed {})",
+                                      r.monte_carlo, r.seed)
+                        : "",
+      r.scenario_budget, r.needed_budget, r.compiler, r.qemu);
   s += fmt::format("{:<10} {:>7} {:<5} {:>9} {:>11} {:>13} {:>9} {:>7} {:>8} {:>8}  {}\n", "scalar",
                    "sweeps", "start", "move err", "instr (max)", "cycles model", "us/step",
                    "period", "code B", "data B", "verdict");
@@ -309,6 +334,7 @@ nlohmann::json to_json(const recommendation& r) {
                         {"scenario_budget", k.scenario_budget},
                         {"verdict", verify::to_string(k.result)},
                         {"worst_move_error", k.worst_move_error},
+                        {"mc_worst_move_error", k.mc_worst_move_error},
                         {"budget_hits", k.budget_hits},
                         {"steps", k.steps},
                         {"worst_du_violation_fraction", k.worst_du_violation},
@@ -332,6 +358,8 @@ nlohmann::json to_json(const recommendation& r) {
           {"clock_mhz", r.clock_mhz},
           {"rate_hz", r.rate_hz},
           {"accuracy", r.accuracy},
+          {"monte_carlo_samples", r.monte_carlo},
+          {"seed", r.seed},
           {"scenario_budget", r.scenario_budget},
           {"needed_budget", r.needed_budget},
           {"candidates", cands},

@@ -21,6 +21,8 @@ struct recommend_settings {
   std::optional<double> clock_mhz; ///< default: the part the target is usually sold as
   double rate_hz = 250;            ///< the control rate
   double accuracy = 0.01;          ///< applied move within this fraction of the smallest rate limit
+  int monte_carlo = 8;             ///< with an envelope: samples each candidate is judged on too
+  std::uint64_t seed = 1;          ///< their seed
   int threads = 1;
 };
 
@@ -35,6 +37,8 @@ struct candidate {
   // accuracy and safety, from the engine over the closed loop
   verify::verdict result = verify::verdict::pass;
   double worst_move_error = 0; ///< fraction of the smallest rate limit
+  /// The same over the Monte-Carlo samples' closed loops (-1: none run).
+  double mc_worst_move_error = -1;
   int budget_hits = 0, steps = 0;
   double worst_du_violation = 0, worst_u_violation = 0; ///< fractions of the limits
   std::uint64_t fixed_events = 0;
@@ -53,6 +57,8 @@ struct candidate {
 struct recommendation {
   std::string scenario, target;
   double clock_mhz = 0, rate_hz = 0, accuracy = 0;
+  int monte_carlo = 0; ///< samples drawn from the envelope (0: none, or no envelope)
+  std::uint64_t seed = 1;
   int scenario_budget = 40;
   int needed_budget = 40; ///< the smallest that meets the accuracy in reference precision
   std::vector<candidate> candidates; ///< ranked: fitting ones first, cheapest first
