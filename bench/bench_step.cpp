@@ -44,10 +44,6 @@ template <class T>
 void step(benchmark::State& state, const char* name, std::size_t which) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   const std::vector<target::step_case> cases = target::recorded_cases(sc, parse_scalar_name(name));
-  if (which >= cases.size()) {
-    state.SkipWithError("the loop has no such step");
-    return;
-  }
   const target::step_case& c = cases[which];
   const controller_data<T> data = make_controller_data<T>(prepare_controller(sc.problem));
   hildreth_workspace<T> ws(data.solver.dims);
@@ -68,15 +64,21 @@ void step(benchmark::State& state, const char* name, std::size_t which) {
   state.SetLabel(c.name + ", " + std::to_string(sweeps) + " sweeps");
 }
 
+template <class T>
+void register_for(const char* name) {
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  // one benchmark per recorded case (the loop's cases merge when one step is several)
+  const std::size_t n = target::recorded_cases(sc, parse_scalar_name(name)).size();
+  for (std::size_t i = 0; i < n; ++i)
+    benchmark::RegisterBenchmark(("step/" + std::string(name) + "/" + std::to_string(i)).c_str(),
+                                 step<T>, name, i);
+}
+
 void register_all() {
-  const char* cases[] = {"unconstrained", "constrained", "most_sweeps"};
-  for (std::size_t i = 0; i < 3; ++i) {
-    const std::string n = cases[i];
-    benchmark::RegisterBenchmark(("step/f64/" + n).c_str(), step<double>, "f64", i);
-    benchmark::RegisterBenchmark(("step/f32/" + n).c_str(), step<float>, "f32", i);
-    benchmark::RegisterBenchmark(("step/q15.16/" + n).c_str(), step<fixed<15, 16>>, "q15.16", i);
-    benchmark::RegisterBenchmark(("step/q7.8/" + n).c_str(), step<fixed<7, 8>>, "q7.8", i);
-  }
+  register_for<double>("f64");
+  register_for<float>("f32");
+  register_for<fixed<15, 16>>("q15.16");
+  register_for<fixed<7, 8>>("q7.8");
 }
 
 } // namespace
