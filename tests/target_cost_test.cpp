@@ -6,6 +6,7 @@
 
 #include <qmpc/reports/gate.hpp>
 #include <qmpc/target/measure.hpp>
+#include <qmpc/target/recommend.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -162,6 +163,42 @@ TEST(TargetCostInTheGate, MoreSweepsAreARegressionOfTheInstructions) {
       named = f.what == gate::outcome::regressed && f.fails;
   EXPECT_TRUE(named) << gate::to_text(r);
   fs::remove_all(dir);
+}
+
+// The recommendation on a small problem: every candidate that runs is measured and computes the
+// host's bits; the fitting ones come first, cheapest first; what fits is accurate and within
+// the period; the summary names the first of them.
+TEST(TargetRecommend, RanksMeasuredCandidatesAndSaysWhy) {
+  target::recommend_settings st;
+  st.target = "cortex-m4f";
+  st.monte_carlo = 0;
+  st.threads = 2;
+  const target::recommendation r =
+      target::recommend(builtin("wang_example_1_2_constrained.json"), st);
+  ASSERT_FALSE(r.candidates.empty());
+  bool seen_unfit = false;
+  double last = 0;
+  for (const target::candidate& k : r.candidates) {
+    if (k.cost) {
+      EXPECT_TRUE(k.cost->bits_match) << k.scalar;
+    }
+    EXPECT_EQ(k.fits, k.accurate && k.cost && k.cost->bits_match && k.period_share <= 1)
+        << k.scalar;
+    if (k.fits) {
+      EXPECT_FALSE(seen_unfit) << "a fitting candidate after one that does not fit: " << k.scalar;
+      EXPECT_GE(k.modelled_cycles, last) << k.scalar;
+      last = k.modelled_cycles;
+      EXPECT_LE(k.worst_move_error, st.accuracy);
+    } else {
+      seen_unfit = true;
+    }
+  }
+  if (r.candidates.front().fits) {
+    EXPECT_EQ(r.summary.rfind("Recommended: " + r.candidates.front().scalar, 0), 0U) << r.summary;
+  } else {
+    EXPECT_EQ(r.summary.rfind("Nothing meets", 0), 0U) << r.summary;
+  }
+  EXPECT_EQ(target::to_json(r).at("candidates").size(), r.candidates.size());
 }
 
 } // namespace

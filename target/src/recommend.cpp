@@ -217,6 +217,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
       v.problem.options.warm_start = warm;
       verify::check_settings cs = screen_settings;
       cs.scalars = names;
+      cs.sweep_cap = 1; // the sweeps exact arithmetic needs came from the screen: not again
       const verify::check_report rep = verify::run_check(v, cs, st.threads);
       // the same candidates from the envelope's samples: accurate only when accurate in all
       std::vector<double> mc_worst(rep.representations.size(), r.monte_carlo > 0 ? 0.0 : -1.0);
