@@ -52,8 +52,8 @@ endif()
 # Test programs and the corpus replays: most of their time goes into the libraries they test,
 # which keep the build's own optimisation. Under the sanitizers (clang, RelWithDebInfo) they are
 # built at -O0, which halves their compile time (731 s of compile jobs at -O1, 341 s at -O0);
-# GCC compiles the template-heavy tests no faster at -O0 than at -O1 (less inlining leaves more
-# code to emit), so a release build keeps -O1. The programs whose time goes into code they
+# a GCC release build was no faster with them at -O0 (a fresh-clone build span of 515 s, against
+# 413 s at -O1), so it keeps -O1. The programs whose time goes into code they
 # compile themselves (the exhaustive and random fixed-point tests) always get -O1
 # (QMPC_HEAVY_TEST_OPTIMIZATION): at -O0 they ran four times slower under ASan.
 set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-O1,-O0>" CACHE STRING
