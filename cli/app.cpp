@@ -78,7 +78,8 @@ std::vector<CLI::App*> add_target_commands(CLI::App& app, target_request& r) {
               "footprint, and the target's answer compared bit for bit with the host's");
   cost->add_option("scenario", r.scenario, "scenario file (JSON, qmpc_scenario 1)")->required();
   cost->add_option("--scalar", r.scalar, "representation (default q15.16)");
-  cost->add_option("--target", r.target, "one of " + target_names() + " (default cortex-m4f)");
+  cost->add_option("--target", r.target,
+                   "one of " + target::target_names() + " (default cortex-m4f)");
   cost->add_option("--sweeps", r.sweeps, "sweep budget instead of the scenario's")
       ->check(CLI::Range(1, 1000000));
   cost->add_flag("--warm-start", r.warm_start, "start each step's sweeps from the previous lambda");
@@ -92,10 +93,11 @@ std::vector<CLI::App*> add_target_commands(CLI::App& app, target_request& r) {
                    "a recommendation with its reasons");
   recommend->add_option("scenario", r.scenario, "scenario file (JSON, qmpc_scenario 1)")
       ->required();
-  recommend->add_option("--target", r.target, "one of " + target_names() + " (default cortex-m4f)");
+  recommend->add_option("--target", r.target,
+                        "one of " + target::target_names() + " (default cortex-m4f)");
   recommend
       ->add_option("--clock-mhz", r.clock_mhz,
-                   "the part's clock (default: M0+ 48, M3 72, M4F 168, M7 216)")
+                   "the part's clock (default: " + target::typical_clocks() + ")")
       ->check(CLI::PositiveNumber);
   recommend->add_option("--rate-hz", r.rate_hz, "control rate (default 250)")
       ->check(CLI::PositiveNumber);

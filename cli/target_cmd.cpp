@@ -16,12 +16,6 @@
 
 namespace qmpc::cli {
 
-std::string target_names() {
-  std::string s;
-  for (const target::target_spec& t : target::targets()) s += (s.empty() ? "" : ", ") + t.name;
-  return s;
-}
-
 namespace {
 
 const target::target_spec& target_named(const std::string& name) {

@@ -29,9 +29,6 @@ struct target_request {
   int threads = 0; ///< 0: one per core
 };
 
-/// The target names, for help texts: "cortex-m0plus, cortex-m3, ...".
-std::string target_names();
-
 /// Runs the command; exit status 0, or 1 when the target's answer differs from the host's
 /// (cost). Throws on bad input (the caller prints the one line and exits with 2).
 int run_target_command(const target_request& request, std::ostream& out, std::ostream& err);

@@ -311,9 +311,7 @@ config parse_config(const std::string& text, const std::string& file) {
   }
   if (doc.contains("target")) {
     const json& t = doc.at("target");
-    std::string names;
-    for (const target::target_spec& spec : target::targets())
-      names += (names.empty() ? "" : ", ") + spec.name;
+    const std::string names = target::target_names();
     if (!t.is_string()) fail(file, "target", "one of " + names);
     try {
       c.target = target::find_target(t.get<std::string>()).name;

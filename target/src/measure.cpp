@@ -278,36 +278,50 @@ const std::vector<target_spec>& targets() {
        "mps2-an385",
        core_model::m0plus,
        false,
-       false},
+       false,
+       48},
       {"cortex-m3",
        {"-mcpu=cortex-m3", "-mthumb", "-mfloat-abi=soft"},
        "mps2-an385",
        core_model::m3,
        false,
-       false},
+       false,
+       72},
       {"cortex-m4f",
        {"-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"},
        "mps2-an386",
        core_model::m4,
        true,
-       false},
+       false,
+       168},
       {"cortex-m7",
        {"-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"},
        "mps2-an500",
        core_model::m7,
        true,
-       true},
+       true,
+       216},
   };
   return all;
 }
 
-const target_spec& find_target(const std::string& name) {
+std::string target_names() {
   std::string names;
-  for (const target_spec& t : targets()) {
+  for (const target_spec& t : targets()) names += (names.empty() ? "" : ", ") + t.name;
+  return names;
+}
+
+std::string typical_clocks() {
+  std::string s;
+  for (const target_spec& t : targets())
+    s += fmt::format("{}{} {:g} MHz", s.empty() ? "" : ", ", t.name, t.typical_clock_mhz);
+  return s;
+}
+
+const target_spec& find_target(const std::string& name) {
+  for (const target_spec& t : targets())
     if (t.name == name) return t;
-    names += (names.empty() ? "" : ", ") + t.name;
-  }
-  throw std::invalid_argument("one of " + names);
+  throw std::invalid_argument("one of " + target_names());
 }
 
 toolchain find_toolchain() {

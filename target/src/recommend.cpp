@@ -175,14 +175,6 @@ std::string summary(const recommendation& r) {
 
 } // namespace
 
-double default_clock_mhz(const std::string& target) {
-  if (target == "cortex-m0plus") return 48;
-  if (target == "cortex-m3") return 72;
-  if (target == "cortex-m4f") return 168;
-  if (target == "cortex-m7") return 216;
-  return 100;
-}
-
 recommendation recommend(const scenario& sc, const recommend_settings& st) {
   const auto start = std::chrono::steady_clock::now();
   const target_spec& t = find_target(st.target);
@@ -190,7 +182,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   recommendation r;
   r.scenario = sc.file;
   r.target = t.name;
-  r.clock_mhz = st.clock_mhz.value_or(default_clock_mhz(t.name));
+  r.clock_mhz = st.clock_mhz.value_or(t.typical_clock_mhz);
   r.rate_hz = st.rate_hz;
   r.accuracy = st.accuracy;
   r.scenario_budget = sc.problem.solver.max_sweeps;

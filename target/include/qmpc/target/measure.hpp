@@ -34,10 +34,15 @@ struct target_spec {
   core_model core;                ///< the cycle model
   bool single_fpu = false;        ///< float in hardware
   bool double_fpu = false;        ///< double in hardware
+  double typical_clock_mhz = 100; ///< the clock of a typical part (recommend's default)
 };
 
 /// The four targets, in order of capability.
 const std::vector<target_spec>& targets();
+/// Their names, comma-separated, for messages and help texts.
+std::string target_names();
+/// "cortex-m0plus 48 MHz, ...": each target's typical clock, for help texts.
+std::string typical_clocks();
 /// The target of that name; throws std::invalid_argument listing the names.
 const target_spec& find_target(const std::string& name);
 

@@ -18,16 +18,13 @@ namespace qmpc::target {
 
 struct recommend_settings {
   std::string target = "cortex-m4f";
-  std::optional<double> clock_mhz; ///< default: the part the target is usually sold as
+  std::optional<double> clock_mhz; ///< default: the target's typical_clock_mhz
   double rate_hz = 250;            ///< the control rate
   double accuracy = 0.01;          ///< applied move within this fraction of the smallest rate limit
   int monte_carlo = 8;             ///< with an envelope: samples each candidate is judged on too
   std::uint64_t seed = 1;          ///< their seed
   int threads = 1;
 };
-
-/// The clock of a typical part: M0+ 48 MHz, M3 72, M4F 168, M7 216.
-double default_clock_mhz(const std::string& target);
 
 struct candidate {
   std::string scalar;
