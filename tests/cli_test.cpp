@@ -2,6 +2,7 @@
 // with exit code 2.
 
 #include "qmpc_test_paths.hpp"
+#include "support/scenario_files.hpp"
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/verify/check.hpp>
@@ -49,9 +50,6 @@ run_result run(const std::string& args, std::string* err = nullptr) {
   }
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
-
-const std::string quad = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
-const std::string narrow = std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json";
 
 // The numbers read back exactly, and they are right: the KKT residuals printed are those an
 // independent evaluation of the printed dU and lambda on the exact QP gives.

@@ -10,6 +10,7 @@
 
 #include "qmpc_test_paths.hpp"
 #include "support/read.hpp"
+#include "support/scenario_files.hpp"
 #include "support/test_dir.hpp"
 
 #include <gtest/gtest.h>
@@ -40,8 +41,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-
-const std::string quad = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
 
 /// How a child ended: its exit code, or the signal that ended it.
 struct ended {

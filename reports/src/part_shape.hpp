@@ -7,9 +7,7 @@
 
 namespace qmpc::reports {
 
-using json = nlohmann::json;
-
 /// Throws jshape::mismatch naming the field (its path in the part) and what was expected.
-void check_part_shape(const json& part);
+void check_part_shape(const nlohmann::json& part);
 
 } // namespace qmpc::reports

@@ -30,6 +30,10 @@ divergence divergence_of(double absolute, double range) {
   return dv;
 }
 
+} // namespace
+
+// Not in the anonymous namespace: check_session::shared derives from it.
+namespace detail {
 /// Everything about the scenario that every representation shares, in reference precision.
 struct shared_context {
   const scenario& sc;
@@ -62,6 +66,10 @@ struct shared_context {
     return instantiate(qp, x, r, u_prev);
   }
 };
+} // namespace detail
+using detail::shared_context;
+
+namespace {
 
 /// How far an applied move breaks the limits, in physical units and as a fraction.
 struct move_violation {
