@@ -3,6 +3,11 @@
 // with the most sweeps, in f64, f32, q15.16 and q7.8 (the same controller_step, no trace). For
 // the host's own figures only: x86 has a double FPU, so these say nothing about a Cortex-M.
 // Report them as ratios measured in one run.
+//
+// loop/<scalar>/<update>: the whole closed loop of the same scenario (150 QPs), recorded once in
+// the representation; each iteration solves every constrained QP of it again from its recorded
+// state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
+// date; full: every w from scratch). Time per QP is the iteration time / the QPs counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
 #include <qmpc/core/controller.hpp>
@@ -64,6 +69,63 @@ void step(benchmark::State& state, const char* name, std::size_t which) {
   state.SetLabel(c.name + ", " + std::to_string(sweeps) + " sweeps");
 }
 
+/// One recorded step: the controller's state before it.
+template <class T>
+struct recorded_step {
+  std::vector<T> xm, xm_prev, u_prev;
+};
+
+template <class T>
+void loop(benchmark::State& state, dual_update update) {
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  controller_offline off = prepare_controller(sc.problem);
+  off.settings.update = update;
+  const controller_data<T> data = make_controller_data<T>(off);
+  // the loop once, recording the constrained steps' states
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  std::vector<recorded_step<T>> steps;
+  {
+    mpc_controller<T> ctrl(data, matrix_cast<T>(setup.xm_prev), matrix_cast<T>(setup.u_prev));
+    const vector<T> r = matrix_cast<T>(setup.reference);
+    vector<T> up = matrix_cast<T>(setup.u_prev); // u(k-1)
+    run_plant_loop<double>(
+        sc.problem, setup,
+        [&](int, const vector<double>& xm, const vector<double>& xm_prev, const vector<double>&) {
+          recorded_step<T> rec;
+          const vector<T> xt = matrix_cast<T>(xm);
+          rec.xm.assign(xt.data(), xt.data() + xt.size());
+          const vector<T> pt = matrix_cast<T>(xm_prev);
+          rec.xm_prev.assign(pt.data(), pt.data() + pt.size());
+          rec.u_prev.assign(up.data(), up.data() + up.size());
+          const controller_outcome<T> o = ctrl.step(xt, r);
+          up = ctrl.applied_input();
+          if (o.status != hildreth_status::unconstrained_optimal) steps.push_back(std::move(rec));
+          return matrix_cast<double>(ctrl.applied_input()).eval();
+        });
+  }
+  hildreth_workspace<T> ws(data.solver.dims);
+  const vector<T> rv = matrix_cast<T>(setup.reference);
+  std::vector<T> x(static_cast<std::size_t>(data.solver.dims.nx())), u(steps.front().u_prev.size()),
+      du(u.size()), xm_prev, u_prev;
+  long sweeps = 0;
+  for (auto _ : state) {
+    for (const recorded_step<T>& s : steps) {
+      xm_prev = s.xm_prev;
+      u_prev = s.u_prev;
+      for (Eigen::Index i = 0; i < ws.lambda.size(); ++i) ws.lambda(i) = T(0);
+      const controller_buffers<T> b{ws.buffers(),  x.data(), xm_prev.data(),
+                                    u_prev.data(), u.data(), du.data()};
+      const controller_outcome<T> o = controller_step(data.view(), b, s.xm.data(), rv.data());
+      sweeps += o.sweeps;
+      benchmark::DoNotOptimize(ws.dU.data());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(steps.size()));
+  state.SetLabel(std::to_string(steps.size()) + " constrained QPs, " +
+                 std::to_string(sweeps / std::max<long>(1, static_cast<long>(state.iterations()))) +
+                 " sweeps a pass");
+}
+
 template <class T>
 void register_for(const char* name) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
@@ -72,6 +134,9 @@ void register_for(const char* name) {
   for (std::size_t i = 0; i < n; ++i)
     benchmark::RegisterBenchmark(("step/" + std::string(name) + "/" + std::to_string(i)).c_str(),
                                  step<T>, name, i);
+  for (const dual_update u : {dual_update::full, dual_update::incremental})
+    benchmark::RegisterBenchmark(
+        ("loop/" + std::string(name) + "/" + std::string(to_string(u))).c_str(), loop<T>, u);
 }
 
 void register_all() {

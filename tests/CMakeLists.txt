@@ -77,7 +77,7 @@ qmpc_test(hildreth_tests hildreth_typed_test.cpp)
 qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it replaces operator new
 qmpc_test(scenario_tests scenario_test.cpp)
 qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp)
-qmpc_test(twin_loop_tests twin_loop_test.cpp)
+qmpc_test(twin_loop_tests twin_loop_test.cpp dual_update_test.cpp)
 
 if(QMPC_BUILD_CLI)
   qmpc_test(cli_tests COST 100 cli_test.cpp process_test.cpp)

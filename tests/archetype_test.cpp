@@ -32,18 +32,17 @@ loop_run<T> run(const mpc_problem& pb, int steps) {
   const auto n = static_cast<std::size_t>(d.n);
   const auto p = static_cast<std::size_t>(d.p);
   std::vector<T> x_unc(static_cast<std::size_t>(d.nu)), K(static_cast<std::size_t>(d.m)),
-      lambda(K.size()), lambda_prev(K.size()), dU(x_unc.size()),
-      x(static_cast<std::size_t>(d.nx())), xm_prev(n, T(0)), u_prev(p, T(0)), u(p), du(p), xm(n),
-      r(static_cast<std::size_t>(d.q));
+      lambda(K.size()), dU(x_unc.size()), x(static_cast<std::size_t>(d.nx())), xm_prev(n, T(0)),
+      u_prev(p, T(0)), u(p), du(p), xm(n), r(static_cast<std::size_t>(d.q));
+  std::vector<typename scalar_traits<T>::accumulator> g(K.size());
   for (auto& v : lambda) v = T(0);
   for (auto& v : r) v = scalar_traits<T>::from_double(1.0);
-  const controller_buffers<T> b{
-      {x_unc.data(), K.data(), lambda.data(), lambda_prev.data(), dU.data()},
-      x.data(),
-      xm_prev.data(),
-      u_prev.data(),
-      u.data(),
-      du.data()};
+  const controller_buffers<T> b{{x_unc.data(), K.data(), lambda.data(), g.data(), dU.data()},
+                                x.data(),
+                                xm_prev.data(),
+                                u_prev.data(),
+                                u.data(),
+                                du.data()};
   vector<double> plant = vector<double>::Zero(d.n);
   loop_run<T> out;
   for (int k = 0; k < steps; ++k) {

@@ -244,16 +244,19 @@ TEST_F(Gate, APerturbedOfflineMatrixFailsNamingTheDivergence) {
 TEST_F(Gate, AChangedWeightFailsAndIsListed) {
   make_baseline(ctrl);
   json s = quadcopter();
-  s["weights"]["input_rate"][1] = 0.02;
+  s["weights"]["input_rate"][1] = 0.005;
   scenario(s);
   const outcome o = gate_run(ctrl, {"--json", path("result.json")});
   EXPECT_EQ(o.code, 1) << o.out;
-  // in the first 40 steps the moves sit on their rate limits whatever the weight, so the
-  // applied u does not move; a smaller weight makes E worse conditioned, and f32's stationarity
-  // residual grows by half (measured: 2.84e-5 -> 4.32e-5), q15.16's by 2% (within tolerance)
-  EXPECT_EQ(failing_metrics(), std::set<std::string>{"kkt_stationarity"});
-  EXPECT_NE(o.out.find("quad / f32 / kkt_stationarity: "), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("weights.input_rate[1]: 0.05 -> 0.02"), std::string::npos) << o.out;
+  // a tenfold smaller rate weight on the second input makes E worse conditioned: q15.16's
+  // rounded data now move the applied u far from the exact controller's (measured: the largest
+  // divergence 7.5e-4 -> 4.0e-2) and its verdict falls. A rounding-level change would be noise:
+  // f32's stationarity residual moves by half either way with the order of its sums.
+  const std::set<std::string> failing = failing_metrics();
+  for (const char* m : {"verdict", "u_divergence_max", "y_divergence_max"})
+    EXPECT_EQ(failing.count(m), 1U) << m << " in " << join(failing);
+  EXPECT_NE(o.out.find("quad / ctrl / u_divergence_max: "), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("weights.input_rate[1]: 0.05 -> 0.005"), std::string::npos) << o.out;
   // every failing metric really moved by more than its tolerance
   for (const json& f : findings()) {
     if (!f.at("fails").get<bool>() || !f.at("baseline").is_number() || !f.at("now").is_number())

@@ -24,17 +24,7 @@ using R = reference;
 
 template <class T>
 class TwinLoop : public ::testing::Test {};
-class names {
-public:
-  template <class T>
-  static std::string GetName(int) {
-    std::string n = T::format_name();
-    for (char& c : n)
-      if (c == '.' || c == ':') c = '_';
-    return n;
-  }
-};
-TYPED_TEST_SUITE(TwinLoop, counted_builtins, names);
+TYPED_TEST_SUITE(TwinLoop, counted_builtins, format_test_names);
 
 /// Runs the closed loop with both runners side by side; returns the steps compared.
 int compare_loops(const scenario& sc, verify::controller_runner& typed,

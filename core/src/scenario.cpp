@@ -334,12 +334,22 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   // solver and options
   if (doc.contains("solver")) {
     const json& s = rd.object(doc, "solver", "solver");
-    rd.known_keys(s, "solver", {"max_sweeps", "tolerance"}, sc.warnings);
+    rd.known_keys(s, "solver", {"max_sweeps", "tolerance", "dual_update"}, sc.warnings);
     if (s.contains("max_sweeps"))
       pb.solver.max_sweeps = rd.integer(s["max_sweeps"], "solver.max_sweeps", 1, 10000000);
     if (s.contains("tolerance")) {
       pb.solver.tolerance = rd.number(s["tolerance"], "solver.tolerance");
       if (!(pb.solver.tolerance > 0)) rd.fail("solver.tolerance", "expected a positive number");
+    }
+    if (s.contains("dual_update")) {
+      const json& u = s["dual_update"];
+      if (u == "incremental") {
+        pb.solver.update = dual_update::incremental;
+      } else if (u == "full") {
+        pb.solver.update = dual_update::full;
+      } else {
+        rd.fail("solver.dual_update", "expected \"incremental\" or \"full\"");
+      }
     }
   }
   if (doc.contains("options")) {

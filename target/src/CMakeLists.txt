@@ -16,6 +16,7 @@ set(qmpc_embedded
     ${PROJECT_SOURCE_DIR}/core/include/qmpc/core/controller_step.hpp
     ${PROJECT_SOURCE_DIR}/core/include/qmpc/core/hildreth_step.hpp
     ${PROJECT_SOURCE_DIR}/core/include/qmpc/core/quantity.hpp
+    ${PROJECT_SOURCE_DIR}/core/include/qmpc/core/step_options.hpp
     ${PROJECT_SOURCE_DIR}/numerics/include/qmpc/numerics/scalar_traits.hpp
     ${PROJECT_SOURCE_DIR}/numerics/include/qmpc/numerics/fixed.hpp
     ${PROJECT_SOURCE_DIR}/numerics/include/qmpc/numerics/fixed_arith.hpp

@@ -19,13 +19,14 @@ asm(".pushsection .rodata\n" QMPC_EMBED(qmpc_embed_controller_step,
                                         "core/include/qmpc/core/controller_step.hpp")
         QMPC_EMBED(qmpc_embed_hildreth_step, "core/include/qmpc/core/hildreth_step.hpp")
             QMPC_EMBED(qmpc_embed_quantity, "core/include/qmpc/core/quantity.hpp")
-                QMPC_EMBED(qmpc_embed_scalar_traits,
-                           "numerics/include/qmpc/numerics/scalar_traits.hpp")
-                    QMPC_EMBED(qmpc_embed_fixed, "numerics/include/qmpc/numerics/fixed.hpp")
-                        QMPC_EMBED(qmpc_embed_fixed_arith,
-                                   "numerics/include/qmpc/numerics/fixed_arith.hpp")
-                            QMPC_EMBED(qmpc_embed_measure_main,
-                                       "target/measure/measure_main.cpp") ".popsection\n");
+                QMPC_EMBED(qmpc_embed_step_options, "core/include/qmpc/core/step_options.hpp")
+                    QMPC_EMBED(qmpc_embed_scalar_traits,
+                               "numerics/include/qmpc/numerics/scalar_traits.hpp")
+                        QMPC_EMBED(qmpc_embed_fixed, "numerics/include/qmpc/numerics/fixed.hpp")
+                            QMPC_EMBED(qmpc_embed_fixed_arith,
+                                       "numerics/include/qmpc/numerics/fixed_arith.hpp")
+                                QMPC_EMBED(qmpc_embed_measure_main,
+                                           "target/measure/measure_main.cpp") ".popsection\n");
 
 extern "C" {
 #define QMPC_DECLARE(symbol)                                                                       \
@@ -34,6 +35,7 @@ extern "C" {
 QMPC_DECLARE(qmpc_embed_controller_step)
 QMPC_DECLARE(qmpc_embed_hildreth_step)
 QMPC_DECLARE(qmpc_embed_quantity)
+QMPC_DECLARE(qmpc_embed_step_options)
 QMPC_DECLARE(qmpc_embed_scalar_traits)
 QMPC_DECLARE(qmpc_embed_fixed)
 QMPC_DECLARE(qmpc_embed_fixed_arith)
@@ -54,6 +56,8 @@ std::vector<export_file> portable_headers() {
       {"include/qmpc/core/hildreth_step.hpp",
        text(qmpc_embed_hildreth_step_begin, qmpc_embed_hildreth_step_end)},
       {"include/qmpc/core/quantity.hpp", text(qmpc_embed_quantity_begin, qmpc_embed_quantity_end)},
+      {"include/qmpc/core/step_options.hpp",
+       text(qmpc_embed_step_options_begin, qmpc_embed_step_options_end)},
       {"include/qmpc/numerics/scalar_traits.hpp",
        text(qmpc_embed_scalar_traits_begin, qmpc_embed_scalar_traits_end)},
       {"include/qmpc/numerics/fixed.hpp", text(qmpc_embed_fixed_begin, qmpc_embed_fixed_end)},

@@ -154,15 +154,18 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
         "}\n";
   for (const verify::raw_array& a : im.data) h += array_definition(spec, a);
   h += fmt::format("inline constexpr scalar tolerance = {};\n", value_literal(spec, im.tolerance));
+  h += fmt::format("inline constexpr scalar lambda_guard = {};\n",
+                   value_literal(spec, im.lambda_guard));
   h += "} // namespace data\n\n";
   h += fmt::format(
       "// the offline data as the step reads them; {} sweeps at most\n"
       "inline constexpr qmpc::controller_view<scalar> view{{\n"
       "    {{{{n, q, p, nu, m}}, data::Kx, data::Kr, data::M, data::g0, data::Gu, data::Gx,\n"
-      "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {}}},\n"
+      "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
+      "     qmpc::dual_update::{}, data::lambda_guard}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
       "    /* warm_start */ {}, /* project_applied_move */ {}}};\n\n",
-      im.max_sweeps, im.max_sweeps, im.warm_start, im.project_applied_move);
+      im.max_sweeps, im.max_sweeps, to_string(im.update), im.warm_start, im.project_applied_move);
   h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
 
 /// The controller's state and buffers (static storage; nothing is allocated).
@@ -175,7 +178,7 @@ struct controller {
   scalar x_unc[at_least_one(nu)]{};     // the unconstrained optimum -E^-1 F
   scalar K[at_least_one(m)]{};          // gamma + M E^-1 F
   scalar lambda[at_least_one(m)]{};     // the multipliers (kept for a warm start)
-  scalar lambda_prev[at_least_one(m)]{};
+  qmpc::scalar_traits<scalar>::accumulator g[at_least_one(m)]{}; // T lambda, kept by the sweeps
   scalar dU[at_least_one(nu)]{};        // the whole move sequence
 
   /// Starts from plant state xm(-1) and input u(-1); the multipliers start at zero.
@@ -187,7 +190,7 @@ struct controller {
 
   /// One sample: the measured plant state xm(k) and the reference r(k) in; u(k) in `u`.
   qmpc::controller_outcome<scalar> step(const scalar* xm, const scalar* r) {
-    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, lambda_prev, dU},
+    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, g, dU},
                                              x, xm_prev, u_prev, u, du};
     return qmpc::controller_step(view, b, xm, r);
   }

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace qmpc::test {
 
 template <class L>
@@ -17,5 +19,17 @@ struct to_gtest<type_list<Ts...>> {
 
 /// The built-in formats with their events counted, for typed suites that compare events.
 using counted_builtins = typename to_gtest<builtin_formats_with<counted_events>>::type;
+
+/// A typed suite's test names from the format's name (q15.16:floor -> q15_16_floor).
+class format_test_names {
+public:
+  template <class T>
+  static std::string GetName(int) {
+    std::string n = T::format_name();
+    for (char& c : n)
+      if (c == '.' || c == ':') c = '_';
+    return n;
+  }
+};
 
 } // namespace qmpc::test

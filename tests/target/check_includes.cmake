@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 # Fails unless SOURCE, compiled with CXX, includes no header of the project but the portable
 # ones of the online step (the standard library's own headers are fine).
 #   cmake -DCXX=arm-none-eabi-g++ -DFLAGS=... -DINCLUDES=... -DSOURCE=... -P check_includes.cmake
-set(portable qmpc/core/controller_step.hpp qmpc/core/hildreth_step.hpp qmpc/core/quantity.hpp
+set(portable qmpc/core/controller_step.hpp qmpc/core/hildreth_step.hpp qmpc/core/quantity.hpp qmpc/core/step_options.hpp
     qmpc/numerics/scalar_traits.hpp qmpc/numerics/fixed.hpp qmpc/numerics/fixed_arith.hpp)
 execute_process(COMMAND ${CXX} ${FLAGS} ${INCLUDES} -M ${SOURCE} OUTPUT_VARIABLE deps
                 RESULT_VARIABLE rc)

@@ -14,6 +14,7 @@
 #include <Eigen/Cholesky>
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -134,13 +135,49 @@ struct hildreth_data {
   std::vector<T> Kx, Kr, M, g0, Gu, Gx, Tdual, neg_diag, inv_diag, EinvMt;
   T tolerance{};
   int max_sweeps = 40;
+  dual_update update = dual_update::incremental;
+  T lambda_guard{}; ///< fixed point: see hildreth_view
 
   [[nodiscard]] hildreth_view<T> view() const {
     return {dims,          Kx.data(), Kr.data(),    M.data(),        g0.data(),
             Gu.data(),     Gx.data(), Tdual.data(), neg_diag.data(), inv_diag.data(),
-            EinvMt.data(), tolerance, max_sweeps};
+            EinvMt.data(), tolerance, max_sweeps,   update,          lambda_guard};
   }
 };
+
+/// Fixed point: the largest lambda L (as a value of T) such that sum_j |T_ij| L + |T_ii| L
+/// stays within the accumulator for every row i; computed exactly on the raw integers. Zero
+/// (incremental never used) for a fixed-point type that does not state its accumulator's width.
+template <scalar T>
+T dual_lambda_guard(const std::vector<T>& Tdual, const std::vector<T>& neg_diag, int m) {
+  using traits = scalar_traits<T>;
+  if constexpr (traits::kind != scalar_kind::fixed_point) {
+    return T(0);
+  } else if constexpr (!requires {
+                         traits::accumulator_bits();
+                         traits::from_raw_clamped(std::int64_t{});
+                       }) {
+    return T(0);
+  } else {
+    int128 widest = 1;
+    for (int i = 0; i < m; ++i) {
+      int128 row = 0;
+      for (int j = 0; j < m; ++j) {
+        const std::int64_t r = traits::to_raw(Tdual[static_cast<std::size_t>(i * m + j)]);
+        row += r < 0 ? -static_cast<int128>(r) : static_cast<int128>(r);
+      }
+      const std::int64_t nd = traits::to_raw(neg_diag[static_cast<std::size_t>(i)]);
+      row += nd < 0 ? -static_cast<int128>(nd) : static_cast<int128>(nd);
+      if (row > widest) widest = row;
+    }
+    const int bits = traits::accumulator_bits();
+    const int128 acc_max = bits >= 128 ? static_cast<int128>(~static_cast<uint128>(0) >> 1)
+                                       : (static_cast<int128>(1) << (bits - 1)) - 1;
+    const int128 limit = acc_max / widest;
+    const int128 top = std::numeric_limits<std::int64_t>::max();
+    return traits::from_raw_clamped(static_cast<std::int64_t>(limit < top ? limit : top));
+  }
+}
 
 /// Rounds the offline matrices once into T.
 template <scalar T>
@@ -159,6 +196,8 @@ hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_set
   d.inv_diag = round_into<T>(h.inv_diag, "1 / T_ii");
   d.tolerance = scalar_traits<T>::from_double(settings.tolerance);
   d.max_sweeps = settings.max_sweeps;
+  d.update = settings.update;
+  d.lambda_guard = dual_lambda_guard<T>(d.Tdual, d.neg_diag, d.dims.m);
   return d;
 }
 
@@ -173,14 +212,15 @@ hildreth_data<T> make_hildreth_data(const qp_structure<reference>& s,
 /// first call starts from lambda = 0).
 template <class T>
 struct hildreth_workspace {
-  vector<T> x_unc, K, lambda, lambda_prev, dU;
+  vector<T> x_unc, K, lambda, dU;
+  std::vector<typename scalar_traits<T>::accumulator> g; ///< T lambda (dual_update::incremental)
 
   explicit hildreth_workspace(const step_dims& d)
       : x_unc(vector<T>::Constant(d.nu, T{})), K(vector<T>::Constant(d.m, T{})),
-        lambda(vector<T>::Constant(d.m, T{})), lambda_prev(vector<T>::Constant(d.m, T{})),
-        dU(vector<T>::Constant(d.nu, T{})) {}
+        lambda(vector<T>::Constant(d.m, T{})), dU(vector<T>::Constant(d.nu, T{})),
+        g(static_cast<std::size_t>(d.m), scalar_traits<T>::zero_accumulator()) {}
   [[nodiscard]] hildreth_buffers<T> buffers() {
-    return {x_unc.data(), K.data(), lambda.data(), lambda_prev.data(), dU.data()};
+    return {x_unc.data(), K.data(), lambda.data(), g.data(), dU.data()};
   }
 };
 

@@ -12,6 +12,7 @@
 // step a target runs is the step the host verifies, bit for bit.
 
 #include <qmpc/core/quantity.hpp>
+#include <qmpc/core/step_options.hpp>
 #include <qmpc/numerics/scalar_traits.hpp>
 
 #include <cstdint>
@@ -59,16 +60,21 @@ struct hildreth_view {
   const T* EinvMt;   // nu x m: E^-1 M'
   T tolerance;       // the stop test's tolerance, rounded into T
   int max_sweeps;    // the budget (the seed: 40)
+  dual_update update;
+  /// Fixed point: the largest lambda for which no sum of a row, sum_j |T_ij| lambda_j +
+  /// |T_ii| lambda_i, can leave the accumulator (incremental falls back to full above it).
+  /// Unused in floating point.
+  T lambda_guard;
 };
 
 /// The buffers the step writes.
 template <class T>
 struct hildreth_buffers {
-  T* x_unc;       // nu: -E^-1 F
-  T* K;           // m: gamma + M E^-1 F = gamma - M x_unc
-  T* lambda;      // m (kept between calls for a warm start)
-  T* lambda_prev; // m
-  T* dU;          // nu: the move sequence
+  T* x_unc;                                  // nu: -E^-1 F
+  T* K;                                      // m: gamma + M E^-1 F = gamma - M x_unc
+  T* lambda;                                 // m (kept between calls for a warm start)
+  typename scalar_traits<T>::accumulator* g; // m: T lambda (dual_update::incremental)
+  T* dU;                                     // nu: the move sequence
 };
 
 template <class T>
@@ -133,30 +139,71 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
   if (!warm_start)
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
 
+  // The data's pointers in locals: stores into the buffers (or an event counter) cannot move
+  // them, so the compiler keeps them in registers through the sweeps.
+  const T* const Tdual = d.Tdual;
+  const T* const neg_diag = d.neg_diag;
+  const T* const inv_diag = d.inv_diag;
+  T* const lambda = b.lambda;
+  const T* const Kv = b.K;
+  using traits = scalar_traits<T>;
+  using acc_t = typename traits::accumulator;
+  acc_t* const g = b.g;
+  constexpr bool guarded = traits::kind == scalar_kind::fixed_point;
+  const auto nonzero = [&](const T& v) { return zero < v || v < zero; };
+  const auto beyond_guard = [&](const T& v) {
+    if constexpr (guarded) return d.lambda_guard < v;
+    return false;
+  };
+  bool incremental = d.update == dual_update::incremental;
+  if (incremental) { // g = T lambda for the starting lambda
+    for (int k = 0; k < m; ++k) {
+      g[k] = traits::zero_accumulator();
+      if (warm_start && beyond_guard(lambda[k])) incremental = false;
+    }
+    if (incremental && warm_start)
+      for (int k = 0; k < m; ++k)
+        for (int j = 0; j < m; ++j)
+          if (nonzero(lambda[j])) traits::mac(g[k], Tdual[k * m + j], lambda[j]);
+  }
+
   hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero};
   for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
-    for (int i = 0; i < m; ++i) b.lambda_prev[i] = b.lambda[i];
+    dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
     for (int i = 0; i < m; ++i) {
       // w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
-      const T w = dot_accumulator<T>()
-                      .add(d.Tdual + i * m, b.lambda, m)
-                      .add_product(d.neg_diag[i], b.lambda[i])
-                      .result() +
-                  b.K[i];
+      acc_t acc = traits::zero_accumulator();
+      if (incremental) {
+        acc = g[i];
+      } else {
+        for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
+      }
+      traits::mac(acc, neg_diag[i], lambda[i]);
+      const T w = traits::round(acc) + Kv[i];
       trace.value(quantity::w, w);
-      const T candidate = -(w * d.inv_diag[i]);
-      b.lambda[i] = zero < candidate ? candidate : zero;
-      trace.value(quantity::lambda, b.lambda[i]);
-    }
-    dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2
-    for (int i = 0; i < m; ++i) {
-      const T diff = b.lambda[i] - b.lambda_prev[i];
-      norm2.add_product(diff, diff);
+      const T candidate = -(w * inv_diag[i]);
+      const T next = zero < candidate ? candidate : zero;
+      const T change = next - lambda[i];
+      lambda[i] = next;
+      trace.value(quantity::lambda, next);
+      norm2.add_product(change, change);
+      if (incremental && nonzero(change)) {
+        if (beyond_guard(next)) {
+          incremental = false; // every later w from scratch, as `full` computes it
+        } else {
+          // within the guard no sum leaves the accumulator: the overflow test can go
+          if constexpr (requires(acc_t & a) { traits::mac_in_range(a, change, change); }) {
+            for (int k = 0; k < m; ++k) traits::mac_in_range(g[k], Tdual[k * m + i], change);
+          } else {
+            for (int k = 0; k < m; ++k) traits::mac(g[k], Tdual[k * m + i], change);
+          }
+        }
+      }
     }
     out.last_dlambda2 = norm2.result();
     out.sweeps = sweep;
     trace.value(quantity::dlambda2, out.last_dlambda2);
-    trace.sweep_done(sweep, b.lambda, m, out.last_dlambda2);
+    trace.sweep_done(sweep, lambda, m, out.last_dlambda2);
     if (out.last_dlambda2 < d.tolerance) {
       out.status = hildreth_status::converged;
       break;

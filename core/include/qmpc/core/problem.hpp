@@ -3,6 +3,8 @@
 // Symbols follow the formulation: n states, p inputs, q outputs, N_p prediction horizon,
 // N_c control horizon.
 
+#include <qmpc/core/step_options.hpp>
+
 #include <Eigen/Core>
 
 #include <cmath>
@@ -52,6 +54,7 @@ struct constraint_limits {
 struct solver_settings {
   int max_sweeps = 40;     ///< the seed's budget (Wang's code uses 38)
   double tolerance = 1e-7; ///< Wang's `10e-8`: stop when ||lambda - lambda_prev||^2 < tolerance
+  dual_update update = dual_update::incremental; ///< how a sweep gets T(i,:) lambda
 };
 
 /// Options beyond the seed: all off by default, always named in output when on.

@@ -15,6 +15,9 @@
 // The envelope (optional; every box in it optional) is where Monte-Carlo runs draw their
 // initial conditions: the plant state xm, its increment xm - xm_prev (default: at rest), the
 // reference and u(k-1). A box left out stays at the scenario's own value.
+//
+// "solver" may also name "dual_update": "incremental" (the default: g = T lambda kept up to date,
+// the same bits as "full" in fixed point) or "full" (every w from scratch); see step_options.hpp.
 
 #include <qmpc/core/problem.hpp>
 

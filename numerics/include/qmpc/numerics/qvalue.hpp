@@ -326,6 +326,15 @@ struct scalar_traits<qvalue> {
     int128 value = 0;
   };
   static constexpr scalar_kind kind = scalar_kind::fixed_point;
+  /// The width the accumulator models (the typed one's).
+  static int accumulator_bits() {
+    return detail::qcontext().format().storage_bits() <= 32 ? 64 : 128;
+  }
+  /// The value with raw integer r, or the highest value where r is beyond it (r >= 0).
+  static qvalue from_raw_clamped(std::int64_t r) {
+    const std::int64_t top = detail::qcontext().max_raw();
+    return qvalue::from_raw(r < top ? r : top);
+  }
 
   static const std::string& name() { return detail::qcontext().name(); }
   static qvalue from_double(double x) { return qvalue(x); }

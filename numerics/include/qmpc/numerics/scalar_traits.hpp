@@ -129,6 +129,13 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
 
   static constexpr scalar_kind kind = scalar_kind::fixed_point;
   static constexpr int precision_bits = F;
+  /// The accumulator's width in bits (a sum of products leaves it beyond 2^(bits-1) - 1).
+  static constexpr int accumulator_bits() { return 8 * static_cast<int>(sizeof(acc_rep)); }
+  /// The value with raw integer r, or the highest value where r is beyond it (r >= 0).
+  static constexpr T from_raw_clamped(std::int64_t r) {
+    const std::int64_t top = T::highest().raw();
+    return T::from_raw(static_cast<typename T::rep>(r < top ? r : top));
+  }
 
   static constexpr const char* name() { return T::format_name(); }
   static T from_double(double x) { return T(x); }
@@ -151,7 +158,10 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
 
   static constexpr accumulator zero_accumulator() { return {}; }
   static constexpr void mac(accumulator& acc, T a, T b) {
-    const auto p = static_cast<acc_rep>(static_cast<acc_rep>(a.raw()) * b.raw());
+    // the exact product in twice the storage (one 32-bit multiply for 16-bit storage, one
+    // 32 x 32 -> 64 for 32-bit), then widened into the accumulator
+    using wide = detail::wider_t<typename T::rep>;
+    const auto p = static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b.raw()));
     acc_rep sum{};
     if (__builtin_add_overflow(acc.value, p, &sum)) {
       if constexpr (std::same_as<O, wrap>) {
@@ -162,6 +172,12 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
       }
     }
     acc.value = sum;
+  }
+  /// mac where the caller has proven that the sum stays within the accumulator (the step's
+  /// incremental dual update, under its guard): the same result without the overflow test.
+  static constexpr void mac_in_range(accumulator& acc, T a, T b) {
+    using wide = detail::wider_t<typename T::rep>;
+    acc.value += static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b.raw()));
   }
   /// The accumulated sum rounded once (per R) into the format (range per O).
   static constexpr T round(const accumulator& acc) {

@@ -71,6 +71,8 @@ struct controller_image {
                                ///< Cm, du_lo, du_hi, u_lo, u_hi
   std::int64_t tolerance = 0;  ///< the stop test's tolerance in the type
   int max_sweeps = 0;
+  dual_update update = dual_update::incremental;
+  std::int64_t lambda_guard = 0; ///< fixed point: hildreth_view::lambda_guard
   bool warm_start = false;
   bool project_applied_move = false;
   std::vector<std::int64_t> xm_prev, u_prev, lambda, r; ///< the state the next step starts from

@@ -183,6 +183,8 @@ public:
                array("u_hi", d.p, 1, data_.u_hi)};
     im.tolerance = raw_bits(&s.tolerance, 1).front();
     im.max_sweeps = s.max_sweeps;
+    im.update = s.update;
+    im.lambda_guard = raw_bits(&s.lambda_guard, 1).front();
     im.warm_start = data_.options.warm_start;
     im.project_applied_move = data_.options.project_applied_move;
     im.xm_prev = raw_bits(xm_prev_);

@@ -1,0 +1,328 @@
+// The incremental dual update (g = T lambda kept up to date, dual_update::incremental) against
+// the full one (every w from scratch, as (2.5.58) is written):
+//  - fixed point: the same record at every step of whole closed loops (dU, lambda, u, du,
+//    sweeps, status, the change of lambda and the active set after every sweep, the events), for
+//    every built-in format and for Q formats that only the run-time twin runs, cold and warm;
+//    also when the overflow guard sends the step back to the full update half-way;
+//  - floating point: every w the sweeps compute lies within the stated bound of the exact
+//    T(i,:) lambda - T_ii lambda_i + K_i (evaluated in the reference on the same lambda), over
+//    whole closed loops in f64 and f32, cold and warm;
+//  - the guard is the largest lambda for which no row's sum can leave the accumulator,
+//    checked against an exact big-integer computation.
+
+#include "qmpc_test_paths.hpp"
+#include "support/type_list.hpp"
+
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/numerics/builtin_formats.hpp>
+#include <qmpc/numerics/io.hpp>
+#include <qmpc/verify/runner_impl.hpp>
+
+#include <boost/multiprecision/cpp_int.hpp>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace qmpc::test {
+namespace {
+
+using R = reference;
+
+const char* const loop_scenarios[] = {"quadcopter_rate.json", "double_integrator_constrained.json"};
+
+scenario load(const char* file) {
+  return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/" + file);
+}
+
+/// Runs the closed loop with both runners side by side; returns the steps that agreed.
+int same_loops(const scenario& sc, verify::controller_runner& a_run,
+               verify::controller_runner& b_run, const std::string& what) {
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  a_run.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
+              matrix_cast<R>(setup.reference));
+  b_run.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
+              matrix_cast<R>(setup.reference));
+  int same = 0;
+  verify::step_record a, b;
+  run_plant_loop<R>(
+      sc.problem, setup, [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+        a_run.step(xm, a);
+        b_run.step(xm, b);
+        const bool equal = a.dU == b.dU && a.lambda == b.lambda && a.u == b.u && a.du == b.du &&
+                           a.sweeps == b.sweeps && a.status == b.status &&
+                           a.dlambda2 == b.dlambda2 &&
+                           a.active_fingerprint == b.active_fingerprint && a.events == b.events;
+        if (equal) {
+          ++same;
+        } else {
+          ADD_FAILURE() << what << ": step " << k << " differs (sweeps " << a.sweeps << " vs "
+                        << b.sweeps << ")";
+        }
+        return a.u;
+      });
+  return same;
+}
+
+controller_offline offline(const scenario& sc, dual_update u, bool warm) {
+  controller_offline off = prepare_controller(sc.problem);
+  off.settings.update = u;
+  off.options.warm_start = warm;
+  return off;
+}
+
+template <class T>
+class DualUpdateFixed : public ::testing::Test {};
+TYPED_TEST_SUITE(DualUpdateFixed, counted_builtins, format_test_names);
+
+TYPED_TEST(DualUpdateFixed, ClosedLoopsAreBitIdenticalToTheFullUpdate) {
+  using T = TypeParam;
+  const scalar_spec spec = parse_scalar_name(T::format_name());
+  for (const char* file : loop_scenarios) {
+    const scenario sc = load(file);
+    for (const bool warm : {false, true}) {
+      std::unique_ptr<verify::controller_runner> inc, full;
+      try {
+        inc = std::make_unique<verify::runner_impl<T>>(offline(sc, dual_update::incremental, warm),
+                                                       spec, verify::runner_options{});
+      } catch (const format_range_error&) {
+        continue; // the data do not fit this format (the twin tests check the refusal)
+      }
+      full = std::make_unique<verify::runner_impl<T>>(offline(sc, dual_update::full, warm), spec,
+                                                      verify::runner_options{});
+      const std::string what =
+          std::string(file) + " in " + T::format_name() + (warm ? " (warm)" : " (cold)");
+      EXPECT_EQ(same_loops(sc, *inc, *full, what), sc.steps) << what;
+    }
+  }
+}
+
+// Formats no type is compiled for: the run-time twin's accumulator follows the same rule.
+TEST(DualUpdateRunTime, ClosedLoopsAreBitIdenticalToTheFullUpdate) {
+  for (const char* name : {"q1.14", "q12.19", "q4.11:floor:wrap", "q20.43", "q9.22:even"}) {
+    const scalar_spec spec = parse_scalar_name(name);
+    for (const char* file : loop_scenarios) {
+      const scenario sc = load(file);
+      std::unique_ptr<verify::controller_runner> inc, full;
+      try {
+        inc = verify::make_runner(spec, offline(sc, dual_update::incremental, false));
+      } catch (const format_range_error&) {
+        continue;
+      }
+      full = verify::make_runner(spec, offline(sc, dual_update::full, false));
+      const std::string what = std::string(file) + " in " + name;
+      EXPECT_EQ(same_loops(sc, *inc, *full, what), sc.steps) << what;
+    }
+  }
+}
+
+/// The closed loop of a controller with the given data, every step's record in raw bits.
+template <class T>
+std::vector<std::vector<std::int64_t>> raw_loop(const scenario& sc, controller_data<T> data) {
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  mpc_controller<T> ctrl(std::move(data), matrix_cast<T>(setup.xm_prev),
+                         matrix_cast<T>(setup.u_prev));
+  const vector<T> r = matrix_cast<T>(setup.reference);
+  std::vector<std::vector<std::int64_t>> out;
+  run_plant_loop<double>(
+      sc.problem, setup,
+      [&](int, const vector<double>& xm, const vector<double>&, const vector<double>&) {
+        const fixed_event_scope events;
+        const controller_outcome<T> o = ctrl.step(matrix_cast<T>(xm), r);
+        std::vector<std::int64_t> rec{o.sweeps, static_cast<int>(o.status),
+                                      static_cast<std::int64_t>(events.counts().total())};
+        for (const auto* v : {&ctrl.workspace().dU, &ctrl.workspace().lambda})
+          for (Eigen::Index i = 0; i < v->size(); ++i) rec.push_back((*v)(i).raw());
+        out.push_back(std::move(rec));
+        return matrix_cast<double>(ctrl.applied_input()).eval();
+      });
+  return out;
+}
+
+// With the guard lowered below the multipliers the loop reaches, the step leaves the incremental
+// update half-way through a sweep and must still compute the full update's bits.
+TEST(DualUpdateGuard, FallingBackHalfWayChangesNoBit) {
+  using T = fixed<15, 16, round_nearest, saturate, counted_events>;
+  const scenario sc = load("quadcopter_rate.json");
+  const controller_offline off = prepare_controller(sc.problem);
+  controller_data<T> full = make_controller_data<T>(off);
+  full.solver.update = dual_update::full;
+  const auto reference_loop = raw_loop<T>(sc, full);
+  int sweeps_total = 0;
+  for (const auto& rec : reference_loop) sweeps_total += static_cast<int>(rec[0]);
+  ASSERT_GT(sweeps_total, 0) << "the loop must be constrained for the guard to matter";
+  for (const std::int64_t guard_raw : {0, 1, 100, 5000, 70000}) {
+    controller_data<T> guarded = make_controller_data<T>(off);
+    ASSERT_EQ(guarded.solver.update, dual_update::incremental);
+    guarded.solver.lambda_guard = T::from_raw(static_cast<std::int32_t>(guard_raw));
+    EXPECT_EQ(raw_loop<T>(sc, guarded), reference_loop) << "guard raw " << guard_raw;
+  }
+}
+
+// The guard against an exact computation: with L the guard's raw value and S_i the row sums of
+// |raw| (T(i,:) and -T_ii), every S_i L fits the accumulator, and S_i (L + 1) does not for the
+// widest row unless L is the format's largest value.
+template <class T>
+void check_guard(const scenario& sc) {
+  using big = boost::multiprecision::cpp_int;
+  controller_data<T> d;
+  try {
+    d = make_controller_data<T>(prepare_controller(sc.problem));
+  } catch (const format_range_error&) {
+    return; // the data do not fit this format
+  }
+  const int m = d.solver.dims.m;
+  big widest = 0;
+  for (int i = 0; i < m; ++i) {
+    big row = abs(big(d.solver.neg_diag[static_cast<std::size_t>(i)].raw()));
+    for (int j = 0; j < m; ++j)
+      row += abs(big(d.solver.Tdual[static_cast<std::size_t>(i * m + j)].raw()));
+    widest = std::max(widest, row);
+  }
+  const big acc_max = (big(1) << (scalar_traits<T>::accumulator_bits() - 1)) - 1;
+  const big L = d.solver.lambda_guard.raw();
+  EXPECT_LE(widest * L, acc_max) << T::format_name() << ": " << sc.file;
+  if (d.solver.lambda_guard.raw() != T::highest().raw()) {
+    EXPECT_GT(widest * (L + 1), acc_max) << T::format_name() << ": " << sc.file;
+  }
+}
+
+TEST(DualUpdateGuard, IsTheLargestSafeMultiplier) {
+  for (const char* file : loop_scenarios) {
+    const scenario sc = load(file);
+    check_guard<fixed<15, 16>>(sc);
+    check_guard<fixed<7, 8>>(sc);
+    check_guard<fixed<3, 12>>(sc);
+    check_guard<fixed<23, 8>>(sc);
+    check_guard<fixed<31, 32>>(sc);
+  }
+  // a format where the guard binds: large T entries in a narrow accumulator cannot be built
+  // from a scenario, so the rule is checked on a synthetic row too
+  using T = fixed<15, 16>;
+  const std::vector<T> Tdual{T::highest(), T::highest(), T::highest(), T::highest()};
+  const std::vector<T> neg_diag{T::lowest() + T::from_raw(1), T::lowest() + T::from_raw(1)};
+  const T guard = dual_lambda_guard<T>(Tdual, neg_diag, 2);
+  using big = boost::multiprecision::cpp_int;
+  const big row = 3 * big(T::highest().raw());
+  const big acc_max = (big(1) << 63) - 1;
+  EXPECT_EQ(big(guard.raw()), acc_max / row);
+}
+
+/// Checks, as the step reports them, that every w of the sweeps lies within the bound of the
+/// exact value on the same multipliers (floating point, dual_update::incremental):
+///   g_k is updated as g_k <- fl(g_k + fl(T_ki fl(lambda_i' - lambda_i))); with u the unit
+///   roundoff and u' = u / (1 - u), its error e_k = g_k - (T lambda)_k grows per update by at
+///   most (2u + u^2) |T_ki d| + u' (|g_k'| + |e_k'|), d the exact change, so
+///   |e_k'| <= (|e_k| + (2u + u^2) |T_ki d| + u' |g_k'|) / (1 - u');
+///   w = fl(fl(g_i + fl(-T_ii lambda_i)) + K_i) then lies within
+///   |e_i| + u |T_ii lambda_i| + u' (|w| + |w| / (1 - u) + |K_i|) of the exact value.
+template <class T>
+class float_bound_trace {
+public:
+  float_bound_trace(const hildreth_data<T>& d, const std::vector<R>& lambda0)
+      : m_(d.dims.m), T_(to_r(d.Tdual)), nd_(to_r(d.neg_diag)), lambda_(lambda0),
+        g_(static_cast<std::size_t>(m_), R(0)), e_(g_) {
+    const R u = ldexp(R(1), -scalar_traits<T>::precision_bits);
+    u_ = u;
+    up_ = u / (1 - u);
+    // a warm start: g = T lambda summed in order over the nonzero lambda, each term an update
+    for (int j = 0; j < m_; ++j)
+      if (lambda_[static_cast<std::size_t>(j)] != 0)
+        update(j, lambda_[static_cast<std::size_t>(j)]);
+  }
+  void value(quantity q, const T& v) {
+    const R x = from_t(v);
+    if (q == quantity::K) K_.push_back(x);
+    if (q == quantity::w) {
+      const auto i = static_cast<std::size_t>(row_);
+      const R exact = g_[i] + nd_[i] * lambda_[i] + K_[i];
+      const R bound =
+          e_[i] + u_ * abs(nd_[i] * lambda_[i]) + up_ * (abs(x) + abs(x) / (1 - u_) + abs(K_[i]));
+      const R err = abs(x - exact);
+      ++checked_;
+      if (err > bound * (1 + ldexp(R(1), -100)) && ++failures_ <= 5)
+        ADD_FAILURE() << scalar_traits<T>::name() << ": w of row " << i << " is " << err.str(6)
+                      << " from the exact value, beyond the bound " << bound.str(6);
+      worst_ = std::max(worst_, bound > 0 ? err / bound : R(0));
+    }
+    if (q == quantity::lambda) {
+      const auto i = static_cast<std::size_t>(row_);
+      const R change = x - lambda_[i];
+      lambda_[i] = x;
+      if (change != 0) update(row_, change);
+      row_ = (row_ + 1) % m_;
+    }
+  }
+  void sweep_done(int, const T* lambda, int m, const T&) {
+    for (int i = 0; i < m; ++i)
+      EXPECT_EQ(from_t(lambda[i]), lambda_[static_cast<std::size_t>(i)]); // the replay is right
+  }
+  [[nodiscard]] long checked() const { return checked_; }
+  [[nodiscard]] double worst_ratio() const { return scalar_traits<R>::to_double(worst_); }
+
+private:
+  static R from_t(const T& v) { return R(scalar_traits<T>::to_double(v)); }
+  static std::vector<R> to_r(const std::vector<T>& v) {
+    std::vector<R> out;
+    for (const T& x : v) out.push_back(from_t(x));
+    return out;
+  }
+  /// lambda_i changed by `change`: every g_k gets T_ki change, with its rounding bound.
+  void update(int i, const R& change) {
+    const auto n = lambda_.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const R term = T_[k * n + static_cast<std::size_t>(i)] * change;
+      g_[k] += term; // exact: the reference holds these sums of float products exactly enough
+      e_[k] = (e_[k] + (2 * u_ + u_ * u_) * abs(term) + up_ * abs(g_[k])) / (1 - up_);
+    }
+  }
+
+  int m_;
+  std::vector<R> T_, nd_, lambda_, g_, e_, K_;
+  R u_, up_;
+  int row_ = 0;
+  long checked_ = 0;
+  int failures_ = 0;
+  R worst_ = 0;
+};
+
+template <class T>
+void check_float_bound(const char* file, bool warm) {
+  const scenario sc = load(file);
+  controller_offline off = prepare_controller(sc.problem);
+  off.options.warm_start = warm;
+  const controller_data<T> data = make_controller_data<T>(off);
+  ASSERT_EQ(data.solver.update, dual_update::incremental);
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  mpc_controller<T> ctrl(data, matrix_cast<T>(setup.xm_prev), matrix_cast<T>(setup.u_prev));
+  const vector<T> r = matrix_cast<T>(setup.reference);
+  long checked = 0;
+  double worst = 0;
+  run_plant_loop<double>(
+      sc.problem, setup,
+      [&](int, const vector<double>& xm, const vector<double>&, const vector<double>&) {
+        std::vector<R> lambda0;
+        for (Eigen::Index i = 0; i < ctrl.workspace().lambda.size(); ++i)
+          lambda0.push_back(warm ? R(scalar_traits<T>::to_double(ctrl.workspace().lambda(i)))
+                                 : R(0));
+        float_bound_trace<T> trace(data.solver, lambda0);
+        ctrl.step(matrix_cast<T>(xm), r, trace);
+        checked += trace.checked();
+        worst = std::max(worst, trace.worst_ratio());
+        return matrix_cast<double>(ctrl.applied_input()).eval();
+      });
+  EXPECT_GT(checked, 0) << file << ": no sweep ran";
+  std::printf("%s %s %s: %ld w checked, largest error / bound %.3g\n", scalar_traits<T>::name(),
+              file, warm ? "warm" : "cold", checked, worst);
+}
+
+TEST(DualUpdateFloat, EveryWLiesWithinTheStatedBound) {
+  for (const char* file : loop_scenarios) {
+    for (const bool warm : {false, true}) {
+      check_float_bound<double>(file, warm);
+      check_float_bound<float>(file, warm);
+    }
+  }
+}
+
+} // namespace
+} // namespace qmpc::test
