@@ -7,7 +7,9 @@
 // loop/<scalar>/<update>: the whole closed loop of the same scenario (150 QPs), recorded once in
 // the representation; each iteration solves every constrained QP of it again from its recorded
 // state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
-// date; full: every w from scratch). Time per QP is the iteration time / the QPs counted.
+// date; full: every w from scratch), then two remedies with the incremental update
+// (relaxation_1.5: projected SOR; stop_kkt_1e-4: the stop test on optimality). Time per QP is
+// the iteration time / the QPs counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
 #include <qmpc/core/controller.hpp>
@@ -18,6 +20,9 @@
 
 #include <bit>
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 #ifndef QMPC_SCENARIO_DIR
 #error "QMPC_SCENARIO_DIR is set by bench/CMakeLists.txt"
@@ -76,10 +81,10 @@ struct recorded_step {
 };
 
 template <class T>
-void loop(benchmark::State& state, dual_update update) {
+void loop(benchmark::State& state, solver_settings settings) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   controller_offline off = prepare_controller(sc.problem);
-  off.settings.update = update;
+  off.settings = settings;
   const controller_data<T> data = make_controller_data<T>(off);
   // the loop once, recording the constrained steps' states
   const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
@@ -134,9 +139,21 @@ void register_for(const char* name) {
   for (std::size_t i = 0; i < n; ++i)
     benchmark::RegisterBenchmark(("step/" + std::string(name) + "/" + std::to_string(i)).c_str(),
                                  step<T>, name, i);
-  for (const dual_update u : {dual_update::full, dual_update::incremental})
-    benchmark::RegisterBenchmark(
-        ("loop/" + std::string(name) + "/" + std::string(to_string(u))).c_str(), loop<T>, u);
+  // the seed's procedure with each update, then remedies (with the incremental update)
+  std::vector<std::pair<std::string, solver_settings>> settings;
+  for (const dual_update u : {dual_update::full, dual_update::incremental}) {
+    solver_settings s;
+    s.update = u;
+    settings.emplace_back(to_string(u), s);
+  }
+  solver_settings sor;
+  sor.relaxation = 1.5;
+  settings.emplace_back("relaxation_1.5", sor);
+  solver_settings kkt;
+  kkt.stop = stop_rule::kkt;
+  settings.emplace_back("stop_kkt_1e-4", kkt);
+  for (const auto& [label, s] : settings)
+    benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s);
 }
 
 void register_all() {

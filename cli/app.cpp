@@ -170,6 +170,13 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       ->check(CLI::Range(1, 256));
   double max_work = 0;
   check->add_option("--max-work", max_work, max_work_help())->check(CLI::PositiveNumber);
+  bool check_remedies = false;
+  check->add_flag("--remedies", check_remedies,
+                  "run the check with the seed's settings and with each named remedy "
+                  "(over-relaxation 1.2, 1.5, 1.8; the KKT stop test; the warm start, plain and "
+                  "shifted by one sample; relaxation 1.5 with the shifted warm start) and compare "
+                  "them side by side "
+                  "(default representation: f64)");
   check->add_flag("--json", json, "print every number as one JSON document");
   check->add_option("--output", output_path, output_help());
 
@@ -292,12 +299,15 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     } else if (check->parsed()) {
       if (!scalars.empty()) check_settings.scalars = scalars;
+      if (check_remedies && scalars.empty()) check_settings.scalars = {"f64"};
       for (const auto& s : check_settings.scalars) (void)parse_scalar_name(s);
       check_settings.steps = check_steps;
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
       const verify::work_estimate work =
-          verify::estimate_check(sc, check_settings, check_settings.scalars.size());
+          verify::estimate_check(sc, check_settings,
+                                 check_settings.scalars.size() *
+                                     (check_remedies ? verify::default_remedies(sc).size() : 1));
       try {
         verify::require_within(work, max_work, "--max-work");
       } catch (const verify::over_work_cap& e) {
@@ -309,8 +319,14 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         progress = progress_bar(&err, "qmpc check");
       }
       const int threads = check_threads > 0 ? check_threads : default_threads();
-      const verify::check_report rep = verify::run_check(sc, check_settings, threads, progress);
-      text = json ? verify::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
+      if (check_remedies) {
+        const auto results =
+            verify::compare_remedies(sc, check_settings, verify::default_remedies(sc), threads);
+        text = json ? verify::to_json(results).dump(2) + "\n" : reports::to_text(results);
+      } else {
+        const verify::check_report rep = verify::run_check(sc, check_settings, threads, progress);
+        text = json ? verify::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
+      }
     }
     if (report->parsed()) {
       scenario_path = report_req.scenarios.size() == 1 ? report_req.scenarios.front() : "report";

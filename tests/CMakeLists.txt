@@ -1,3 +1,7 @@
+# Unity builds (the presets turn them on) pay where a library's sources share heavy
+# instantiations; a test program's sources share little and compile better in parallel, one
+# by one (measured: numerics_tests as one unity source, 277 s under the sanitizers).
+set(CMAKE_UNITY_BUILD OFF)
 find_package(GTest REQUIRED)
 find_package(rapidcheck REQUIRED)
 include(GoogleTest)
@@ -76,7 +80,7 @@ qmpc_test(core_tests core_test.cpp)
 qmpc_test(hildreth_tests hildreth_typed_test.cpp)
 qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it replaces operator new
 qmpc_test(scenario_tests scenario_test.cpp)
-qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp)
+qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp remedies_test.cpp)
 qmpc_test(twin_loop_tests twin_loop_test.cpp dual_update_test.cpp)
 
 if(QMPC_BUILD_CLI)

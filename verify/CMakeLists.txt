@@ -6,7 +6,7 @@ find_package(Threads REQUIRED)
 add_library(qmpc_verify STATIC
   src/check.cpp src/check_json.cpp src/solve.cpp src/verdict.cpp src/parallel.cpp src/work.cpp
   src/runners.cpp src/runner_float.cpp src/runner_narrow.cpp src/runner_qformat.cpp
-  src/runner_reference.cpp)
+  src/runner_reference.cpp src/remedies.cpp)
 add_library(qmpc::verify ALIAS qmpc_verify)
 set_target_properties(qmpc_verify PROPERTIES EXPORT_NAME verify)
 target_include_directories(qmpc_verify PUBLIC

@@ -334,12 +334,34 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   // solver and options
   if (doc.contains("solver")) {
     const json& s = rd.object(doc, "solver", "solver");
-    rd.known_keys(s, "solver", {"max_sweeps", "tolerance", "dual_update"}, sc.warnings);
+    rd.known_keys(s, "solver",
+                  {"max_sweeps", "tolerance", "dual_update", "relaxation", "stop", "kkt_tolerance"},
+                  sc.warnings);
     if (s.contains("max_sweeps"))
       pb.solver.max_sweeps = rd.integer(s["max_sweeps"], "solver.max_sweeps", 1, 10000000);
     if (s.contains("tolerance")) {
       pb.solver.tolerance = rd.number(s["tolerance"], "solver.tolerance");
       if (!(pb.solver.tolerance > 0)) rd.fail("solver.tolerance", "expected a positive number");
+    }
+    if (s.contains("relaxation")) {
+      pb.solver.relaxation = rd.number(s["relaxation"], "solver.relaxation");
+      if (!(pb.solver.relaxation > 0 && pb.solver.relaxation < 2))
+        rd.fail("solver.relaxation", "expected a number between 0 and 2 (1: the seed's sweep)");
+    }
+    if (s.contains("stop")) {
+      const json& st = s["stop"];
+      if (st == "dlambda") {
+        pb.solver.stop = stop_rule::dlambda;
+      } else if (st == "kkt") {
+        pb.solver.stop = stop_rule::kkt;
+      } else {
+        rd.fail("solver.stop", "expected \"dlambda\" (the seed) or \"kkt\"");
+      }
+    }
+    if (s.contains("kkt_tolerance")) {
+      pb.solver.kkt_tolerance = rd.number(s["kkt_tolerance"], "solver.kkt_tolerance");
+      if (!(pb.solver.kkt_tolerance > 0))
+        rd.fail("solver.kkt_tolerance", "expected a positive number");
     }
     if (s.contains("dual_update")) {
       const json& u = s["dual_update"];
@@ -354,13 +376,15 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   }
   if (doc.contains("options")) {
     const json& o = rd.object(doc, "options", "options");
-    rd.known_keys(o, "options", {"warm_start", "project_applied_move"}, sc.warnings);
+    rd.known_keys(o, "options", {"warm_start", "project_applied_move", "shift_warm_start"},
+                  sc.warnings);
     const auto flag = [&](const char* key, bool& out) {
       if (!o.contains(key)) return;
       if (!o[key].is_boolean()) rd.fail(std::string("options.") + key, "expected true or false");
       out = o[key].get<bool>();
     };
     flag("warm_start", pb.options.warm_start);
+    flag("shift_warm_start", pb.options.shift_warm_start);
     flag("project_applied_move", pb.options.project_applied_move);
   }
 

@@ -103,4 +103,31 @@ std::string to_text(const check_report& r) {
   return out;
 }
 
+std::string to_text(const std::vector<verify::remedy_result>& results) {
+  if (results.empty()) return "";
+  const check_report& first = results.front().report;
+  std::string out = fmt::format(
+      "remedies on {} ({} steps; the same engine and thresholds for every setting): the sweeps "
+      "Hildreth needs in 50 digits to bring the applied move within {:g}% of the smallest rate "
+      "limit, and at the budget ({} sweeps) the applied move's worst error (fraction of that "
+      "limit), the worst rate and input violations (fractions of the limit), the budget hits\n\n",
+      first.file, first.steps, 100 * first.settings.accuracy, first.max_sweeps);
+  out +=
+      fmt::format("{:<28} {:>8} {:>10} {:>8} {:>11} {:>10} {:>10} {:>9}  {}\n", "setting", "repr.",
+                  "needed", "(worst)", "move error", "du viol.", "u viol.", "hits", "verdict");
+  for (const remedy_result& r : results) {
+    for (const representation_check& c : r.report.representations)
+      out +=
+          fmt::format("{:<28} {:>8} {:>10.0f} {:>8.0f} {:>11.3g} {:>10.3g} {:>10.3g} {:>4}/{:<4}  "
+                      "{}\n",
+                      r.setting.name, c.scalar, r.report.sweeps_needed.p50,
+                      r.report.sweeps_needed.max, c.worst_move_error, c.worst_du.fraction,
+                      c.worst_u.fraction, c.budget_hits, c.steps, verdict_word(c.result));
+  }
+  out += "\nneeded: median over the constrained steps; (worst): the largest (the cap when a step "
+         "never gets there). Move error within the accuracy on every step is what a remedy must "
+         "reach within the budget.\n";
+  return out;
+}
+
 } // namespace qmpc::reports

@@ -156,16 +156,28 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
   h += fmt::format("inline constexpr scalar tolerance = {};\n", value_literal(spec, im.tolerance));
   h += fmt::format("inline constexpr scalar lambda_guard = {};\n",
                    value_literal(spec, im.lambda_guard));
+  h += fmt::format("inline constexpr scalar omega = {};\n", value_literal(spec, im.omega));
+  h += fmt::format("inline constexpr scalar kkt_tolerance = {};\n",
+                   value_literal(spec, im.kkt_tolerance));
+  if (!im.shift_from.empty()) {
+    h += "inline constexpr int shift_from[] = {";
+    for (std::size_t i = 0; i < im.shift_from.size(); ++i)
+      h += fmt::format("{}{}", i ? ", " : "", im.shift_from[i]);
+    h += "};\n";
+  }
   h += "} // namespace data\n\n";
   h += fmt::format(
       "// the offline data as the step reads them; {} sweeps at most\n"
       "inline constexpr qmpc::controller_view<scalar> view{{\n"
       "    {{{{n, q, p, nu, m}}, data::Kx, data::Kr, data::M, data::g0, data::Gu, data::Gx,\n"
       "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
-      "     qmpc::dual_update::{}, data::lambda_guard}},\n"
+      "     qmpc::dual_update::{}, /* relaxed */ {}, data::omega, qmpc::stop_rule::{},\n"
+      "     data::kkt_tolerance, data::lambda_guard}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
-      "    /* warm_start */ {}, /* project_applied_move */ {}}};\n\n",
-      im.max_sweeps, im.max_sweeps, to_string(im.update), im.warm_start, im.project_applied_move);
+      "    /* warm_start */ {}, /* project_applied_move */ {}, /* shift_from */ {}}};\n\n",
+      im.max_sweeps, im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
+      im.warm_start, im.project_applied_move,
+      im.shift_from.empty() ? "nullptr" : "data::shift_from");
   h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
 
 /// The controller's state and buffers (static storage; nothing is allocated).

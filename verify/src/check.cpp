@@ -34,6 +34,14 @@ divergence divergence_of(double absolute, double range) {
 
 // Not in the anonymous namespace: check_session::shared derives from it.
 namespace detail {
+/// The solver's settings, one sweep per call: run again and again from the last lambda, they
+/// count the sweeps the method (remedies included) needs.
+inline solver_settings one_sweep_of(solver_settings s) {
+  s.max_sweeps = 1;
+  s.stop = stop_rule::dlambda;
+  return s;
+}
+
 /// Everything about the scenario that every representation shares, in reference precision.
 struct shared_context {
   const scenario& sc;
@@ -43,6 +51,7 @@ struct shared_context {
   active_set_data<R> exact;
   hildreth_data<R> same_budget; ///< Hildreth in reference precision with the scenario's budget
   hildreth_data<R> one_sweep;   ///< the same, one sweep per call (for counting sweeps needed)
+  std::vector<int> shift_from = warm_start_shift(offline.qp.constraints.labels);
   vector<R> r;
   double du_scale = 0;         ///< smallest |rate limit| (the accuracy scale), or 1 without limits
   std::vector<double> u_range; ///< per input: u_max - u_min, or the reference loop's span
@@ -51,7 +60,7 @@ struct shared_context {
       : sc(s), offline(prepare_controller(s.problem)), qp(offline.qp),
         exact(qp.E, qp.constraints.M),
         same_budget(make_hildreth_data<R>(offline.solver, s.problem.solver)),
-        one_sweep(make_hildreth_data<R>(offline.solver, {1, s.problem.solver.tolerance})),
+        one_sweep(make_hildreth_data<R>(offline.solver, one_sweep_of(s.problem.solver))),
         r(matrix_cast<R>(s.reference)) {
     const auto& l = s.problem.limits;
     double smallest = std::numeric_limits<double>::infinity();
@@ -177,7 +186,14 @@ public:
     }
     // the same procedure, same budget, same QP and starting point, in reference precision
     const bool warm = pb.options.warm_start;
-    if (warm) ref_ws_.lambda = lambda_prev_;
+    if (warm) {
+      ref_ws_.lambda = lambda_prev_;
+      if (pb.options.shift_warm_start) // as controller_step shifts it
+        for (Eigen::Index i = 0; i < ref_ws_.lambda.size(); ++i) {
+          const int from = c_.shift_from[static_cast<std::size_t>(i)];
+          ref_ws_.lambda(i) = from >= 0 ? lambda_prev_(from) : R(0);
+        }
+    }
     reference_trace trace;
     hildreth_online(c_.same_budget, ref_ws_, x, c_.r, rec.u_prev, warm, trace);
     lambda_prev_ = rec.lambda;

@@ -106,4 +106,19 @@ constraint_rows<S> build_constraints(const constraint_limits& l, const predictio
   return c;
 }
 
+/// The shifted warm start's map: for each row, the row of the same limit and channel one move
+/// (or prediction step) later, whose lambda it starts from at the next sample; -1 where there
+/// is none (the last move). Every source lies after its row.
+inline std::vector<int> warm_start_shift(const std::vector<row_label>& labels) {
+  std::vector<int> from(labels.size(), -1);
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    for (std::size_t j = i + 1; j < labels.size(); ++j)
+      if (labels[j].kind == labels[i].kind && labels[j].channel == labels[i].channel &&
+          labels[j].step == labels[i].step + 1) {
+        from[i] = static_cast<int>(j);
+        break;
+      }
+  return from;
+}
+
 } // namespace qmpc

@@ -37,10 +37,18 @@ struct controller_data {
   std::vector<T> du_lo, du_hi; // p, the rate limits (lowest/highest of T where absent)
   std::vector<T> u_lo, u_hi;   // p, the input limits
   controller_options options;
+  std::vector<int> shift_from; ///< m entries with options.shift_warm_start, else empty
 
   [[nodiscard]] controller_view<T> view() const {
-    return {solver.view(), Cm.data(),   du_lo.data(),       du_hi.data(),
-            u_lo.data(),   u_hi.data(), options.warm_start, options.project_applied_move};
+    return {solver.view(),
+            Cm.data(),
+            du_lo.data(),
+            du_hi.data(),
+            u_lo.data(),
+            u_hi.data(),
+            options.warm_start,
+            options.project_applied_move,
+            shift_from.empty() ? nullptr : shift_from.data()};
   }
 };
 
@@ -48,7 +56,7 @@ struct controller_data {
 template <scalar T>
 controller_data<T> make_controller_data(const controller_offline& off) {
   controller_data<T> c{
-      make_hildreth_data<T>(off.solver, off.settings), {}, {}, {}, {}, {}, off.options};
+      make_hildreth_data<T>(off.solver, off.settings), {}, {}, {}, {}, {}, off.options, {}};
   c.Cm = round_into<T>(off.Cm, "model.C");
   const int p = off.solver.dims.p;
   const auto limit = [&](const std::optional<vector<double>>& v, double fallback) {
@@ -63,6 +71,8 @@ controller_data<T> make_controller_data(const controller_offline& off) {
   c.du_hi = limit(off.limits.du_max, hi);
   c.u_lo = limit(off.limits.u_min, lo);
   c.u_hi = limit(off.limits.u_max, hi);
+  if (off.options.warm_start && off.options.shift_warm_start)
+    c.shift_from = warm_start_shift(off.qp.constraints.labels);
   return c;
 }
 

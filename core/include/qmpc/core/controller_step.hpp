@@ -19,6 +19,10 @@ struct controller_view {
   const T* u_hi;             // p
   bool warm_start;           ///< option: start the sweeps from the previous step's lambda
   bool project_applied_move; ///< option: clip the applied move to the u and du limits
+  /// option (with warm_start): m entries, the row whose previous lambda row i starts from (the
+  /// same limit one move or prediction step later: the horizon shifted by one sample), -1 for
+  /// zero; null: the previous lambda as it is
+  const int* shift_from;
 };
 
 /// The controller's state and buffers.
@@ -54,6 +58,12 @@ controller_outcome<T> controller_step(const controller_view<T>& d, const control
   for (int i = 0; i < q; ++i) {
     b.x[n + i] = dot(d.Cm + i * n, xm, n);
     trace.value(quantity::x, b.x[n + i]);
+  }
+  if (d.warm_start && d.shift_from != nullptr) {
+    // in place: every source row lies after the row it moves to
+    T* const lambda = b.solver.lambda;
+    for (int i = 0; i < d.solver.dims.m; ++i)
+      lambda[i] = d.shift_from[i] >= 0 ? lambda[d.shift_from[i]] : T(0);
   }
   const hildreth_outcome<T> h =
       hildreth_step(d.solver, b.solver, b.x, r, b.u_prev, d.warm_start, trace);

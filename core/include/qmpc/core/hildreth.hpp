@@ -136,12 +136,17 @@ struct hildreth_data {
   T tolerance{};
   int max_sweeps = 40;
   dual_update update = dual_update::incremental;
+  bool relaxed = false;
+  T omega{};
+  stop_rule stop = stop_rule::dlambda;
+  T kkt_tolerance{};
   T lambda_guard{}; ///< fixed point: see hildreth_view
 
   [[nodiscard]] hildreth_view<T> view() const {
-    return {dims,          Kx.data(), Kr.data(),    M.data(),        g0.data(),
-            Gu.data(),     Gx.data(), Tdual.data(), neg_diag.data(), inv_diag.data(),
-            EinvMt.data(), tolerance, max_sweeps,   update,          lambda_guard};
+    return {dims,          Kx.data(), Kr.data(),     M.data(),        g0.data(),
+            Gu.data(),     Gx.data(), Tdual.data(),  neg_diag.data(), inv_diag.data(),
+            EinvMt.data(), tolerance, max_sweeps,    update,          relaxed,
+            omega,         stop,      kkt_tolerance, lambda_guard};
   }
 };
 
@@ -197,6 +202,12 @@ hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_set
   d.tolerance = scalar_traits<T>::from_double(settings.tolerance);
   d.max_sweeps = settings.max_sweeps;
   d.update = settings.update;
+  d.relaxed = settings.relaxation != 1;
+  d.stop = settings.stop;
+  // rounded only when used (1 does not fit every format)
+  if (d.relaxed) d.omega = scalar_traits<T>::from_double(settings.relaxation);
+  if (d.stop == stop_rule::kkt)
+    d.kkt_tolerance = scalar_traits<T>::from_double(settings.kkt_tolerance);
   d.lambda_guard = dual_lambda_guard<T>(d.Tdual, d.neg_diag, d.dims.m);
   return d;
 }

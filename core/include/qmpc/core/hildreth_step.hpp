@@ -16,6 +16,7 @@
 #include <qmpc/numerics/scalar_traits.hpp>
 
 #include <cstdint>
+#include <type_traits>
 
 namespace qmpc {
 
@@ -61,20 +62,40 @@ struct hildreth_view {
   T tolerance;       // the stop test's tolerance, rounded into T
   int max_sweeps;    // the budget (the seed: 40)
   dual_update update;
+  bool relaxed;    ///< a remedy: projected over-relaxation (SOR) with factor omega (seed: off)
+  T omega;         ///< in (0, 2); lambda_i = max(0, lambda_i + omega (candidate - lambda_i))
+  stop_rule stop;  ///< the seed: dlambda
+  T kkt_tolerance; ///< stop_rule::kkt: the largest row residual that counts as optimal
   /// Fixed point: the largest lambda for which no sum of a row, sum_j |T_ij| lambda_j +
   /// |T_ii| lambda_i, can leave the accumulator (incremental falls back to full above it).
   /// Unused in floating point.
   T lambda_guard;
 };
 
+namespace detail {
+struct no_accumulator {
+  using accumulator = int;
+};
+} // namespace detail
+
+/// The accumulator type of T, or (for a type without traits) the readable refusal.
+template <class T>
+struct step_accumulator {
+  static_assert(has_scalar_traits<T>,
+                "qmpc: the controller runs on a type with a qmpc::scalar_traits<T> "
+                "specialisation (see numerics/scalar_traits.hpp); this type has none");
+  using type = typename std::conditional_t<has_scalar_traits<T>, scalar_traits<T>,
+                                           detail::no_accumulator>::accumulator;
+};
+
 /// The buffers the step writes.
 template <class T>
 struct hildreth_buffers {
-  T* x_unc;                                  // nu: -E^-1 F
-  T* K;                                      // m: gamma + M E^-1 F = gamma - M x_unc
-  T* lambda;                                 // m (kept between calls for a warm start)
-  typename scalar_traits<T>::accumulator* g; // m: T lambda (dual_update::incremental)
-  T* dU;                                     // nu: the move sequence
+  T* x_unc;                              // nu: -E^-1 F
+  T* K;                                  // m: gamma + M E^-1 F = gamma - M x_unc
+  T* lambda;                             // m (kept between calls for a warm start)
+  typename step_accumulator<T>::type* g; // m: T lambda (dual_update::incremental)
+  T* dU;                                 // nu: the move sequence
 };
 
 template <class T>
@@ -182,7 +203,11 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
       const T w = traits::round(acc) + Kv[i];
       trace.value(quantity::w, w);
       const T candidate = -(w * inv_diag[i]);
-      const T next = zero < candidate ? candidate : zero;
+      T next = zero < candidate ? candidate : zero; // (2.5.58)
+      if (d.relaxed) {
+        const T relaxed = lambda[i] + d.omega * (candidate - lambda[i]);
+        next = zero < relaxed ? relaxed : zero;
+      }
       const T change = next - lambda[i];
       lambda[i] = next;
       trace.value(quantity::lambda, next);
@@ -204,7 +229,22 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     out.sweeps = sweep;
     trace.value(quantity::dlambda2, out.last_dlambda2);
     trace.sweep_done(sweep, lambda, m, out.last_dlambda2);
-    if (out.last_dlambda2 < d.tolerance) {
+    bool stop = out.last_dlambda2 < d.tolerance;
+    if (d.stop == stop_rule::kkt) { // every row's slack s = T lambda + K within the tolerance
+      stop = true;
+      for (int i = 0; i < m && stop; ++i) {
+        acc_t acc = traits::zero_accumulator();
+        if (incremental) {
+          acc = g[i];
+        } else {
+          for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
+        }
+        const T slack = traits::round(acc) + Kv[i];
+        const T residual = slack < zero ? -slack : (zero < lambda[i] ? slack : zero);
+        stop = residual < d.kkt_tolerance;
+      }
+    }
+    if (stop) {
       out.status = hildreth_status::converged;
       break;
     }

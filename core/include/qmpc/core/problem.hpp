@@ -55,12 +55,17 @@ struct solver_settings {
   int max_sweeps = 40;     ///< the seed's budget (Wang's code uses 38)
   double tolerance = 1e-7; ///< Wang's `10e-8`: stop when ||lambda - lambda_prev||^2 < tolerance
   dual_update update = dual_update::incremental; ///< how a sweep gets T(i,:) lambda
+  /// Remedies beyond the seed (named in every output when set):
+  double relaxation = 1;               ///< projected SOR's omega in (0, 2); 1: the seed's sweep
+  stop_rule stop = stop_rule::dlambda; ///< kkt: stop on optimality (step_options.hpp)
+  double kkt_tolerance = 1e-4;         ///< stop_rule::kkt's largest row residual
 };
 
 /// Options beyond the seed: all off by default, always named in output when on.
 struct controller_options {
   bool warm_start = false;           ///< start the sweeps from the previous step's lambda
   bool project_applied_move = false; ///< clip the applied move to the u and du limits
+  bool shift_warm_start = false;     ///< with warm_start: the previous lambda shifted by one sample
 };
 
 struct mpc_problem {
@@ -86,7 +91,21 @@ inline std::vector<std::string> options_in_force(const mpc_problem& pb) {
     t << "tolerance = " << pb.solver.tolerance << " (the seed: 1e-07)";
     o.push_back(t.str());
   }
-  if (pb.options.warm_start) o.emplace_back("warm_start (lambda from the previous step)");
+  if (pb.solver.relaxation != seed.relaxation) {
+    std::ostringstream t;
+    t << "relaxation = " << pb.solver.relaxation << " (projected SOR; the seed: 1)";
+    o.push_back(t.str());
+  }
+  if (pb.solver.stop == stop_rule::kkt) {
+    std::ostringstream t;
+    t << "stop = kkt, kkt_tolerance = " << pb.solver.kkt_tolerance
+      << " (stop when every row's KKT residual is below it; the seed: ||dlambda||^2)";
+    o.push_back(t.str());
+  }
+  if (pb.options.warm_start)
+    o.emplace_back(pb.options.shift_warm_start
+                       ? "warm_start (lambda from the previous step, shifted by one sample)"
+                       : "warm_start (lambda from the previous step)");
   if (pb.options.project_applied_move)
     o.emplace_back("project_applied_move (the applied move is clipped to the u and du limits)");
   if (pb.output_weight) o.emplace_back("output weights");

@@ -18,6 +18,11 @@
 //
 // "solver" may also name "dual_update": "incremental" (the default: g = T lambda kept up to date,
 // the same bits as "full" in fixed point) or "full" (every w from scratch); see step_options.hpp.
+// Remedies beyond the seed, all off by default: "relaxation": omega in (0, 2) (projected SOR;
+// 1 is the seed's sweep), "stop": "kkt" with "kkt_tolerance" (stop on optimality instead of
+// ||dlambda||^2; default 1e-4, in the rows' own units); in "options", "shift_warm_start": true
+// (with "warm_start") starts each row from the previous lambda of the same limit one move
+// later: the horizon shifted by one sample.
 
 #include <qmpc/core/problem.hpp>
 

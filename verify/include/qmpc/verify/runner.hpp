@@ -72,9 +72,14 @@ struct controller_image {
   std::int64_t tolerance = 0;  ///< the stop test's tolerance in the type
   int max_sweeps = 0;
   dual_update update = dual_update::incremental;
+  bool relaxed = false;
+  std::int64_t omega = 0; ///< the relaxation factor in the type
+  stop_rule stop = stop_rule::dlambda;
+  std::int64_t kkt_tolerance = 0;
   std::int64_t lambda_guard = 0; ///< fixed point: hildreth_view::lambda_guard
   bool warm_start = false;
   bool project_applied_move = false;
+  std::vector<int> shift_from; ///< the shifted warm start's map (empty: none)
   std::vector<std::int64_t> xm_prev, u_prev, lambda, r; ///< the state the next step starts from
   std::vector<std::int64_t> xm, dU;                     ///< the last step's input and move sequence
   [[nodiscard]] const raw_array& array(const std::string& name) const;

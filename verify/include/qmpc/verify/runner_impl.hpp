@@ -184,9 +184,14 @@ public:
     im.tolerance = raw_bits(&s.tolerance, 1).front();
     im.max_sweeps = s.max_sweeps;
     im.update = s.update;
+    im.relaxed = s.relaxed;
+    im.omega = raw_bits(&s.omega, 1).front();
+    im.stop = s.stop;
+    im.kkt_tolerance = raw_bits(&s.kkt_tolerance, 1).front();
     im.lambda_guard = raw_bits(&s.lambda_guard, 1).front();
     im.warm_start = data_.options.warm_start;
     im.project_applied_move = data_.options.project_applied_move;
+    im.shift_from = data_.shift_from;
     im.xm_prev = raw_bits(xm_prev_);
     im.u_prev = raw_bits(u_prev_);
     im.lambda = raw_bits(ws_.lambda);

@@ -1,0 +1,164 @@
+// The remedies beyond the seed, judged by the same engine as the seed's settings: projected
+// over-relaxation (solver.relaxation) and the stop test on optimality (solver.stop = "kkt").
+//  - run long enough, over-relaxation reaches the exact optimum (the engine's active-set
+//    solution in 50 digits) for factors below and above 1;
+//  - a step that the KKT stop test ends is optimal to its tolerance on the exact QP, where the
+//    seed's ||dlambda||^2 test ends steps that are not;
+//  - the seed's settings are untouched: no remedy is on by default, and each is named.
+
+#include "qmpc_test_paths.hpp"
+#include "support/run_app.hpp"
+
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/verify/check.hpp>
+#include <qmpc/verify/remedies.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace qmpc::test {
+namespace {
+
+scenario quadcopter() {
+  return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+}
+
+TEST(Remedies, TheSeedsSettingsAreTheDefault) {
+  const solver_settings s;
+  EXPECT_EQ(s.relaxation, 1.0);
+  EXPECT_EQ(s.stop, stop_rule::dlambda);
+  EXPECT_EQ(s.max_sweeps, 40);
+  EXPECT_TRUE(options_in_force(quadcopter().problem).empty());
+  scenario sc = quadcopter();
+  sc.problem.solver.relaxation = 1.5;
+  sc.problem.solver.stop = stop_rule::kkt;
+  const std::vector<std::string> named = options_in_force(sc.problem);
+  ASSERT_EQ(named.size(), 2U);
+  EXPECT_NE(named[0].find("relaxation = 1.5"), std::string::npos) << named[0];
+  EXPECT_NE(named[1].find("stop = kkt"), std::string::npos) << named[1];
+}
+
+// The first 40 steps of the loop, every QP run until its rows are optimal to 1e-9 or for 20000
+// sweeps in f64: with omega 0.7 or 1.5 every applied move ends within 1e-6 of the exact
+// optimum's (of the smallest rate limit) and no row is violated by more than 1e-6.
+TEST(Remedies, OverRelaxationReachesTheExactOptimum) {
+  for (const double omega : {0.7, 1.5}) {
+    scenario sc = quadcopter();
+    sc.problem.solver.relaxation = omega;
+    sc.problem.solver.max_sweeps = 20000;
+    sc.problem.solver.tolerance = 1e-30;
+    sc.problem.solver.stop = stop_rule::kkt;
+    sc.problem.solver.kkt_tolerance = 1e-9;
+    verify::check_settings settings;
+    settings.scalars = {"f64"};
+    settings.steps = 40;
+    settings.sweep_cap = 1; // the sweeps-needed count is not what this test is about
+    const verify::check_report rep = verify::run_check(sc, settings);
+    const verify::representation_check& r = rep.representations.at(0);
+    EXPECT_LT(r.worst_move_error, 1e-6) << omega;
+    EXPECT_LT(r.worst_kkt.primal_violation, 1e-6) << omega;
+  }
+}
+
+// Every step the KKT test ends (status converged) is within its tolerance on the exact QP: no
+// row violated by more than it (rounding of f64 aside). The seed's test, on the same loop with
+// the same budget, ends steps whose rows are violated by far more.
+TEST(Remedies, TheKktStopTestEndsOnlyOptimalSteps) {
+  const double tol = 1e-6;
+  scenario sc = quadcopter();
+  sc.problem.solver.max_sweeps = 5000;
+  verify::check_settings settings;
+  settings.scalars = {"f64"};
+  settings.steps = 60;
+  settings.sweep_cap = 1;
+  double seed_worst_converged = 0;
+  {
+    const verify::check_report rep = verify::run_check(sc, settings);
+    for (const verify::step_metrics& s : rep.representations.at(0).per_step)
+      if (s.status == hildreth_status::converged)
+        seed_worst_converged = std::max(seed_worst_converged, s.kkt.primal_violation);
+  }
+  sc.problem.solver.stop = stop_rule::kkt;
+  sc.problem.solver.kkt_tolerance = tol;
+  const verify::check_report rep = verify::run_check(sc, settings);
+  int converged = 0;
+  for (const verify::step_metrics& s : rep.representations.at(0).per_step) {
+    if (s.status != hildreth_status::converged) continue;
+    ++converged;
+    EXPECT_LE(s.kkt.primal_violation, tol * (1 + 1e-6)) << "step " << s.k;
+  }
+  EXPECT_GT(converged, 0);
+  EXPECT_GT(seed_worst_converged, 10 * tol)
+      << "the seed's test ends steps that are not optimal: " << seed_worst_converged;
+  std::printf("largest row violation of a converged step: seed's test %.3g, KKT test %.3g (%d "
+              "steps)\n",
+              seed_worst_converged, tol, converged);
+}
+
+// The shifted warm start's map, by hand on the quadcopter (3 inputs, 3 moves, rate and input
+// limits on both sides: 36 rows, blocks of 9 by move then input): each row starts from the same
+// limit and input one move later; the last move's rows from zero.
+TEST(Remedies, TheShiftedWarmStartMovesEachRowOneMoveEarlier) {
+  const scenario sc = quadcopter();
+  const controller_offline off = prepare_controller(sc.problem);
+  const std::vector<row_label>& labels = off.qp.constraints.labels;
+  ASSERT_EQ(labels.size(), 36U);
+  const std::vector<int> from = warm_start_shift(labels);
+  for (int block = 0; block < 4; ++block)
+    for (int move = 0; move < 3; ++move)
+      for (int input = 0; input < 3; ++input) {
+        const int row = block * 9 + move * 3 + input;
+        EXPECT_EQ(from[static_cast<std::size_t>(row)], move < 2 ? row + 3 : -1) << "row " << row;
+      }
+}
+
+// With the shifted warm start the engine's same-budget reference starts where the controller
+// does: in f64 the two follow each other to rounding level at every step, and the option is
+// named.
+TEST(Remedies, TheShiftedWarmStartIsJudgedOnTheSameStartingPoint) {
+  scenario sc = quadcopter();
+  sc.problem.options.warm_start = true;
+  sc.problem.options.shift_warm_start = true;
+  verify::check_settings settings;
+  settings.scalars = {"f64"};
+  settings.steps = 60;
+  settings.sweep_cap = 1;
+  const verify::check_report rep = verify::run_check(sc, settings);
+  const verify::representation_check& r = rep.representations.at(0);
+  EXPECT_LT(r.worst_divergence_dU, 1e-9);
+  EXPECT_LT(r.worst_divergence_lambda, 1e-6);
+  ASSERT_EQ(rep.options.size(), 1U);
+  EXPECT_NE(rep.options[0].find("shifted by one sample"), std::string::npos) << rep.options[0];
+}
+
+// qmpc check --remedies: every setting once, the seed's first, and the seed's row holds the
+// numbers the plain check gives.
+TEST(Remedies, CheckComparesThemSideBySide) {
+  const std::string file = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  const outcome o =
+      run_qmpc({"check", file, "--remedies", "--steps", "20", "--sweep-cap", "100", "--json"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  const nlohmann::json j = nlohmann::json::parse(o.out);
+  ASSERT_EQ(j.size(), verify::default_remedies(quadcopter()).size());
+  EXPECT_EQ(j[0].at("setting"), "seed");
+  EXPECT_TRUE(j[0].at("options").empty());
+  const outcome plain =
+      run_qmpc({"check", file, "--scalar", "f64", "--steps", "20", "--sweep-cap", "100", "--json"});
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const nlohmann::json p = nlohmann::json::parse(plain.out);
+  const nlohmann::json& seed = j[0].at("representations").at(0);
+  EXPECT_EQ(seed.at("scalar"), "f64");
+  EXPECT_EQ(seed.at("worst_move_error"), p.at("representations")[0].at("worst_move_error"));
+  EXPECT_EQ(seed.at("budget_hits"), p.at("representations")[0].at("budget_hits"));
+  for (std::size_t i = 1; i < j.size(); ++i)
+    EXPECT_FALSE(j[i].at("options").empty()) << j[i].at("setting") << ": a remedy is named";
+  const outcome text =
+      run_qmpc({"check", file, "--remedies", "--steps", "20", "--sweep-cap", "100"});
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("relaxation 1.5"), std::string::npos) << text.out;
+}
+
+} // namespace
+} // namespace qmpc::test

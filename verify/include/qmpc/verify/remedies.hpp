@@ -1,0 +1,42 @@
+#pragma once
+// Remedies side by side: the same check (the same engine, thresholds and judges) run once with
+// the seed's settings and once per named remedy, so that each is measured, not assumed: the
+// sweeps the method needs for the stated accuracy, and at the budget the applied move's error,
+// the worst violations, the budget hits and the verdict, per representation.
+
+#include <qmpc/verify/check.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace qmpc::verify {
+
+/// A named setting of the solver and the controller's options: the seed's own, or a remedy.
+struct remedy {
+  std::string name; ///< e.g. "seed", "relaxation 1.5", "stop kkt 1e-4", "warm start"
+  solver_settings solver;
+  controller_options options;
+};
+
+/// The seed's settings (as the scenario states them) first, then each remedy alone and the
+/// relaxation with a shifted warm start: relaxation 1.2, 1.5 and 1.8; the KKT stop test at 1e-4
+/// of the rows' units; the warm start; the warm start shifted by one sample; relaxation 1.5
+/// with the shifted warm start.
+std::vector<remedy> default_remedies(const scenario& sc);
+
+struct remedy_result {
+  remedy setting;
+  check_report report;
+};
+
+/// Runs the check of `sc` once per remedy (each with the scenario's own problem, only the
+/// solver settings and options replaced), the representations on `threads` threads.
+std::vector<remedy_result> compare_remedies(const scenario& sc, const check_settings& settings,
+                                            const std::vector<remedy>& remedies, int threads = 1);
+
+/// The comparison as JSON: per remedy its settings and, per representation, the figures above.
+nlohmann::json to_json(const std::vector<remedy_result>& r);
+
+} // namespace qmpc::verify

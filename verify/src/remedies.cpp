@@ -1,0 +1,77 @@
+// Remedies side by side (remedies.hpp): one check per setting, nothing judged differently.
+
+#include <qmpc/verify/remedies.hpp>
+
+#include <fmt/format.h>
+
+namespace qmpc::verify {
+
+std::vector<remedy> default_remedies(const scenario& sc) {
+  const solver_settings seed = sc.problem.solver;
+  const controller_options opts = sc.problem.options;
+  std::vector<remedy> out{{"seed", seed, opts}};
+  for (const double omega : {1.2, 1.5, 1.8}) {
+    remedy r{fmt::format("relaxation {:g}", omega), seed, opts};
+    r.solver.relaxation = omega;
+    out.push_back(r);
+  }
+  remedy kkt{"stop kkt 1e-4", seed, opts};
+  kkt.solver.stop = stop_rule::kkt;
+  kkt.solver.kkt_tolerance = 1e-4;
+  out.push_back(kkt);
+  remedy warm{"warm start", seed, opts};
+  warm.options.warm_start = true;
+  out.push_back(warm);
+  remedy shifted{"warm start, shifted", seed, opts};
+  shifted.options.warm_start = true;
+  shifted.options.shift_warm_start = true;
+  out.push_back(shifted);
+  remedy both{"relaxation 1.5, shifted warm", seed, opts};
+  both.solver.relaxation = 1.5;
+  both.options.warm_start = true;
+  both.options.shift_warm_start = true;
+  out.push_back(both);
+  return out;
+}
+
+std::vector<remedy_result> compare_remedies(const scenario& sc, const check_settings& settings,
+                                            const std::vector<remedy>& remedies, int threads) {
+  std::vector<remedy_result> out;
+  for (const remedy& r : remedies) {
+    scenario variant = sc;
+    variant.problem.solver = r.solver;
+    variant.problem.options = r.options;
+    out.push_back({r, run_check(variant, settings, threads)});
+  }
+  return out;
+}
+
+nlohmann::json to_json(const std::vector<remedy_result>& results) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const remedy_result& r : results) {
+    nlohmann::json reps = nlohmann::json::array();
+    for (const representation_check& c : r.report.representations)
+      reps.push_back({{"scalar", c.scalar},
+                      {"verdict", to_string(c.result)},
+                      {"steps", c.steps},
+                      {"budget_hits", c.budget_hits},
+                      {"sweeps_p50", c.sweeps.p50},
+                      {"sweeps_max", c.sweeps.max},
+                      {"worst_move_error", c.worst_move_error},
+                      {"worst_du_violation_fraction", c.worst_du.fraction},
+                      {"worst_u_violation_fraction", c.worst_u.fraction},
+                      {"worst_primal_violation", c.worst_kkt.primal_violation}});
+    out.push_back({{"setting", r.setting.name},
+                   {"options", r.report.options},
+                   {"accuracy", r.report.settings.accuracy},
+                   {"sweeps_needed",
+                    {{"p50", r.report.sweeps_needed.p50},
+                     {"p90", r.report.sweeps_needed.p90},
+                     {"max", r.report.sweeps_needed.max},
+                     {"capped", r.report.sweeps_needed_capped}}},
+                   {"representations", reps}});
+  }
+  return out;
+}
+
+} // namespace qmpc::verify
