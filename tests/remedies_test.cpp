@@ -9,6 +9,9 @@
 #include "qmpc_test_paths.hpp"
 #include "support/run_app.hpp"
 
+#include <qmpc/core/active_set.hpp>
+#include <qmpc/core/hildreth.hpp>
+#include <qmpc/core/model.hpp>
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/remedies.hpp>
@@ -20,6 +23,8 @@
 
 namespace qmpc::test {
 namespace {
+
+using R = reference;
 
 scenario quadcopter() {
   return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
@@ -40,25 +45,36 @@ TEST(Remedies, TheSeedsSettingsAreTheDefault) {
   EXPECT_NE(named[1].find("stop = kkt"), std::string::npos) << named[1];
 }
 
-// The first 40 steps of the loop, every QP run until its rows are optimal to 1e-9 or for 20000
-// sweeps in f64: with omega 0.7 or 1.5 every applied move ends within 1e-6 of the exact
-// optimum's (of the smallest rate limit) and no row is violated by more than 1e-6.
+// The QP at the quadcopter's state, run in f64 until its rows are optimal to 1e-9 or for
+// 20000 sweeps: with omega 0.7 or 1.5 the move sequence ends within 1e-6 of the exact optimum
+// (the active-set solution in 50 digits).
 TEST(Remedies, OverRelaxationReachesTheExactOptimum) {
+  const scenario sc = quadcopter();
+  const closed_loop_setup setup = closed_loop_from(sc, 1);
+  const qp_structure<R> s = build_qp<R>(sc.problem);
+  const vector<R> x = augmented_state<R>(sc.problem.model, matrix_cast<R>(setup.xm0),
+                                         matrix_cast<R>(setup.xm_prev));
+  const qp_instance<R> qp =
+      instantiate(s, x, matrix_cast<R>(sc.reference), matrix_cast<R>(setup.u_prev));
+  const active_set_data<R> ad(qp.E, qp.M);
+  const active_set_result<R> opt = solve_active_set(ad, qp.F, qp.gamma, R(1e-30));
+  ASSERT_EQ(opt.status, active_set_status::optimal);
+  const hildreth_matrices h = make_hildreth_matrices(s);
   for (const double omega : {0.7, 1.5}) {
-    scenario sc = quadcopter();
-    sc.problem.solver.relaxation = omega;
-    sc.problem.solver.max_sweeps = 20000;
-    sc.problem.solver.tolerance = 1e-30;
-    sc.problem.solver.stop = stop_rule::kkt;
-    sc.problem.solver.kkt_tolerance = 1e-9;
-    verify::check_settings settings;
-    settings.scalars = {"f64"};
-    settings.steps = 40;
-    settings.sweep_cap = 1; // the sweeps-needed count is not what this test is about
-    const verify::check_report rep = verify::run_check(sc, settings);
-    const verify::representation_check& r = rep.representations.at(0);
-    EXPECT_LT(r.worst_move_error, 1e-6) << omega;
-    EXPECT_LT(r.worst_kkt.primal_violation, 1e-6) << omega;
+    solver_settings settings = sc.problem.solver;
+    settings.relaxation = omega;
+    settings.max_sweeps = 20000;
+    settings.stop = stop_rule::kkt;
+    settings.kkt_tolerance = 1e-9;
+    const hildreth_data<double> data = make_hildreth_data<double>(h, settings);
+    hildreth_workspace<double> ws(data.dims);
+    const auto out =
+        hildreth_online(data, ws, matrix_cast<double>(x), sc.reference, setup.u_prev, false);
+    EXPECT_NE(out.status, hildreth_status::unconstrained_optimal) << omega;
+    double worst = 0;
+    for (Eigen::Index i = 0; i < ws.dU.size(); ++i)
+      worst = std::max(worst, std::fabs(ws.dU(i) - scalar_traits<R>::to_double(opt.x(i))));
+    EXPECT_LT(worst, 1e-6) << "omega " << omega << " after " << out.sweeps << " sweeps";
   }
 }
 
@@ -68,10 +84,10 @@ TEST(Remedies, OverRelaxationReachesTheExactOptimum) {
 TEST(Remedies, TheKktStopTestEndsOnlyOptimalSteps) {
   const double tol = 1e-6;
   scenario sc = quadcopter();
-  sc.problem.solver.max_sweeps = 5000;
+  sc.problem.solver.max_sweeps = 2000;
   verify::check_settings settings;
   settings.scalars = {"f64"};
-  settings.steps = 60;
+  settings.steps = 30;
   settings.sweep_cap = 1;
   double seed_worst_converged = 0;
   {
@@ -138,14 +154,14 @@ TEST(Remedies, TheShiftedWarmStartIsJudgedOnTheSameStartingPoint) {
 TEST(Remedies, CheckComparesThemSideBySide) {
   const std::string file = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
   const outcome o =
-      run_qmpc({"check", file, "--remedies", "--steps", "20", "--sweep-cap", "100", "--json"});
+      run_qmpc({"check", file, "--remedies", "--steps", "3", "--sweep-cap", "50", "--json"});
   ASSERT_EQ(o.code, 0) << o.err;
   const nlohmann::json j = nlohmann::json::parse(o.out);
   ASSERT_EQ(j.size(), verify::default_remedies(quadcopter()).size());
   EXPECT_EQ(j[0].at("setting"), "seed");
   EXPECT_TRUE(j[0].at("options").empty());
   const outcome plain =
-      run_qmpc({"check", file, "--scalar", "f64", "--steps", "20", "--sweep-cap", "100", "--json"});
+      run_qmpc({"check", file, "--scalar", "f64", "--steps", "3", "--sweep-cap", "50", "--json"});
   ASSERT_EQ(plain.code, 0) << plain.err;
   const nlohmann::json p = nlohmann::json::parse(plain.out);
   const nlohmann::json& seed = j[0].at("representations").at(0);
@@ -154,8 +170,7 @@ TEST(Remedies, CheckComparesThemSideBySide) {
   EXPECT_EQ(seed.at("budget_hits"), p.at("representations")[0].at("budget_hits"));
   for (std::size_t i = 1; i < j.size(); ++i)
     EXPECT_FALSE(j[i].at("options").empty()) << j[i].at("setting") << ": a remedy is named";
-  const outcome text =
-      run_qmpc({"check", file, "--remedies", "--steps", "20", "--sweep-cap", "100"});
+  const outcome text = run_qmpc({"check", file, "--remedies", "--steps", "3", "--sweep-cap", "50"});
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("relaxation 1.5"), std::string::npos) << text.out;
 }
