@@ -26,16 +26,15 @@ set(qmpc_assets ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.css ${CMAKE_CURRENT_SO
 set_source_files_properties(src/assets.cpp PROPERTIES
   COMPILE_DEFINITIONS "QMPC_ASSET_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/assets\""
   OBJECT_DEPENDS "${qmpc_assets}")
-set_source_files_properties(src/report_run.cpp PROPERTIES COMPILE_DEFINITIONS
-                            "QMPC_VERSION=\"${PROJECT_VERSION}\"")
 # What a gate baseline records about the build that made its numbers.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" qmpc_build_type)
 string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${qmpc_build_type}}" qmpc_flags)
 if(QMPC_SANITIZE)
   string(APPEND qmpc_flags " -fsanitize=${QMPC_SANITIZE}")
 endif()
-set_source_files_properties(src/gate.cpp PROPERTIES COMPILE_DEFINITIONS
-  "QMPC_VERSION=\"${PROJECT_VERSION}\";QMPC_BUILD_FLAGS=\"${qmpc_flags}\";QMPC_FP_CONTRACT_MODE=\"${QMPC_FP_CONTRACT}\"")
+# (for the whole library, not per file: report_run.cpp and gate.cpp then join its unity sources)
+target_compile_definitions(qmpc_reports PRIVATE "QMPC_VERSION=\"${PROJECT_VERSION}\""
+  "QMPC_BUILD_FLAGS=\"${qmpc_flags}\"" "QMPC_FP_CONTRACT_MODE=\"${QMPC_FP_CONTRACT}\"")
 # An installed qmpc carries the plotting library (and its licences) in share/qmpc/plot.
 foreach(pkg vega vega-lite)
   if(EXISTS ${QMPC_PLOT_LIBRARY_DIR}/${pkg}/build/${pkg}.min.js)
