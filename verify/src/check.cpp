@@ -34,14 +34,6 @@ divergence divergence_of(double absolute, double range) {
 
 // Not in the anonymous namespace: check_session::shared derives from it.
 namespace detail {
-/// The solver's settings, one sweep per call: run again and again from the last lambda, they
-/// count the sweeps the method (remedies included) needs.
-inline solver_settings one_sweep_of(solver_settings s) {
-  s.max_sweeps = 1;
-  s.stop = stop_rule::dlambda;
-  return s;
-}
-
 /// Everything about the scenario that every representation shares, in reference precision.
 struct shared_context {
   const scenario& sc;
@@ -50,7 +42,6 @@ struct shared_context {
   const qp_structure<R>& qp;
   active_set_data<R> exact;
   hildreth_data<R> same_budget; ///< Hildreth in reference precision with the scenario's budget
-  hildreth_data<R> one_sweep;   ///< the same, one sweep per call (for counting sweeps needed)
   std::vector<int> shift_from = warm_start_shift(offline.qp.constraints.labels);
   vector<R> r;
   double du_scale = 0;         ///< smallest |rate limit| (the accuracy scale), or 1 without limits
@@ -60,7 +51,6 @@ struct shared_context {
       : sc(s), offline(prepare_controller(s.problem)), qp(offline.qp),
         exact(qp.E, qp.constraints.M),
         same_budget(make_hildreth_data<R>(offline.solver, s.problem.solver)),
-        one_sweep(make_hildreth_data<R>(offline.solver, one_sweep_of(s.problem.solver))),
         r(matrix_cast<R>(s.reference)) {
     const auto& l = s.problem.limits;
     double smallest = std::numeric_limits<double>::infinity();
@@ -71,8 +61,13 @@ struct shared_context {
     du_scale = std::isfinite(smallest) ? smallest : 1.0;
   }
 
-  [[nodiscard]] qp_instance<R> instance(const vector<R>& x, const vector<R>& u_prev) const {
-    return instantiate(qp, x, r, u_prev);
+  /// A QP of the scenario whose E and M are set; `refresh` gives it a state's F and gamma.
+  [[nodiscard]] qp_instance<R> instance_shape() const { return {qp.E, {}, qp.constraints.M, {}}; }
+  /// The QP of state x (as `instantiate` makes it), in `out` from `instance_shape`: the
+  /// 50-digit E and M are not copied again for every step.
+  void refresh(qp_instance<R>& out, const vector<R>& x, const vector<R>& u_prev) const {
+    out.F = qp.Fx * x + qp.Fr * r;
+    out.gamma = qp.constraints.gamma(u_prev, x);
   }
 };
 } // namespace detail
@@ -128,21 +123,54 @@ struct reference_trace {
   }
 };
 
+/// Watches the sweeps of one reference step and ends them at the first sweep whose applied
+/// move (the first p entries of dU = x_unc - E^-1 M' lambda, computed as the step computes them)
+/// is within `tolerance` of the exact optimum's.
+class move_watch {
+public:
+  move_watch(const hildreth_view<R>& v, const vector<R>& du_star, double tolerance)
+      : v_(v), du_star_(du_star), tolerance_(tolerance),
+        x_unc_(static_cast<std::size_t>(du_star.size())) {}
+  void value(quantity q, const R& value) {
+    if (q == quantity::x_unc && seen_ < x_unc_.size()) x_unc_[seen_++] = value;
+  }
+  template <class T>
+  void value(quantity, const T&) {}
+  void sweep_done(int sweep, const R* lambda, int m, const R&) {
+    if (sweep % 256 == 0) throw_if_cancelled();
+    R worst = 0;
+    for (std::size_t j = 0; j < x_unc_.size(); ++j) {
+      const R du = x_unc_[j] - dot(v_.EinvMt + static_cast<std::ptrdiff_t>(j) * m, lambda, m);
+      worst = std::max(worst, R(abs(du - du_star_(static_cast<Eigen::Index>(j)))));
+    }
+    if (d(worst) <= tolerance_) reached_ = sweep;
+  }
+  [[nodiscard]] bool stop_requested() const { return reached_ > 0; }
+  [[nodiscard]] int reached() const { return reached_; }
+
+private:
+  const hildreth_view<R>& v_;
+  const vector<R>& du_star_;
+  double tolerance_;
+  std::vector<R> x_unc_;
+  std::size_t seen_ = 0;
+  int reached_ = 0;
+};
+
 /// Sweeps Hildreth needs in reference precision, from lambda = 0, until the applied move is
-/// within `tolerance` of the exact optimum's; the cap when it never gets there.
+/// within `tolerance` of the exact optimum's; the cap when it never gets there. One call runs
+/// the sweeps (the stop test off: only the move counts), the watch ends them.
 int sweeps_needed(const shared_context& c, const vector<R>& x, const vector<R>& u_prev,
                   const vector<R>& du_star, double tolerance, int cap) {
-  hildreth_workspace<R> ws(c.one_sweep.dims);
-  const Eigen::Index p = du_star.size();
-  for (int sweep = 1; sweep <= cap; ++sweep) {
-    if (sweep % 256 == 0) throw_if_cancelled();
-    const auto st = hildreth_online(c.one_sweep, ws, x, c.r, u_prev, sweep > 1);
-    if (st.status == hildreth_status::unconstrained_optimal) return 0;
-    R worst = 0;
-    for (Eigen::Index j = 0; j < p; ++j) worst = std::max(worst, R(abs(ws.dU(j) - du_star(j))));
-    if (d(worst) <= tolerance) return sweep;
-  }
-  return cap;
+  hildreth_workspace<R> ws(c.same_budget.dims);
+  hildreth_view<R> v = c.same_budget.view(); // the scenario's method, remedies included
+  v.max_sweeps = cap;
+  v.tolerance = R(0); // ||dlambda||^2 < 0 never holds
+  v.stop = stop_rule::dlambda;
+  move_watch watch(v, du_star, tolerance);
+  const auto st = hildreth_step(v, ws.buffers(), x.data(), c.r.data(), u_prev.data(), false, watch);
+  if (st.status == hildreth_status::unconstrained_optimal) return 0;
+  return watch.reached() > 0 ? watch.reached() : cap;
 }
 
 /// A plant state of the loop, as the judge sees it.
@@ -158,7 +186,8 @@ struct plant_point {
 class step_judge {
 public:
   explicit step_judge(const shared_context& c)
-      : c_(c), ref_ws_(c.same_budget.dims), lambda_prev_(vector<R>::Zero(c.same_budget.dims.m)) {}
+      : c_(c), qp_(c.instance_shape()), ref_ws_(c.same_budget.dims),
+        lambda_prev_(vector<R>::Zero(c.same_budget.dims.m)) {}
 
   step_metrics operator()(const plant_point& pt, const step_record& rec) {
     const mpc_problem& pb = c_.sc.problem;
@@ -170,7 +199,8 @@ public:
     m.dlambda2 = rec.dlambda2;
     m.events = rec.events;
     const vector<R> x = augmented_state<R>(pb.model, pt.xm, pt.xm_prev);
-    const qp_instance<R> qp = c_.instance(x, rec.u_prev);
+    c_.refresh(qp_, x, rec.u_prev);
+    const qp_instance<R>& qp = qp_;
     const active_set_result<R> opt = solve_active_set(c_.exact, qp.F, qp.gamma, R(1e-30));
     m.degenerate_optimum = opt.degenerate();
     const kkt_residuals<R> k = kkt(qp, rec.dU, rec.lambda);
@@ -230,6 +260,7 @@ public:
 
 private:
   const shared_context& c_;
+  qp_instance<R> qp_;
   hildreth_workspace<R> ref_ws_;
   vector<R> lambda_prev_;
 };
@@ -387,6 +418,7 @@ void run_reference_loop(check_report& rep, shared_context& c, int steps) {
   const closed_loop_setup setup = closed_loop_from(sc, steps);
   runner->start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev), c.r);
   step_record rec;
+  qp_instance<R> qp = c.instance_shape();
   run_plant_loop<R>(
       sc.problem, setup,
       [&](int, const vector<R>& xm, const vector<R>& xm_prev, const vector<R>& y) {
@@ -406,7 +438,7 @@ void run_reference_loop(check_report& rep, shared_context& c, int steps) {
         if (rec.status != hildreth_status::unconstrained_optimal) {
           ++rep.constrained_steps;
           const vector<R> x = augmented_state<R>(sc.problem.model, xm, xm_prev);
-          const qp_instance<R> qp = c.instance(x, rec.u_prev);
+          c.refresh(qp, x, rec.u_prev);
           const active_set_result<R> opt = solve_active_set(c.exact, qp.F, qp.gamma, R(1e-30));
           if (opt.degenerate()) ++rep.degenerate_steps;
           const kkt_residuals<R> cert = kkt(qp, opt.x, opt.lambda);

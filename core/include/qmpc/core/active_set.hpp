@@ -89,8 +89,28 @@ active_set_result<S> solve_active_set(const active_set_data<S>& d, const vector<
     if (scale < k) scale = k;
   }
   const S eps = tol * scale;
-  // slack_i = (M x - gamma)_i with x = x_unc - E^-1 M' lambda, i.e. -(K + T lambda)_i
-  const auto slack = [&](Eigen::Index i) { return S(-(K(i) + d.T.row(i).dot(lambda))); };
+  // slack_i = (M x - gamma)_i with x = x_unc - E^-1 M' lambda, i.e. -(K + T lambda)_i. The sum
+  // T_i. lambda runs over the rows whose multiplier is not zero, in index order: the terms and
+  // the order of the full dot product without its exact zeros, at the cost of the working set.
+  std::vector<Eigen::Index> nonzero;
+  const auto refresh_nonzero = [&] {
+    nonzero.clear();
+    for (Eigen::Index j = 0; j < m; ++j)
+      if (lambda(j) != S(0)) nonzero.push_back(j);
+  };
+  const auto slack = [&](Eigen::Index i) {
+    S sum = S(0);
+    bool first = true;
+    for (const Eigen::Index j : nonzero) {
+      if (first) {
+        sum = S(d.T(i, j) * lambda(j));
+        first = false;
+      } else {
+        sum += S(d.T(i, j) * lambda(j));
+      }
+    }
+    return S(-(K(i) + sum));
+  };
   const int max_iterations = static_cast<int>(20 * m + 100);
 
   while (true) {
@@ -157,6 +177,7 @@ active_set_result<S> solve_active_set(const active_set_data<S>& d, const vector<
       const S t = full ? t_full : t_partial;
       for (Eigen::Index a = 0; a < na; ++a) lambda(A[static_cast<std::size_t>(a)]) -= t * r(a);
       lambda(p) += t;
+      refresh_nonzero();
       if (full) {
         A.push_back(p);
         in_A[static_cast<std::size_t>(p)] = true;
@@ -164,6 +185,7 @@ active_set_result<S> solve_active_set(const active_set_data<S>& d, const vector<
       }
       const Eigen::Index j = A[static_cast<std::size_t>(drop)];
       lambda(j) = S(0);
+      refresh_nonzero();
       in_A[static_cast<std::size_t>(j)] = false;
       A.erase(A.begin() + drop);
     }

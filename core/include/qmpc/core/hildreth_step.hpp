@@ -229,6 +229,11 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     out.sweeps = sweep;
     trace.value(quantity::dlambda2, out.last_dlambda2);
     trace.sweep_done(sweep, lambda, m, out.last_dlambda2);
+    // a trace that watches the sweeps (the verifier's count of sweeps needed) may end them; the
+    // status then stays budget_exhausted. no_trace has no such member: nothing to compile.
+    if constexpr (requires { trace.stop_requested(); }) {
+      if (trace.stop_requested()) break;
+    }
     bool stop = out.last_dlambda2 < d.tolerance;
     if (d.stop == stop_rule::kkt) { // every row's slack s = T lambda + K within the tolerance
       stop = true;
