@@ -39,15 +39,24 @@ if(QMPC_SANITIZE)
                          -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(qmpc_build_flags INTERFACE -fsanitize=${QMPC_SANITIZE})
 endif()
-# In a fuzzer build all qmpc code carries the fuzzer's coverage instrumentation, so that the
-# harnesses link the same libraries as the tools instead of compiling their sources again.
-# (OSS-Fuzz passes its own in CXXFLAGS and sets QMPC_FUZZ_INSTRUMENT empty.)
+# In a fuzzer build the libraries and the harnesses carry the fuzzer's coverage instrumentation,
+# so that the harnesses link the same libraries as the tools instead of compiling their sources
+# again. The test programs are never fuzzed: they set QMPC_NO_FUZZ_COVERAGE and compile without
+# it (at -O0 it is a fifth of their compile time). (OSS-Fuzz passes its own in CXXFLAGS and sets
+# QMPC_FUZZ_INSTRUMENT empty.)
 set(QMPC_FUZZ_INSTRUMENT "-fsanitize=fuzzer-no-link" CACHE STRING
     "Compile flags for coverage instrumentation in a fuzzer build")
 if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
   separate_arguments(qmpc_fuzz_instrument UNIX_COMMAND "${QMPC_FUZZ_INSTRUMENT}")
-  target_compile_options(qmpc_build_flags INTERFACE ${qmpc_fuzz_instrument})
+  string(REPLACE ";" "$<SEMICOLON>" qmpc_fuzz_instrument "${qmpc_fuzz_instrument}")
+  target_compile_options(qmpc_build_flags INTERFACE
+                         "$<$<NOT:$<BOOL:$<TARGET_PROPERTY:QMPC_NO_FUZZ_COVERAGE>>>:${qmpc_fuzz_instrument}>")
 endif()
+# The libraries whose code is text, JSON and process handling rather than arithmetic (scenario,
+# reports, target, cli) take these options after the build type's: the sanitizer build compiles
+# them at -O0, a third faster, and the tests spend their time in the arithmetic elsewhere.
+set(QMPC_TEXT_LIBRARY_OPTIMIZATION "" CACHE STRING
+    "Extra compile options of the libraries that handle text rather than arithmetic")
 
 # Test programs and the corpus replays: most of their time goes into the libraries they test,
 # which keep the build's own optimisation. Under the sanitizers (clang, RelWithDebInfo) they are

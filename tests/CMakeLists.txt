@@ -34,6 +34,7 @@ target_link_libraries(qmpc_test_pch PRIVATE qmpc_build_flags GTest::gtest GTest:
                       rapidcheck_gtest ${qmpc_test_libs})
 target_compile_options(qmpc_test_pch PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_precompile_headers(qmpc_test_pch PRIVATE pch.hpp)
+set_target_properties(qmpc_test_pch PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
 # What many tests use (problems, generators), compiled once.
 add_library(qmpc_test_support STATIC support/problems.cpp support/generators.cpp)
@@ -42,6 +43,7 @@ target_link_libraries(qmpc_test_support PRIVATE qmpc_build_flags GTest::gtest GT
                       rapidcheck_gtest ${qmpc_test_libs})
 target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
+set_target_properties(qmpc_test_support PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
 # qmpc_test(NAME [COST N] [HEAVY] SOURCES...): COST orders a fresh run (ctest starts costly tests
 # first, so that the long ones do not end a parallel run alone). HEAVY: the program spends its
@@ -53,6 +55,7 @@ function(qmpc_test name)
     set(arg_COST 0)
   endif()
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
+  set_target_properties(${name} PROPERTIES QMPC_NO_FUZZ_COVERAGE ON) # never fuzzed
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
                         rapidcheck rapidcheck_gtest qmpc_test_support ${qmpc_test_libs})
@@ -81,7 +84,7 @@ qmpc_test(hildreth_tests hildreth_typed_test.cpp)
 qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it replaces operator new
 qmpc_test(scenario_tests scenario_test.cpp)
 qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp remedies_test.cpp)
-qmpc_test(twin_loop_tests twin_loop_test.cpp dual_update_test.cpp)
+qmpc_test(twin_loop_tests twin_loop_test.cpp dual_update_test.cpp support/typed_runner.cpp)
 
 if(QMPC_BUILD_CLI)
   qmpc_test(cli_tests COST 100 cli_test.cpp process_test.cpp)

@@ -12,11 +12,11 @@
 
 #include "qmpc_test_paths.hpp"
 #include "support/type_list.hpp"
+#include "support/typed_runner.hpp"
 
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/builtin_formats.hpp>
 #include <qmpc/numerics/io.hpp>
-#include <qmpc/verify/runner_impl.hpp>
 
 #include <boost/multiprecision/cpp_int.hpp>
 #include <gtest/gtest.h>
@@ -32,35 +32,6 @@ const char* const loop_scenarios[] = {"quadcopter_rate.json", "double_integrator
 
 scenario load(const char* file) {
   return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/" + file);
-}
-
-/// Runs the closed loop with both runners side by side; returns the steps that agreed.
-int same_loops(const scenario& sc, verify::controller_runner& a_run,
-               verify::controller_runner& b_run, const std::string& what) {
-  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
-  a_run.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
-              matrix_cast<R>(setup.reference));
-  b_run.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
-              matrix_cast<R>(setup.reference));
-  int same = 0;
-  verify::step_record a, b;
-  run_plant_loop<R>(
-      sc.problem, setup, [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
-        a_run.step(xm, a);
-        b_run.step(xm, b);
-        const bool equal = a.dU == b.dU && a.lambda == b.lambda && a.u == b.u && a.du == b.du &&
-                           a.sweeps == b.sweeps && a.status == b.status &&
-                           a.dlambda2 == b.dlambda2 &&
-                           a.active_fingerprint == b.active_fingerprint && a.events == b.events;
-        if (equal) {
-          ++same;
-        } else {
-          ADD_FAILURE() << what << ": step " << k << " differs (sweeps " << a.sweeps << " vs "
-                        << b.sweeps << ")";
-        }
-        return a.u;
-      });
-  return same;
 }
 
 controller_offline offline(const scenario& sc, dual_update u, bool warm) {
@@ -82,13 +53,11 @@ TYPED_TEST(DualUpdateFixed, ClosedLoopsAreBitIdenticalToTheFullUpdate) {
     for (const bool warm : {false, true}) {
       std::unique_ptr<verify::controller_runner> inc, full;
       try {
-        inc = std::make_unique<verify::runner_impl<T>>(offline(sc, dual_update::incremental, warm),
-                                                       spec, verify::runner_options{});
+        inc = make_typed_runner(spec, offline(sc, dual_update::incremental, warm));
       } catch (const format_range_error&) {
         continue; // the data do not fit this format (the twin tests check the refusal)
       }
-      full = std::make_unique<verify::runner_impl<T>>(offline(sc, dual_update::full, warm), spec,
-                                                      verify::runner_options{});
+      full = make_typed_runner(spec, offline(sc, dual_update::full, warm));
       const std::string what =
           std::string(file) + " in " + T::format_name() + (warm ? " (warm)" : " (cold)");
       EXPECT_EQ(same_loops(sc, *inc, *full, what), sc.steps) << what;

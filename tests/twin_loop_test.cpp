@@ -7,6 +7,7 @@
 
 #include "qmpc_test_paths.hpp"
 #include "support/type_list.hpp"
+#include "support/typed_runner.hpp"
 
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/builtin_formats.hpp>
@@ -26,35 +27,11 @@ template <class T>
 class TwinLoop : public ::testing::Test {};
 TYPED_TEST_SUITE(TwinLoop, counted_builtins, format_test_names);
 
-/// Runs the closed loop with both runners side by side; returns the steps compared.
-int compare_loops(const scenario& sc, verify::controller_runner& typed,
-                  verify::controller_runner& twin, const std::string& what) {
-  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
-  const vector<R> xm_prev = matrix_cast<R>(setup.xm_prev);
-  const vector<R> u_prev = matrix_cast<R>(setup.u_prev);
-  const vector<R> r = matrix_cast<R>(setup.reference);
-  typed.start(xm_prev, u_prev, r);
-  twin.start(xm_prev, u_prev, r);
-  int steps = 0;
-  verify::step_record a, b;
-  run_plant_loop<R>(
-      sc.problem, setup, [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
-        typed.step(xm, a);
-        twin.step(xm, b);
-        ++steps;
-        EXPECT_EQ(a.dU, b.dU) << what << " step " << k;
-        EXPECT_EQ(a.lambda, b.lambda) << what << " step " << k;
-        EXPECT_EQ(a.u, b.u) << what << " step " << k;
-        EXPECT_EQ(a.du, b.du) << what << " step " << k;
-        EXPECT_EQ(a.sweeps, b.sweeps) << what << " step " << k;
-        EXPECT_EQ(a.status, b.status) << what << " step " << k;
-        EXPECT_EQ(a.dlambda2, b.dlambda2) << what << " step " << k;
-        EXPECT_EQ(a.active_fingerprint, b.active_fingerprint) << what << " step " << k;
-        EXPECT_EQ(a.events, b.events) << what << " step " << k;
-        return a.u; // both loops see the same plant only while they agree
-      });
-  const auto ra = typed.ranges();
-  const auto rb = twin.ranges();
+/// The ranges both runners recorded: the same names, extremes, counts and events.
+void same_ranges(const verify::controller_runner& a, const verify::controller_runner& b,
+                 const std::string& what) {
+  const auto ra = a.ranges();
+  const auto rb = b.ranges();
   EXPECT_EQ(ra.size(), rb.size()) << what;
   for (std::size_t i = 0; i < ra.size() && i < rb.size(); ++i) {
     EXPECT_EQ(ra[i].name, rb[i].name) << what;
@@ -63,7 +40,6 @@ int compare_loops(const scenario& sc, verify::controller_runner& typed,
     EXPECT_EQ(ra[i].count, rb[i].count) << what << " " << ra[i].name;
     EXPECT_EQ(ra[i].events, rb[i].events) << what << " " << ra[i].name;
   }
-  return steps;
 }
 
 TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
@@ -74,7 +50,7 @@ TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
     const controller_offline off = prepare_controller(sc.problem);
     std::unique_ptr<verify::controller_runner> typed, twin;
     try {
-      typed = std::make_unique<verify::runner_impl<T>>(off, spec, verify::runner_options{});
+      typed = make_typed_runner(spec, off);
     } catch (const format_range_error& e) {
       // the twin must refuse the same data with the same message
       try {
@@ -88,8 +64,9 @@ TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
     twin = verify::make_runner(spec, off);
     EXPECT_EQ(typed->info().name, twin->info().name);
     EXPECT_EQ(typed->info().tolerance_in_type, twin->info().tolerance_in_type);
-    EXPECT_EQ(compare_loops(sc, *typed, *twin, std::string(file) + " in " + T::format_name()),
-              sc.steps);
+    const std::string what = std::string(file) + " in " + T::format_name();
+    EXPECT_EQ(same_loops(sc, *typed, *twin, what), sc.steps);
+    same_ranges(*typed, *twin, what);
   }
 }
 
