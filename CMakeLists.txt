@@ -34,6 +34,11 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(qmpc_build_flags INTERFACE)
 target_compile_options(qmpc_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wconversion
                        -Wsign-conversion -Wshadow $<$<BOOL:${QMPC_WERROR}>:-Werror>)
+# GCC 12.2's basic-block (SLP) vectorizer at -O2 drops the rounding of two neighbouring
+# double -> float -> double conversions (x = (double)(float)a; y = (double)(float)b; stored
+# side by side come out as a and b): it made a float runner report its tolerances unrounded.
+# Off for qmpc code; Remedies.AKktToleranceTheTypeCannotHoldIsAWarning checks the rounding.
+target_compile_options(qmpc_build_flags INTERFACE $<$<CXX_COMPILER_ID:GNU>:-fno-tree-slp-vectorize>)
 if(QMPC_SANITIZE)
   target_compile_options(qmpc_build_flags INTERFACE -fsanitize=${QMPC_SANITIZE}
                          -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -52,12 +57,6 @@ if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
   target_compile_options(qmpc_build_flags INTERFACE
                          "$<$<NOT:$<BOOL:$<TARGET_PROPERTY:QMPC_NO_FUZZ_COVERAGE>>>:${qmpc_fuzz_instrument}>")
 endif()
-# The libraries whose code is text, JSON and process handling rather than arithmetic (scenario,
-# reports, target, cli) take these options after the build type's: the sanitizer build compiles
-# them at -O0, a third faster, and the tests spend their time in the arithmetic elsewhere.
-set(QMPC_TEXT_LIBRARY_OPTIMIZATION "" CACHE STRING
-    "Extra compile options of the libraries that handle text rather than arithmetic")
-
 # Test programs and the corpus replays: most of their time goes into the libraries they test,
 # which keep the build's own optimisation. Under the sanitizers (clang, RelWithDebInfo) they are
 # built at -O0, which halves their compile time (731 s of compile jobs at -O1, 341 s at -O0);

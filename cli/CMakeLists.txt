@@ -10,4 +10,3 @@ target_link_libraries(qmpc_cli_lib PUBLIC qmpc::scenario qmpc::reports qmpc::tar
 add_executable(qmpc main.cpp)
 target_link_libraries(qmpc PRIVATE qmpc_cli_lib qmpc_build_flags)
 install(TARGETS qmpc)
-target_compile_options(qmpc_cli_lib PRIVATE ${QMPC_TEXT_LIBRARY_OPTIMIZATION})

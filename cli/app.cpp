@@ -14,6 +14,7 @@
 #include <qmpc/target/measure.hpp>
 #include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
+#include <qmpc/verify/remedies.hpp>
 #include <qmpc/verify/work.hpp>
 
 #include <CLI/CLI.hpp>
@@ -172,11 +173,9 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   check->add_option("--max-work", max_work, max_work_help())->check(CLI::PositiveNumber);
   bool check_remedies = false;
   check->add_flag("--remedies", check_remedies,
-                  "run the check with the seed's settings and with each named remedy "
-                  "(over-relaxation 1.2, 1.5, 1.8; the KKT stop test; the warm start, plain and "
-                  "shifted by one sample; relaxation 1.5 with the shifted warm start) and compare "
-                  "them side by side "
-                  "(default representation: f64)");
+                  "run the check with the seed's settings and with each named remedy (" +
+                      verify::remedy_names() +
+                      ") and compare them side by side (default representation: f64)");
   check->add_flag("--json", json, "print every number as one JSON document");
   check->add_option("--output", output_path, output_help());
 

@@ -19,4 +19,3 @@ target_link_libraries(qmpc_scenario PUBLIC qmpc::core PRIVATE nlohmann_json::nlo
 
 install(TARGETS qmpc_core qmpc_scenario EXPORT qmpcTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-target_compile_options(qmpc_scenario PRIVATE ${QMPC_TEXT_LIBRARY_OPTIMIZATION})

@@ -113,6 +113,39 @@ TEST(Remedies, TheKktStopTestEndsOnlyOptimalSteps) {
               seed_worst_converged, tol, converged);
 }
 
+// The KKT stop test's tolerance is judged as the type holds it, like the seed's: 1e-4 is below
+// q7.8's LSB (2^-8 = 0.0039) and rounds to 0, 0.01 is held as 0.0117 (3 LSB), f64 holds both.
+TEST(Remedies, AKktToleranceTheTypeCannotHoldIsAWarning) {
+  scenario sc =
+      load_scenario(std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2_constrained.json");
+  sc.problem.solver.stop = stop_rule::kkt;
+  const auto warnings = [&](const char* scalar, double tol) {
+    sc.problem.solver.kkt_tolerance = tol;
+    verify::check_settings settings;
+    settings.scalars = {scalar};
+    settings.steps = 1;
+    return verify::run_check(sc, settings).representations.at(0).warnings;
+  };
+  const std::vector<std::string> zero = warnings("q7.8", 1e-4);
+  ASSERT_EQ(zero.size(), 1U);
+  EXPECT_EQ(zero[0], "kkt_tolerance 0.0001 rounds to 0 in q7.8 (resolution 0.00390625): the stop "
+                     "test every row's KKT residual < kkt_tolerance can never pass, every "
+                     "constrained step runs the whole budget");
+  const std::vector<std::string> coarse = warnings("q7.8", 0.01);
+  ASSERT_EQ(coarse.size(), 1U);
+  EXPECT_EQ(coarse[0], "kkt_tolerance 0.01 is represented as 0.0117188 in q7.8");
+  EXPECT_TRUE(warnings("f64", 1e-4).empty());
+  // with the KKT test in force the seed's tolerance (1e-7, below q7.8's LSB) is not the test
+  for (const std::string& w : warnings("q7.8", 0.01))
+    EXPECT_EQ(w.find("||dlambda||"), std::string::npos) << w;
+  // both tolerances rounded into f32, side by side (a vectorizer once dropped the rounding)
+  sc.problem.solver.tolerance = 1e-7;
+  sc.problem.solver.kkt_tolerance = 1e-4;
+  const auto f32 = verify::make_runner(parse_scalar_name("f32"), prepare_controller(sc.problem));
+  EXPECT_EQ(f32->info().tolerance_in_type, static_cast<double>(static_cast<float>(1e-7)));
+  EXPECT_EQ(f32->info().kkt_tolerance_in_type, static_cast<double>(static_cast<float>(1e-4)));
+}
+
 // The shifted warm start's map, by hand on the quadcopter (3 inputs, 3 moves, rate and input
 // limits on both sides: 36 rows, blocks of 9 by move then input): each row starts from the same
 // limit and input one move later; the last move's rows from zero.

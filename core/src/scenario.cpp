@@ -50,6 +50,16 @@ public:
     return d;
   }
 
+  /// One of two named settings, by the name to_string gives it; the first is the default.
+  template <class E>
+  E choice(const json& v, const std::string& field, E first, E second,
+           const char* first_note = "") const {
+    if (v == to_string(first)) return first;
+    if (v == to_string(second)) return second;
+    fail(field, std::string("expected \"") + to_string(first) + "\"" + first_note + " or \"" +
+                    to_string(second) + "\"");
+  }
+
   int integer(const json& v, const std::string& field, int lo, int hi) const {
     if (!v.is_number_integer())
       fail(field, "expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) +
@@ -348,31 +358,17 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
       if (!(pb.solver.relaxation > 0 && pb.solver.relaxation < 2))
         rd.fail("solver.relaxation", "expected a number between 0 and 2 (1: the seed's sweep)");
     }
-    if (s.contains("stop")) {
-      const json& st = s["stop"];
-      if (st == "dlambda") {
-        pb.solver.stop = stop_rule::dlambda;
-      } else if (st == "kkt") {
-        pb.solver.stop = stop_rule::kkt;
-      } else {
-        rd.fail("solver.stop", "expected \"dlambda\" (the seed) or \"kkt\"");
-      }
-    }
+    if (s.contains("stop"))
+      pb.solver.stop =
+          rd.choice(s["stop"], "solver.stop", stop_rule::dlambda, stop_rule::kkt, " (the seed)");
     if (s.contains("kkt_tolerance")) {
       pb.solver.kkt_tolerance = rd.number(s["kkt_tolerance"], "solver.kkt_tolerance");
       if (!(pb.solver.kkt_tolerance > 0))
         rd.fail("solver.kkt_tolerance", "expected a positive number");
     }
-    if (s.contains("dual_update")) {
-      const json& u = s["dual_update"];
-      if (u == "incremental") {
-        pb.solver.update = dual_update::incremental;
-      } else if (u == "full") {
-        pb.solver.update = dual_update::full;
-      } else {
-        rd.fail("solver.dual_update", "expected \"incremental\" or \"full\"");
-      }
-    }
+    if (s.contains("dual_update"))
+      pb.solver.update = rd.choice(s["dual_update"], "solver.dual_update", dual_update::incremental,
+                                   dual_update::full);
   }
   if (doc.contains("options")) {
     const json& o = rd.object(doc, "options", "options");

@@ -26,4 +26,3 @@ set_source_files_properties(embedded.cpp PROPERTIES
   OBJECT_DEPENDS "${qmpc_embedded}")
 install(TARGETS qmpc_target EXPORT qmpcTargets)
 install(DIRECTORY ../include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-target_compile_options(qmpc_target PRIVATE ${QMPC_TEXT_LIBRARY_OPTIMIZATION})

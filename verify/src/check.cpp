@@ -385,7 +385,7 @@ representation_check check_representation(const shared_context& c, const std::st
   out.format_highest = info.highest;
   out.format_resolution = info.resolution;
   out.tolerance_in_type = info.tolerance_in_type;
-  out.warnings = tolerance_warnings(info, pb.solver.tolerance);
+  out.warnings = tolerance_warnings(info, pb.solver);
 
   const closed_loop_setup setup = closed_loop_from(c.sc, steps);
   runner->start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev), c.r);
@@ -480,16 +480,24 @@ percentiles percentiles_of(std::vector<double> v) {
   return p;
 }
 
-std::vector<std::string> tolerance_warnings(const representation_info& info, double tolerance) {
+std::vector<std::string> tolerance_warnings(const representation_info& info,
+                                            const solver_settings& solver) {
   std::vector<std::string> w;
-  if (info.tolerance_in_type == 0.0) {
-    w.push_back(fmt::format("tolerance {:g} rounds to 0 in {} (resolution {:g}): the stop test "
-                            "||dlambda||^2 < tolerance can never pass, every constrained step "
-                            "runs the whole budget",
-                            tolerance, info.name, info.resolution));
-  } else if (std::fabs(info.tolerance_in_type - tolerance) > 0.01 * tolerance) {
-    w.push_back(fmt::format("tolerance {:g} is represented as {:g} in {}", tolerance,
-                            info.tolerance_in_type, info.name));
+  // the stop test in force: ||dlambda||^2 < tolerance (the seed's), or every row's KKT residual
+  // below kkt_tolerance
+  const bool kkt = solver.stop == stop_rule::kkt;
+  const double tolerance = kkt ? solver.kkt_tolerance : solver.tolerance;
+  const double in_type = kkt ? info.kkt_tolerance_in_type : info.tolerance_in_type;
+  const char* const name = kkt ? "kkt_tolerance" : "tolerance";
+  const char* const test =
+      kkt ? "every row's KKT residual < kkt_tolerance" : "||dlambda||^2 < tolerance";
+  if (in_type == 0.0) {
+    w.push_back(fmt::format("{} {:g} rounds to 0 in {} (resolution {:g}): the stop test {} can "
+                            "never pass, every constrained step runs the whole budget",
+                            name, tolerance, info.name, info.resolution, test));
+  } else if (std::fabs(in_type - tolerance) > 0.01 * tolerance) {
+    w.push_back(
+        fmt::format("{} {:g} is represented as {:g} in {}", name, tolerance, in_type, info.name));
   }
   return w;
 }

@@ -6,9 +6,9 @@
 
 namespace qmpc::verify {
 
-std::vector<remedy> default_remedies(const scenario& sc) {
-  const solver_settings seed = sc.problem.solver;
-  const controller_options opts = sc.problem.options;
+namespace {
+
+std::vector<remedy> remedies_from(const solver_settings& seed, const controller_options& opts) {
   std::vector<remedy> out{{"seed", seed, opts}};
   for (const double omega : {1.2, 1.5, 1.8}) {
     remedy r{fmt::format("relaxation {:g}", omega), seed, opts};
@@ -31,6 +31,19 @@ std::vector<remedy> default_remedies(const scenario& sc) {
   both.options.warm_start = true;
   both.options.shift_warm_start = true;
   out.push_back(both);
+  return out;
+}
+
+} // namespace
+
+std::vector<remedy> default_remedies(const scenario& sc) {
+  return remedies_from(sc.problem.solver, sc.problem.options);
+}
+
+std::string remedy_names() {
+  std::string out;
+  const std::vector<remedy> all = remedies_from({}, {});
+  for (std::size_t i = 1; i < all.size(); ++i) out += (i > 1 ? "; " : "") + all[i].name;
   return out;
 }
 

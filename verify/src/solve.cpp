@@ -26,7 +26,7 @@ solve_result solve_in(const std::string& name, const scenario& sc, const control
     return out;
   }
   out.tolerance_in_type = runner->info().tolerance_in_type;
-  out.warnings = tolerance_warnings(runner->info(), sc.problem.solver.tolerance);
+  out.warnings = tolerance_warnings(runner->info(), sc.problem.solver);
   step_record rec;
   runner->solve(matrix_cast<R>(sc.x), matrix_cast<R>(sc.reference), matrix_cast<R>(sc.u_prev), rec);
   out.events = rec.events;

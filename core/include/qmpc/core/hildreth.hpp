@@ -156,12 +156,7 @@ struct hildreth_data {
 template <scalar T>
 T dual_lambda_guard(const std::vector<T>& Tdual, const std::vector<T>& neg_diag, int m) {
   using traits = scalar_traits<T>;
-  if constexpr (traits::kind != scalar_kind::fixed_point) {
-    return T(0);
-  } else if constexpr (!requires {
-                         traits::accumulator_bits();
-                         traits::from_raw_clamped(std::int64_t{});
-                       }) {
+  if constexpr (!accumulator_can_overflow<T> || !accumulator_width_known<T>) {
     return T(0);
   } else {
     int128 widest = 1;

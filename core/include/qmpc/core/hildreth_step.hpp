@@ -170,7 +170,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
   using traits = scalar_traits<T>;
   using acc_t = typename traits::accumulator;
   acc_t* const g = b.g;
-  constexpr bool guarded = traits::kind == scalar_kind::fixed_point;
+  constexpr bool guarded = accumulator_can_overflow<T>;
   const auto nonzero = [&](const T& v) { return zero < v || v < zero; };
   const auto beyond_guard = [&](const T& v) {
     if constexpr (guarded) return d.lambda_guard < v;
@@ -188,17 +188,20 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
           if (nonzero(lambda[j])) traits::mac(g[k], Tdual[k * m + j], lambda[j]);
   }
 
+  // T(i,:) lambda: g_i, kept up to date (incremental), or summed afresh (full)
+  const auto row_sum = [&](int i) {
+    if (incremental) return g[i];
+    acc_t acc = traits::zero_accumulator();
+    for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
+    return acc;
+  };
+
   hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero};
   for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
     dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
     for (int i = 0; i < m; ++i) {
       // w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
-      acc_t acc = traits::zero_accumulator();
-      if (incremental) {
-        acc = g[i];
-      } else {
-        for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
-      }
+      acc_t acc = row_sum(i);
       traits::mac(acc, neg_diag[i], lambda[i]);
       const T w = traits::round(acc) + Kv[i];
       trace.value(quantity::w, w);
@@ -238,13 +241,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     if (d.stop == stop_rule::kkt) { // every row's slack s = T lambda + K within the tolerance
       stop = true;
       for (int i = 0; i < m && stop; ++i) {
-        acc_t acc = traits::zero_accumulator();
-        if (incremental) {
-          acc = g[i];
-        } else {
-          for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
-        }
-        const T slack = traits::round(acc) + Kv[i];
+        const T slack = traits::round(row_sum(i)) + Kv[i];
         const T residual = slack < zero ? -slack : (zero < lambda[i] ? slack : zero);
         stop = residual < d.kkt_tolerance;
       }

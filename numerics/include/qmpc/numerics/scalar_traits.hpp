@@ -193,6 +193,22 @@ private:
   static constexpr acc_rep min_acc() { return static_cast<acc_rep>(-max_acc() - 1); }
 };
 
+/// Whether a sum of products can leave T's accumulator (fixed point: the accumulator has a
+/// width, and leaving it follows the format's overflow policy). The step's incremental dual
+/// update then runs under a guard (core/hildreth.hpp, dual_lambda_guard); floating point never
+/// needs one.
+template <class T>
+inline constexpr bool accumulator_can_overflow = scalar_traits<T>::kind == scalar_kind::fixed_point;
+
+/// Whether T states its accumulator's width (accumulator_bits, from_raw_clamped), so that the
+/// guard can be computed; a type that can overflow without saying so gets the guard 0 (the step
+/// then never updates incrementally once a multiplier is positive).
+template <class T>
+inline constexpr bool accumulator_width_known = requires {
+  scalar_traits<T>::accumulator_bits();
+  scalar_traits<T>::from_raw_clamped(std::int64_t{});
+};
+
 /// A type qmpc can run on: what the online step computes with, what the host needs to round
 /// data into it and judge it.
 template <class T>

@@ -241,6 +241,7 @@ struct solve_report {
 solve_report run_solve(const scenario& sc, const std::vector<std::string>& scalars);
 
 /// The tolerance as the type holds it, in words when that defeats the stop test.
-std::vector<std::string> tolerance_warnings(const representation_info& info, double tolerance);
+std::vector<std::string> tolerance_warnings(const representation_info& info,
+                                            const solver_settings& solver);
 
 } // namespace qmpc::verify

@@ -20,11 +20,12 @@ struct remedy {
   controller_options options;
 };
 
-/// The seed's settings (as the scenario states them) first, then each remedy alone and the
-/// relaxation with a shifted warm start: relaxation 1.2, 1.5 and 1.8; the KKT stop test at 1e-4
-/// of the rows' units; the warm start; the warm start shifted by one sample; relaxation 1.5
-/// with the shifted warm start.
+/// The seed's settings (as the scenario states them) first, then each remedy alone and one
+/// combination (the list and its names: remedies.cpp; `qmpc check --help` prints the names).
 std::vector<remedy> default_remedies(const scenario& sc);
+
+/// The names of default_remedies after the seed's, in order, joined by "; ".
+std::string remedy_names();
 
 struct remedy_result {
   remedy setting;

@@ -27,9 +27,10 @@ struct representation_info {
   std::string name; ///< canonical, e.g. "q15.16"
   scalar_spec spec;
   scalar_kind kind = scalar_kind::binary_float;
-  double lowest = 0, highest = 0; ///< the format's range (+-inf: unbounded)
-  double resolution = 0;          ///< spacing at 1 (float) or LSB (fixed)
-  double tolerance_in_type = 0;   ///< the solver's tolerance after rounding into the type
+  double lowest = 0, highest = 0;   ///< the format's range (+-inf: unbounded)
+  double resolution = 0;            ///< spacing at 1 (float) or LSB (fixed)
+  double tolerance_in_type = 0;     ///< the solver's tolerance after rounding into the type
+  double kkt_tolerance_in_type = 0; ///< solver.kkt_tolerance after rounding into the type
 };
 
 /// One controller step (or one QP), recorded exactly.

@@ -103,6 +103,7 @@ public:
     info_.highest = tr::highest();
     info_.resolution = tr::resolution();
     info_.tolerance_in_type = tr::to_double(tr::from_double(off.settings.tolerance));
+    info_.kkt_tolerance_in_type = tr::to_double(tr::from_double(off.settings.kkt_tolerance));
   }
 
   [[nodiscard]] const representation_info& info() const override { return info_; }
