@@ -49,8 +49,12 @@ endif()
 # again. The test programs are never fuzzed: they set QMPC_NO_FUZZ_COVERAGE and compile without
 # it (at -O0 it is a fifth of their compile time). (OSS-Fuzz passes its own in CXXFLAGS and sets
 # QMPC_FUZZ_INSTRUMENT empty.)
-set(QMPC_FUZZ_INSTRUMENT "-fsanitize=fuzzer-no-link" CACHE STRING
-    "Compile flags for coverage instrumentation in a fuzzer build")
+# The instrumentation leaves out the code of the libraries qmpc uses (fuzz/coverage_ignorelist.txt):
+# with it in, the controller harness's corpus had 32131 features (10785 without) and the harness
+# ran 29 executions per second (50 without), most of its time in the fuzzer's own bookkeeping.
+set(QMPC_FUZZ_INSTRUMENT
+    "-fsanitize=fuzzer-no-link -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/coverage_ignorelist.txt"
+    CACHE STRING "Compile flags for coverage instrumentation in a fuzzer build")
 if(QMPC_BUILD_FUZZERS AND QMPC_FUZZ_INSTRUMENT)
   separate_arguments(qmpc_fuzz_instrument UNIX_COMMAND "${QMPC_FUZZ_INSTRUMENT}")
   string(REPLACE ";" "$<SEMICOLON>" qmpc_fuzz_instrument "${qmpc_fuzz_instrument}")
