@@ -63,11 +63,9 @@ struct shared_context {
 
   /// A QP of the scenario whose E and M are set; `refresh` gives it a state's F and gamma.
   [[nodiscard]] qp_instance<R> instance_shape() const { return {qp.E, {}, qp.constraints.M, {}}; }
-  /// The QP of state x (as `instantiate` makes it), in `out` from `instance_shape`: the
-  /// 50-digit E and M are not copied again for every step.
+  /// The QP of state x, in `out` from `instance_shape` (E and M are not copied again).
   void refresh(qp_instance<R>& out, const vector<R>& x, const vector<R>& u_prev) const {
-    out.F = qp.Fx * x + qp.Fr * r;
-    out.gamma = qp.constraints.gamma(u_prev, x);
+    refresh_instance(out, qp, x, r, u_prev);
   }
 };
 } // namespace detail

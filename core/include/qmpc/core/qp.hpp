@@ -71,10 +71,21 @@ qp_structure<S> build_qp(const mpc_problem& pb) {
   return s;
 }
 
+/// The state's part of the QP, F and gamma, into `out` (whose E and M are the structure's): a
+/// caller that solves many states keeps one instance instead of copying E and M each time.
+template <class S>
+void refresh_instance(qp_instance<S>& out, const qp_structure<S>& s, const vector<S>& x,
+                      const vector<S>& r, const vector<S>& u_prev) {
+  out.F = s.Fx * x + s.Fr * r;
+  out.gamma = s.constraints.gamma(u_prev, x);
+}
+
 template <class S>
 qp_instance<S> instantiate(const qp_structure<S>& s, const vector<S>& x, const vector<S>& r,
                            const vector<S>& u_prev) {
-  return {s.E, s.Fx * x + s.Fr * r, s.constraints.M, s.constraints.gamma(u_prev, x)};
+  qp_instance<S> out{s.E, {}, s.constraints.M, {}};
+  refresh_instance(out, s, x, r, u_prev);
+  return out;
 }
 
 /// The data are doubles: a Hessian whose reciprocal condition number is below this is singular
