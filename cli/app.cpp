@@ -1,5 +1,6 @@
 #include "app.hpp"
 
+#include "certify_cmd.hpp"
 #include "gate_cmd.hpp"
 #include "output.hpp"
 #include "progress.hpp"
@@ -260,6 +261,36 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   target_request target_req;
   const std::vector<CLI::App*> target_subcommands = add_target_commands(app, target_req);
 
+  certify_request certify_req;
+  CLI::App* certify = app.add_subcommand(
+      "certify", "Prove (or fail to prove) that the controller step in a Q format never "
+                 "overflows anywhere in the scenario's envelope: sound bounds on every stored "
+                 "quantity of one step at every sweep of the budget, the integer bits each "
+                 "needs, the smallest format of the word that is proven, the worst values a "
+                 "sampled run observes next to each bound, and each closed-loop step's distance "
+                 "to the optimum a posteriori; exit 0 proven, 1 not proven. With --check FILE: "
+                 "re-derive every bound of a certificate independently; exit 0 pass, 1 fail");
+  certify->add_option("scenario", certify_req.scenario, "scenario file with an envelope");
+  certify->add_option("--scalar", certify_req.scalar, "the Q format (default q15.16)");
+  certify->add_option("--out", certify_req.out,
+                      "write the certificate (JSON: the rounded data as integers, the envelope, "
+                      "each bound with its argument and constants) to this file");
+  certify->add_option("--check", certify_req.check, "check this certificate file instead");
+  certify
+      ->add_option("--word", certify_req.word,
+                   "search every split of this word length for the smallest proven format "
+                   "(default: the format's storage)")
+      ->check(CLI::IsMember({16, 32, 64}));
+  certify->add_flag("--no-word-search", certify_req.no_word, "leave out the search over splits");
+  certify
+      ->add_option("--samples", certify_req.samples,
+                   "interior points of the envelope sampled besides its corners (default 256)")
+      ->check(CLI::Range(0, 10000000));
+  certify->add_option("--seed", certify_req.seed, "the samples' seed (default 1)");
+  certify->add_flag("--no-corners", certify_req.no_corners,
+                    "leave the envelope's corners out of the sampled run");
+  certify->add_flag("--json", certify_req.json, "print the certificate instead of the summary");
+
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
     return exit_bad_input;
@@ -278,7 +309,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   } catch (const CLI::ParseError& e) {
     return fail(e.what());
   }
-  std::vector<CLI::App*> subcommands = {solve, check, report, merge, gate};
+  std::vector<CLI::App*> subcommands = {solve, check, report, merge, gate, certify};
   for (CLI::App* sub : target_subcommands) subcommands.push_back(sub);
   for (CLI::App* sub : subcommands) {
     if (sub->parsed() && sub->get_help_ptr() != nullptr && sub->get_help_ptr()->count() > 0) {
@@ -363,6 +394,10 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         scenario_path = target_req.scenario;
         return run_target_command(target_req, out, err);
       }
+    if (certify->parsed()) {
+      scenario_path = certify_req.check.empty() ? certify_req.scenario : certify_req.check;
+      return run_certify(certify_req, out);
+    }
     if (merge->parsed()) {
       scenario_path = "merge";
       out << "qmpc: wrote " << run_merge(merge_parts, merge_out) << '\n';
@@ -385,6 +420,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   } catch (const reports::gate::gate_error& e) {
     return fail(e.what());
   } catch (const target::toolchain_error& e) {
+    return fail(e.what());
+  } catch (const certify_input_error& e) {
     return fail(e.what());
   } catch (const target::export_error& e) {
     return fail("--scalar: " + std::string(e.what()));

@@ -1,13 +1,19 @@
-# Finds MPFR and GMP (Debian: libmpfr-dev, libgmp-dev) and defines MPFR::MPFR.
+# Finds MPFR and GMP (Debian: libmpfr-dev, libgmp-dev) and defines MPFR::MPFR and GMP::GMP.
 find_path(MPFR_INCLUDE_DIR mpfr.h)
+find_path(GMP_INCLUDE_DIR gmp.h)
 find_library(MPFR_LIBRARY NAMES mpfr)
 find_library(GMP_LIBRARY NAMES gmp)
 include(FindPackageHandleStandardArgs)
-find_package_handle_standard_args(MPFR REQUIRED_VARS MPFR_LIBRARY GMP_LIBRARY MPFR_INCLUDE_DIR)
+find_package_handle_standard_args(MPFR REQUIRED_VARS MPFR_LIBRARY GMP_LIBRARY MPFR_INCLUDE_DIR GMP_INCLUDE_DIR)
+if(MPFR_FOUND AND NOT TARGET GMP::GMP)
+  add_library(GMP::GMP UNKNOWN IMPORTED)
+  set_target_properties(GMP::GMP PROPERTIES IMPORTED_LOCATION "${GMP_LIBRARY}"
+                        INTERFACE_INCLUDE_DIRECTORIES "${GMP_INCLUDE_DIR}")
+endif()
 if(MPFR_FOUND AND NOT TARGET MPFR::MPFR)
   add_library(MPFR::MPFR UNKNOWN IMPORTED)
   set_target_properties(MPFR::MPFR PROPERTIES IMPORTED_LOCATION "${MPFR_LIBRARY}"
                         INTERFACE_INCLUDE_DIRECTORIES "${MPFR_INCLUDE_DIR}"
-                        INTERFACE_LINK_LIBRARIES "${GMP_LIBRARY}")
+                        INTERFACE_LINK_LIBRARIES GMP::GMP)
 endif()
-mark_as_advanced(MPFR_INCLUDE_DIR MPFR_LIBRARY GMP_LIBRARY)
+mark_as_advanced(MPFR_INCLUDE_DIR GMP_INCLUDE_DIR MPFR_LIBRARY GMP_LIBRARY)

@@ -11,16 +11,22 @@ set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing
 set(QMPC_FUZZ_SMOKE_SECONDS 10 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
 set(QMPC_FUZZ_SMOKE_SEED 1 CACHE STRING "libFuzzer's -seed in the ctest smoke (fixed: reproducible)")
 
-set(harnesses fixed controller scenario)
+set(harnesses fixed controller scenario certificate)
 set(fixed_sources fuzz_fixed.cpp)
 set(controller_sources fuzz_controller.cpp)
 # the scenario harness drives the parser and whole command lines: it links the CLI library, which
 # in a fuzzer build carries the coverage instrumentation (see qmpc_build_flags)
 set(scenario_sources fuzz_scenario.cpp)
+set(certificate_sources fuzz_certificate.cpp)
 
 function(qmpc_harness_deps target name)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${target} PRIVATE qmpc_build_flags qmpc::reports)
+  if(name STREQUAL "certificate")
+    target_link_libraries(${target} PRIVATE qmpc::proofs)
+    target_compile_definitions(${target} PRIVATE
+      QMPC_FUZZ_CERTIFY_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/quadcopter_rate.json")
+  endif()
   if(name STREQUAL "scenario")
     target_link_libraries(${target} PRIVATE qmpc_cli_lib)
     target_compile_definitions(${target} PRIVATE

@@ -94,6 +94,15 @@ if(QMPC_BUILD_CLI)
   qmpc_test(output_tests output_test.cpp)
   qmpc_test(gate_tests gate_test.cpp)
   qmpc_test(target_tests target_test.cpp)
+  qmpc_test(proofs_tests proofs_test.cpp)
+  add_test(NAME proofs.checker_links_nothing_else
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIBRARY=$<TARGET_FILE:qmpc_proof_checker>
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/proofs/check_independent.cmake)
+  # the negative control: the certifier, which takes its data from the core, must be refused
+  add_test(NAME proofs.checker_links_nothing_else_negative_control
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIBRARY=$<TARGET_FILE:qmpc_proofs>
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/proofs/check_independent.cmake)
+  set_tests_properties(proofs.checker_links_nothing_else_negative_control PROPERTIES WILL_FAIL ON)
 
   # The project's own gate: the built-in scenarios against the committed baseline. After a
   # change that is meant to move a number: qmpc gate ... --update-baseline, and review the diff.

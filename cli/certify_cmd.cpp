@@ -1,0 +1,74 @@
+#include "certify_cmd.hpp"
+
+#include "output.hpp"
+
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/proofs/certificate.hpp>
+#include <qmpc/proofs/certify.hpp>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace qmpc::cli {
+namespace {
+
+int check_file(const std::string& path, std::ostream& out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw certify_input_error(path + ": (certificate): expected a readable file (" +
+                              std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw certify_input_error(path + ": (certificate): expected JSON, " + e.what());
+  }
+  if (!j.is_object() || !j.contains("qmpc_certificate"))
+    throw certify_input_error(path + ": qmpc_certificate: expected a qmpc certificate file");
+  const proofs::check_outcome c = proofs::check(j);
+  out << path << ": " << c.summary << '\n';
+  for (std::size_t i = 1; i < c.failures.size(); ++i) out << "  also: " << c.failures[i] << '\n';
+  return c.pass ? 0 : 1;
+}
+
+} // namespace
+
+int run_certify(const certify_request& r, std::ostream& out) {
+  if (!r.check.empty()) return check_file(r.check, out);
+  if (r.scenario.empty())
+    throw certify_input_error("scenario: expected a scenario file (or --check FILE)");
+  const scalar_spec spec = parse_scalar_name(r.scalar);
+  if (spec.kind != scalar_spec::family::fixed)
+    throw certify_input_error("--scalar: expected a Q format (qI.F[:rounding][:overflow]); the "
+                              "certificate is written in a format's exact integer arithmetic, "
+                              "found '" +
+                              r.scalar + "'");
+  const scenario sc = load_scenario(r.scenario);
+  proofs::certify_options o;
+  o.samples = r.samples;
+  o.corners = !r.no_corners;
+  o.seed = r.seed;
+  if (!r.no_word) o.word = r.word > 0 ? r.word : spec.format.storage_bits();
+  const proofs::certify_result res = proofs::certify(sc, spec.format, o);
+  const nlohmann::json cert = proofs::certificate_json(res);
+  const std::string file = cert.dump(1) + "\n";
+  // the certificate is checked before anything is written
+  const proofs::check_outcome c = proofs::check(cert);
+  if (!c.pass) throw std::logic_error("the certificate failed its own check: " + c.summary);
+  if (!r.out.empty()) write_output(r.out, file, out);
+  if (r.json) {
+    if (r.out != "-") write_output("-", file, out);
+  } else {
+    write_output("-",
+                 proofs::certify_text(res) +
+                     (r.out.empty() ? "" : "certificate: " + r.out + " (" + c.summary + ")\n"),
+                 out);
+  }
+  return res.bounds.overflow_free ? 0 : 1;
+}
+
+} // namespace qmpc::cli

@@ -1,0 +1,53 @@
+// Fuzzes the range certificate's soundness: the input picks a point of the built-in quadcopter
+// scenario's envelope (two bytes per coordinate: 0 and 0xffff are the box's ends, anything else
+// a grid point inside) and one of the formats whose dual bound closes; the controller step runs
+// there with every value traced and must stay inside the certified bound of its quantity and
+// entry.
+
+#include "support/certified_step.hpp"
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+
+namespace {
+
+qmpc::test::certified_step& step_in(std::size_t which) {
+  static const qmpc::scenario sc = qmpc::load_scenario(QMPC_FUZZ_CERTIFY_SCENARIO);
+  static std::unique_ptr<qmpc::test::certified_step> steps[2];
+  static const char* const formats[2] = {"q12.19", "q31.32"};
+  if (!steps[which])
+    steps[which] =
+        std::make_unique<qmpc::test::certified_step>(sc, qmpc::test::format_named(formats[which]));
+  return *steps[which];
+}
+
+} // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  qmpc::test::certified_step& c = step_in(data[0] & 1U);
+  const auto box = c.boxes();
+  std::vector<std::int64_t> v;
+  std::size_t at = 1;
+  for (const auto& [lo, hi] : box) {
+    unsigned word = 0;
+    if (at + 1 < size) word = static_cast<unsigned>(data[at] << 8U | data[at + 1]);
+    at += 2;
+    const auto span = static_cast<std::uint64_t>(hi - lo);
+    if (word == 0)
+      v.push_back(lo);
+    else if (word == 0xffffU)
+      v.push_back(hi);
+    else
+      v.push_back(lo + static_cast<std::int64_t>((static_cast<std::uint64_t>(word) * 2654435761U) %
+                                                 (span + 1)));
+  }
+  const std::string bad = c.run_flat(v);
+  if (!bad.empty()) {
+    std::fprintf(stderr, "certified bound broken: %s\n", bad.c_str());
+    std::abort();
+  }
+  return 0;
+}

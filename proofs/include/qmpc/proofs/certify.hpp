@@ -1,0 +1,77 @@
+#pragma once
+// qmpc certify: the range certificate of the scenario's controller step in a Q format over
+// the scenario's envelope, the worst values a sampled run observes next to each bound, and the
+// smallest format of the word that is proven overflow-free. The certificate itself is checked
+// by proofs/checker alone (certificate.hpp), which links none of this.
+
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/proofs/certificate.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace qmpc::proofs {
+
+/// The step's data in the format: the exact QP and the rounded data the controller really
+/// runs (the core's own rounding), the envelope rounded outward. Throws setup_error (a value
+/// of the offline data the format cannot hold, a remedy the certificate does not cover) or
+/// scenario_error (no envelope).
+step_data collect(const scenario& sc, const qformat& f);
+
+/// The worst value a run observed for one quantity class, next to its bound.
+struct tightness {
+  std::string quantity;
+  double bound = 0;    ///< the largest |value| the certificate allows, over the class's entries
+  double observed = 0; ///< the largest |value| observed
+  [[nodiscard]] double ratio() const { return observed > 0 ? bound / observed : 0; }
+};
+
+/// One closed-loop step judged a posteriori on the exact QP.
+struct posteriori_step {
+  int k = 0;
+  bool in_envelope = false;
+  rational violation; ///< max_i (M dU - gamma)_i, 0 when feasible
+  rational gap;       ///< J(dU) - d(lambda), exact
+  /// ||dU - dU*||_2 <= distance_bound when dU is feasible (weak duality: sqrt(2 gap / mu))
+  std::optional<rational> distance_bound;
+  step_point point; ///< the inputs and what the step computed
+};
+
+struct certify_options {
+  int samples = 256;       ///< interior points of the envelope, besides its corners
+  bool corners = true;     ///< every corner of the envelope (2^d of them, d <= 16)
+  std::uint64_t seed = 1;  ///< their draw
+  std::optional<int> word; ///< also search the smallest format of this word (16, 32)
+};
+
+struct certify_result {
+  step_data data;
+  derivation bounds;
+  std::vector<tightness> tight;
+  std::size_t points = 0;    ///< step inputs sampled (corners, interior, closed loop)
+  std::size_t outside = 0;   ///< observed values outside their bound (a bug if ever > 0)
+  std::string first_outside; ///< the first of them
+  /// an input in the envelope at which the sampled step overflowed (saturated or wrapped)
+  std::optional<std::string> refutation;
+  std::vector<posteriori_step> loop; ///< the scenario's closed loop, step by step
+  rational mu;                       ///< a proven lower bound of E's smallest eigenvalue
+  struct format_verdict {
+    std::string name;
+    bool proven = false;
+    std::string why; ///< when not proven
+  };
+  std::vector<format_verdict> word;    ///< every split of the word, when asked
+  std::optional<std::string> smallest; ///< the proven format with the fewest integer bits
+};
+
+certify_result certify(const scenario& sc, const qformat& f, const certify_options& o);
+
+/// The certificate file: to_json(data, bounds) with the a-posteriori steps and the tightness.
+nlohmann::json certificate_json(const certify_result& r);
+/// The human summary.
+std::string certify_text(const certify_result& r);
+
+} // namespace qmpc::proofs

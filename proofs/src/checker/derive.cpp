@@ -1,0 +1,634 @@
+// The bounds of a certificate (certificate.hpp). Notation: the step in the format computes,
+// for inputs v = (x, r, u(k-1)) in the envelope, x_unc = Kx x + Kr r, gamma = Gu u + Gx x + g0,
+// K = gamma - M x_unc, then sweeps over the rows: w_i = round(sum_j T_ij lambda_j - T_ii
+// lambda_i) + K_i, lambda_i = max(0, -round(w_i / T_ii)), and finally dU = x_unc - E^-1 M'
+// lambda. Every sum of products is exact in the accumulator and rounded once; every addition
+// of two values is exact; every rounding is monotone and off by at most e (half an LSB, or one
+// for floor). Data with a tilde are the rounded values the step runs.
+#include <qmpc/proofs/certificate.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace qmpc::proofs {
+namespace {
+
+// An affine function of the inputs plus an error of at most `err` either way.
+struct affine {
+  rational c0;
+  std::vector<rational> c;
+  rational err;
+};
+
+interval range_of(const affine& a, const std::vector<interval>& vars) {
+  interval out{a.c0 - a.err, a.c0 + a.err};
+  for (std::size_t j = 0; j < a.c.size(); ++j) {
+    const rational& c = a.c[j];
+    if (c > 0) {
+      out.lo += c * vars[j].lo;
+      out.hi += c * vars[j].hi;
+    } else if (c < 0) {
+      out.lo += c * vars[j].hi;
+      out.hi += c * vars[j].lo;
+    }
+  }
+  return out;
+}
+
+// The largest |partial sum| of sum_j c_j v_j in any order: sum_j |c_j| max |v_j|.
+rational partial_sums(const std::vector<rational>& c, const std::vector<interval>& vars) {
+  rational s = 0;
+  for (std::size_t j = 0; j < c.size(); ++j)
+    if (c[j] != 0) s += abs_of(c[j]) * vars[j].max_abs();
+  return s;
+}
+
+interval rounded(const qformat_exact& f, const interval& v) {
+  return {f.round(v.lo), f.round(v.hi)};
+}
+
+// The grid values of the format inside [lo, hi] (an exact sum of grid values lies on it).
+interval on_grid(const qformat_exact& f, const interval& v) {
+  const rational s = pow2(f.fraction_bits);
+  return {rational(ceil_of(v.lo * s)) / s, rational(floor_of(v.hi * s)) / s};
+}
+
+class deriver {
+public:
+  deriver(const step_data& d) : d_(d), f_(d.format), e_(f_.rounding_error()) { validate(); }
+
+  derivation run(const rational& s_bar) {
+    prepare();
+    dual(s_bar);
+    if (out_.dual.closes) after_dual();
+    verdict();
+    return std::move(out_);
+  }
+
+  // the dual bound's constants with S_bar left open, for the numerical search
+  void prepare() {
+    before_sweeps();
+    exact_problem();
+    dual_setup();
+  }
+  [[nodiscard]] bool closes_at(const rational& s) {
+    dual(s);
+    return out_.dual.closes;
+  }
+  [[nodiscard]] const dual_constants& constants() const { return out_.dual; }
+
+private:
+  [[nodiscard]] int var_x(int j) const { return j; }
+  [[nodiscard]] int var_r(int j) const { return d_.n + d_.q + j; }
+  [[nodiscard]] int var_u(int j) const { return d_.n + 2 * d_.q + j; }
+  [[nodiscard]] int vars() const { return d_.n + 2 * d_.q + d_.p; }
+  [[nodiscard]] int nx() const { return d_.n + d_.q; }
+
+  void validate() const {
+    const auto shape = [](const rmatrix& a, int r, int c, const char* what) {
+      if (a.rows != r || a.cols != c || a.v.size() != static_cast<std::size_t>(r * c))
+        throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(r) + " x " +
+                                    std::to_string(c));
+    };
+    const int n = d_.n, q = d_.q, p = d_.p, nu = d_.nu, m = d_.m;
+    if (n < 1 || q < 1 || p < 1 || nu < 1 || m < 1 || nu % p != 0 || d_.max_sweeps < 1)
+      throw std::invalid_argument("dims: n, q, p, nu, m and max_sweeps must be positive");
+    shape(d_.C, q, n, "exact.C");
+    shape(d_.E, nu, nu, "exact.E");
+    shape(d_.Fx, nu, n + q, "exact.Fx");
+    shape(d_.Fr, nu, q, "exact.Fr");
+    shape(d_.M, m, nu, "exact.M");
+    shape(d_.g0, m, 1, "exact.g0");
+    shape(d_.Gu, m, p, "exact.Gu");
+    shape(d_.Gx, m, n + q, "exact.Gx");
+    shape(d_.Cm, q, n, "rounded.Cm");
+    shape(d_.Kx, nu, n + q, "rounded.Kx");
+    shape(d_.Kr, nu, q, "rounded.Kr");
+    shape(d_.Mr, m, nu, "rounded.M");
+    shape(d_.g0r, m, 1, "rounded.g0");
+    shape(d_.Gur, m, p, "rounded.Gu");
+    shape(d_.Gxr, m, n + q, "rounded.Gx");
+    shape(d_.Tdual, m, m, "rounded.Tdual");
+    shape(d_.neg_diag, m, 1, "rounded.neg_diag");
+    shape(d_.inv_diag, m, 1, "rounded.inv_diag");
+    shape(d_.EinvMt, nu, m, "rounded.EinvMt");
+    if (d_.xm.size() != static_cast<std::size_t>(n) ||
+        d_.dx.size() != static_cast<std::size_t>(n) || d_.r.size() != static_cast<std::size_t>(q) ||
+        d_.u_prev.size() != static_cast<std::size_t>(p))
+      throw std::invalid_argument("envelope: expected boxes of n, n, q and p entries");
+    for (const auto* b : {&d_.xm, &d_.dx, &d_.r, &d_.u_prev})
+      for (const interval& i : *b)
+        if (i.hi < i.lo) throw std::invalid_argument("envelope: a box with min above max");
+    for (int i = 0; i < m; ++i) {
+      if (!(d_.Tdual(i, i) > 0))
+        throw std::invalid_argument("rounded.Tdual: diagonal entry " + std::to_string(i + 1) +
+                                    " is not positive");
+      if (!(d_.inv_diag(i, 0) > 0))
+        throw std::invalid_argument("rounded.inv_diag: entry " + std::to_string(i + 1) +
+                                    " is not positive");
+      for (int j = 0; j < i; ++j)
+        if (d_.Tdual(i, j) != d_.Tdual(j, i))
+          throw std::invalid_argument("rounded.Tdual: not symmetric at (" + std::to_string(i + 1) +
+                                      ", " + std::to_string(j + 1) + ")");
+    }
+  }
+
+  void add(const char* what, int index, bool every_sweep, const interval& v,
+           std::optional<rational> acc, const char* argument) {
+    out_.bounds.push_back({what, index, every_sweep, v, std::move(acc), argument});
+  }
+
+  // x, x_unc, gamma, M x_unc and K: affine ranges over the box
+  void before_sweeps() {
+    const int n = d_.n, q = d_.q, p = d_.p, nu = d_.nu, m = d_.m;
+    vars_.assign(static_cast<std::size_t>(vars()), {});
+    for (int i = 0; i < n; ++i) {
+      vars_[static_cast<std::size_t>(var_x(i))] = d_.dx[static_cast<std::size_t>(i)];
+      add("x", i, false, d_.dx[static_cast<std::size_t>(i)], std::nullopt,
+          "input box: xm(k) - xm(k-1) of two values rounded into the format");
+    }
+    for (int i = 0; i < q; ++i) { // y = round(Cm xm)
+      affine y{0, std::vector<rational>(static_cast<std::size_t>(n)), 0};
+      for (int j = 0; j < n; ++j) y.c[static_cast<std::size_t>(j)] = d_.Cm(i, j);
+      const interval v = rounded(f_, range_of(y, d_.xm));
+      vars_[static_cast<std::size_t>(var_x(n + i))] = v;
+      add("x", n + i, false, v, partial_sums(y.c, d_.xm), "affine range over the box");
+    }
+    for (int j = 0; j < q; ++j)
+      vars_[static_cast<std::size_t>(var_r(j))] = d_.r[static_cast<std::size_t>(j)];
+    for (int j = 0; j < p; ++j)
+      vars_[static_cast<std::size_t>(var_u(j))] = d_.u_prev[static_cast<std::size_t>(j)];
+
+    const auto blank = [&] {
+      return affine{0, std::vector<rational>(static_cast<std::size_t>(vars())), 0};
+    };
+    xu_.assign(static_cast<std::size_t>(nu), blank());
+    xu_range_.resize(static_cast<std::size_t>(nu));
+    for (int i = 0; i < nu; ++i) { // x_unc = round(Kx x + Kr r)
+      affine& a = xu_[static_cast<std::size_t>(i)];
+      for (int j = 0; j < nx(); ++j) a.c[static_cast<std::size_t>(var_x(j))] = d_.Kx(i, j);
+      for (int j = 0; j < q; ++j) a.c[static_cast<std::size_t>(var_r(j))] = d_.Kr(i, j);
+      xu_range_[static_cast<std::size_t>(i)] = rounded(f_, range_of(a, vars_));
+      add("x_unc", i, false, xu_range_[static_cast<std::size_t>(i)], partial_sums(a.c, vars_),
+          "affine range over the box");
+      a.err = e_; // the stored x_unc is the affine value plus one rounding
+    }
+    k_.assign(static_cast<std::size_t>(m), blank());
+    k_range_.resize(static_cast<std::size_t>(m));
+    for (int i = 0; i < m; ++i) {
+      affine gs = blank(); // round(Gu u + Gx x), then + g0
+      for (int j = 0; j < nx(); ++j) gs.c[static_cast<std::size_t>(var_x(j))] = d_.Gxr(i, j);
+      for (int j = 0; j < p; ++j) gs.c[static_cast<std::size_t>(var_u(j))] = d_.Gur(i, j);
+      const interval gsum = rounded(f_, range_of(gs, vars_));
+      add("gamma sum", i, false, gsum, partial_sums(gs.c, vars_), "affine range over the box");
+      const interval gamma{gsum.lo + d_.g0r(i, 0), gsum.hi + d_.g0r(i, 0)};
+      add("gamma", i, false, gamma, std::nullopt, "affine range over the box");
+      affine mx = blank(); // round(M x_unc)
+      std::vector<interval> xu_stored = xu_range_;
+      std::vector<rational> mrow(static_cast<std::size_t>(nu));
+      for (int k = 0; k < nu; ++k) {
+        const rational& mik = d_.Mr(i, k);
+        mrow[static_cast<std::size_t>(k)] = mik;
+        if (mik == 0) continue;
+        const affine& a = xu_[static_cast<std::size_t>(k)];
+        for (std::size_t j = 0; j < a.c.size(); ++j) mx.c[j] += mik * a.c[j];
+        mx.err += abs_of(mik) * e_;
+      }
+      const interval mxr = rounded(f_, range_of(mx, vars_));
+      add("M x_unc", i, false, mxr, partial_sums(mrow, xu_stored), "affine range over the box");
+      affine& K = k_[static_cast<std::size_t>(i)]; // gamma - M x_unc, exact subtraction
+      K.c0 = d_.g0r(i, 0);
+      for (std::size_t j = 0; j < K.c.size(); ++j) K.c[j] = gs.c[j] - mx.c[j];
+      K.err = e_ + mx.err + e_;
+      interval kr = on_grid(f_, range_of(K, vars_));
+      kr.lo = max_of(kr.lo, gamma.lo - mxr.hi);
+      kr.hi = min_of(kr.hi, gamma.hi - mxr.lo);
+      k_range_[static_cast<std::size_t>(i)] = kr;
+      add("K", i, false, kr, std::nullopt, "affine range over the box");
+    }
+  }
+
+  // The exact problem at the same inputs: H = E^-1, T = M H M', K = gamma + M H F, and the
+  // defects of the rounded data against it.
+  void exact_problem() {
+    const int nu = d_.nu, m = d_.m, q = d_.q, p = d_.p;
+    if (!positive_definite(d_.E)) throw std::invalid_argument("exact.E: not positive definite");
+    H_ = inverse(d_.E);
+    const rmatrix& H = H_;
+    HMt_ = multiply(H, transpose(d_.M));
+    T_ = multiply(d_.M, HMt_);
+    const rmatrix HFx = multiply(H, d_.Fx);
+    const rmatrix HFr = multiply(H, d_.Fr);
+    const auto affine_of = [&](const rmatrix& ax, const rmatrix& ar, int row) {
+      affine a{0, std::vector<rational>(static_cast<std::size_t>(vars())), 0};
+      for (int j = 0; j < nx(); ++j) a.c[static_cast<std::size_t>(var_x(j))] = ax(row, j);
+      for (int j = 0; j < q; ++j) a.c[static_cast<std::size_t>(var_r(j))] = ar(row, j);
+      return range_of(a, vars_);
+    };
+    hf_range_.clear();
+    xu_defect_.clear();
+    for (int k = 0; k < nu; ++k) {
+      hf_range_.push_back(affine_of(HFx, HFr, k));
+      // x_unc~ - (-H F): the rounded gains' defect over the box
+      affine a{0, std::vector<rational>(static_cast<std::size_t>(vars())), 0};
+      for (int j = 0; j < nx(); ++j)
+        a.c[static_cast<std::size_t>(var_x(j))] = d_.Kx(k, j) + HFx(k, j);
+      for (int j = 0; j < q; ++j) a.c[static_cast<std::size_t>(var_r(j))] = d_.Kr(k, j) + HFr(k, j);
+      xu_defect_.push_back(range_of(a, vars_).max_abs());
+    }
+    const rmatrix MHFx = multiply(d_.M, HFx), MHFr = multiply(d_.M, HFr);
+    mhf_range_.clear();
+    for (int i = 0; i < m; ++i) mhf_range_.push_back(affine_of(MHFx, MHFr, i));
+    dual_constants& c = out_.dual;
+    c.gamma_lo.resize(static_cast<std::size_t>(m));
+    c.gamma_hi.resize(static_cast<std::size_t>(m));
+    k_defect_.resize(static_cast<std::size_t>(m));
+    for (int i = 0; i < m; ++i) {
+      affine g{d_.g0(i, 0), std::vector<rational>(static_cast<std::size_t>(vars())), 0};
+      for (int j = 0; j < nx(); ++j) g.c[static_cast<std::size_t>(var_x(j))] = d_.Gx(i, j);
+      for (int j = 0; j < p; ++j) g.c[static_cast<std::size_t>(var_u(j))] = d_.Gu(i, j);
+      const interval gr = range_of(g, vars_);
+      c.gamma_lo[static_cast<std::size_t>(i)] = gr.lo;
+      c.gamma_hi[static_cast<std::size_t>(i)] = gr.hi;
+      affine diff = k_[static_cast<std::size_t>(i)]; // K~ - K, K = gamma + M H (Fx x + Fr r)
+      diff.c0 -= g.c0;
+      for (std::size_t j = 0; j < diff.c.size(); ++j) diff.c[j] -= g.c[j];
+      for (int k = 0; k < nu; ++k) {
+        const rational& mik = d_.M(i, k);
+        if (mik == 0) continue;
+        for (int j = 0; j < nx(); ++j)
+          diff.c[static_cast<std::size_t>(var_x(j))] -= mik * HFx(k, j);
+        for (int j = 0; j < q; ++j) diff.c[static_cast<std::size_t>(var_r(j))] -= mik * HFr(k, j);
+      }
+      k_defect_[static_cast<std::size_t>(i)] = range_of(diff, vars_).max_abs();
+    }
+    phi_max_ = max_dual_offset(H);
+  }
+
+  // max over the box of 1/2 F' H F, F = Fx x + Fr r: a convex quadratic of (x, r), so its
+  // maximum is at a vertex; P = 1/2 G' H G with G = [Fx Fr] rounded outward to 2^-96 first.
+  rational max_dual_offset(const rmatrix& H) const {
+    const int nx_ = nx(), q = d_.q, nv = nx_ + q;
+    rmatrix G(d_.nu, nv);
+    for (int i = 0; i < d_.nu; ++i) {
+      for (int j = 0; j < nx_; ++j) G(i, j) = d_.Fx(i, j);
+      for (int j = 0; j < q; ++j) G(i, nx_ + j) = d_.Fr(i, j);
+    }
+    const rmatrix P = multiply(transpose(G), multiply(H, G));
+    std::vector<interval> box(static_cast<std::size_t>(nv));
+    for (int j = 0; j < nx_; ++j)
+      box[static_cast<std::size_t>(j)] = vars_[static_cast<std::size_t>(var_x(j))];
+    for (int j = 0; j < q; ++j)
+      box[static_cast<std::size_t>(nx_ + j)] = vars_[static_cast<std::size_t>(var_r(j))];
+    constexpr int bits = 96;
+    rmatrix Pr(nv, nv);
+    rational slack = 0;
+    for (int i = 0; i < nv; ++i)
+      for (int j = 0; j < nv; ++j) {
+        Pr(i, j) = round_down(P(i, j), bits);
+        slack += (P(i, j) - Pr(i, j)) * box[static_cast<std::size_t>(i)].max_abs() *
+                 box[static_cast<std::size_t>(j)].max_abs();
+      }
+    rational best = 0;
+    if (nv <= 16) {
+      std::vector<rational> v(static_cast<std::size_t>(nv));
+      for (unsigned long corner = 0; corner < (1UL << nv); ++corner) {
+        for (int j = 0; j < nv; ++j)
+          v[static_cast<std::size_t>(j)] = ((corner >> j) & 1UL) != 0
+                                               ? box[static_cast<std::size_t>(j)].hi
+                                               : box[static_cast<std::size_t>(j)].lo;
+        rational s = 0;
+        for (int i = 0; i < nv; ++i) {
+          if (v[static_cast<std::size_t>(i)] == 0) continue;
+          rational row = 0;
+          for (int j = 0; j < nv; ++j) row += Pr(i, j) * v[static_cast<std::size_t>(j)];
+          s += v[static_cast<std::size_t>(i)] * row;
+        }
+        if (s > best) best = s;
+      }
+    } else { // too many vertices: sum_ij |P_ij| max|v_i| max|v_j|
+      for (int i = 0; i < nv; ++i)
+        for (int j = 0; j < nv; ++j)
+          best += abs_of(Pr(i, j)) * box[static_cast<std::size_t>(i)].max_abs() *
+                  box[static_cast<std::size_t>(j)].max_abs();
+    }
+    return (best + slack) / 2;
+  }
+
+  // The constants of each row's update at a given S (see dual()). The exact coordinate
+  // minimiser is lambda* = max(0, c*), c* = -w / T~_ii with w = K~_i + sum_(j != i) T~_ij
+  // lambda_j; the step computes candidate = -round((w + e1) inv~_i), |e1| <= e + |T~_ii +
+  // (-T_ii)~| lambda_i, and |candidate - c*| <= |w| e3 + |e1| (1/T~_ii + e3) + e with
+  // e3 = |inv~_i - 1/T~_ii|. The update raises q~ along the coordinate by at most
+  //  - interior (lambda* = c* > 0, so |w| = T~_ii lambda*): T~_ii eps^2 / 2;
+  //  - clamped (lambda* = 0, w >= 0): nothing when candidate <= 0; otherwise w < |e1| +
+  //    e / (1/T~_ii - e3) (= w_small) and the new value is at most eps, so w_small eps +
+  //    T~_ii eps^2 / 2.
+  struct row_terms {
+    rational lambda, delta, candidate, eps;
+  };
+  row_terms terms(int i, const rational& s) const {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const rational& tii = d_.Tdual(i, i);
+    const rational inv = d_.inv_diag(i, 0);
+    const rational curvature = rational(1) / tii;
+    const rational e3 = abs_of(inv - curvature);
+    const rational di = abs_of(tii + d_.neg_diag(i, 0));
+    row_terms t;
+    t.lambda = s / out_.dual.gamma_lo[u];
+    const rational e1 = e_ + di * t.lambda;
+    const rational w_any = k_range_[u].max_abs() + s * row_weight_[u];
+    const rational w_interior = min_of(w_any, rational(tii * t.lambda));
+    const rational eps_interior = w_interior * e3 + e1 * (curvature + e3) + e_;
+    const rational delta_interior = tii * eps_interior * eps_interior / 2;
+    rational w_small = w_any;
+    if (e3 < curvature) w_small = min_of(w_any, rational(e1 + e_ / (curvature - e3)));
+    const rational eps_clamped = w_small * e3 + e1 * (curvature + e3) + e_;
+    const rational delta_clamped = w_small * eps_clamped + tii * eps_clamped * eps_clamped / 2;
+    t.delta = max_of(delta_interior, delta_clamped);
+    t.candidate = (w_any + e1) * inv + e_; // the largest value an update can store
+    t.eps = max_of(eps_interior, eps_clamped);
+    return t;
+  }
+
+  // The dual bound. For the exact problem at these inputs and any lambda >= 0 (weak duality at
+  // the Slater point dU = 0, whose slack is gamma > 0):
+  //   S = gamma' lambda <= 1/2 F'HF + q(lambda),  q(lambda) = 1/2 lambda'T lambda + lambda'K,
+  // since q(lambda) = 1/2 ||M'lambda + F||_H^2 - 1/2 F'HF + S. The step descends the rounded
+  // dual q~ (T~, K~) one coordinate at a time, each update within delta_i of the exact
+  // coordinate minimiser's value (terms()), so from lambda = 0 every iterate has q~ <= Q =
+  // sweeps sum_i delta_i; and q <= q~ + a S + b S^2 / 2 (the defects of K~ and T~). So every
+  // iterate has S <= G(S) = phi + Q + a S + b S^2 / 2, where G(S) - S is convex: with
+  // G(S_bar) < S_bar, {S <= G(S)} is [0, r1] and [r2, inf) with r1 < S_bar < r2. One update
+  // moves lambda along a segment of one coordinate on which q~ is convex, so stays below Q, and
+  // S moves continuously: it cannot cross (r1, r2). So S <= S_bar at every update of the budget.
+  // What does not depend on S_bar: the Slater check and the defects of the rounded data.
+  void dual_setup() {
+    dual_constants& c = out_.dual;
+    const int m = d_.m;
+    c.phi_max = phi_max_;
+    slater_ = true;
+    for (int i = 0; i < m; ++i)
+      if (!(c.gamma_lo[static_cast<std::size_t>(i)] > 0)) {
+        slater_ = false;
+        slater_reason_ = "row " + std::to_string(i + 1) +
+                         ": its bound gamma can reach 0 in the envelope, so dU = 0 is no Slater "
+                         "point";
+        return;
+      }
+    row_weight_.assign(static_cast<std::size_t>(m), 0);
+    c.k_defect = 0;
+    c.t_defect = 0;
+    for (int i = 0; i < m; ++i) {
+      const rational& gi = c.gamma_lo[static_cast<std::size_t>(i)];
+      c.k_defect = max_of(c.k_defect, k_defect_[static_cast<std::size_t>(i)] / gi);
+      for (int j = 0; j < m; ++j) {
+        const rational& gj = c.gamma_lo[static_cast<std::size_t>(j)];
+        c.t_defect = max_of(c.t_defect, abs_of(d_.Tdual(i, j) - T_(i, j)) / (gi * gj));
+        if (j != i)
+          row_weight_[static_cast<std::size_t>(i)] =
+              max_of(row_weight_[static_cast<std::size_t>(i)], abs_of(d_.Tdual(i, j)) / gj);
+      }
+    }
+  }
+
+  void dual(const rational& s_bar) {
+    dual_constants& c = out_.dual;
+    const int m = d_.m;
+    c.s_bar = s_bar;
+    c.closes = false;
+    if (!slater_) {
+      c.reason = slater_reason_;
+      return;
+    }
+    rational sum_delta = 0;
+    for (int i = 0; i < m; ++i) sum_delta += terms(i, s_bar).delta;
+    c.descent = sum_delta * d_.max_sweeps;
+    const auto G = [&](const rational& y) {
+      return c.phi_max + c.descent + c.k_defect * y + c.t_defect * y * y / 2;
+    };
+    if (!(G(s_bar) < s_bar)) {
+      c.reason = "G(S_bar) = " + std::to_string(to_double(G(s_bar))) +
+                 " is not below S_bar = " + std::to_string(to_double(s_bar));
+      return;
+    }
+    c.closes = true;
+    // ||M'lambda + F||_H^2 = 2 (q(lambda) + 1/2 F'HF - S) <= 2 (G(S) - S) <= 2 G(0) on [0, S_bar]
+    z_ = sqrt_up(2 * (c.phi_max + c.descent));
+    c.z = z_;
+    lambda_.resize(static_cast<std::size_t>(m));
+    step_.clear();
+    for (int i = 0; i < m; ++i) {
+      const row_terms t = terms(i, s_bar);
+      // one update moves lambda_i to at most lambda_i + (sqrt(T_ii) z - gamma_i + |dT lambda|_i +
+      // |dK_i|) / T~_ii + eps: the slack (T lambda + K)_i = M_i H z + gamma_i of the exact
+      // problem; over the budget's sweeps from 0, at most sweeps times that
+      std::vector<rational> defect(static_cast<std::size_t>(m));
+      for (int j = 0; j < m; ++j)
+        defect[static_cast<std::size_t>(j)] = abs_of(d_.Tdual(i, j) - T_(i, j));
+      const rational rise = sqrt_up(T_(i, i)) * z_ - c.gamma_lo[static_cast<std::size_t>(i)] +
+                            weighted(defect) + k_defect_[static_cast<std::size_t>(i)];
+      const rational growth = max_of(rational(0), rational(rise / d_.Tdual(i, i))) + t.eps;
+      lambda_[static_cast<std::size_t>(i)] =
+          min_of(min_of(t.lambda, t.candidate), rational(growth * d_.max_sweeps));
+      // and down by at most (sqrt(T_ii) z + gamma_i + ...) / T~_ii + eps: |change| <= step
+      const rational fall = sqrt_up(T_(i, i)) * z_ + c.gamma_hi[static_cast<std::size_t>(i)] +
+                            weighted(defect) + k_defect_[static_cast<std::size_t>(i)];
+      step_.push_back(min_of(lambda_[static_cast<std::size_t>(i)],
+                             rational(max_of(growth, rational(fall / d_.Tdual(i, i) + t.eps)))));
+    }
+  }
+
+  // S_bar max_j a_j / gamma_lo_j for a_j >= 0: a bound on sum_j a_j lambda_j
+  [[nodiscard]] rational weighted(const std::vector<rational>& a) const {
+    rational w = 0;
+    for (std::size_t j = 0; j < a.size(); ++j)
+      w = max_of(w, rational(a[j] / out_.dual.gamma_lo[j]));
+    return out_.dual.s_bar * w;
+  }
+
+  static rational sqrt_up(const rational& x) {
+    if (!(x > 0)) return 0;
+    rational r = round_up(rational(std::sqrt(to_double(x)) * (1 + 1e-12)), 64);
+    while (r * r < x) r = round_up(rational(r * rational(1025, 1024)), 64);
+    return r;
+  }
+
+  // a sum over lambda >= 0 with coefficients a_j: its positive and negative parts, each the
+  // smaller of sum_j a_j lambda_j^max and S_bar max_j a_j / gamma_lo_j
+  struct signed_sum {
+    rational pos, neg, abs;
+  };
+  signed_sum over_lambda(const std::vector<rational>& a) const {
+    const dual_constants& c = out_.dual;
+    rational pos = 0, neg = 0, abs = 0, wpos = 0, wneg = 0, wabs = 0;
+    for (std::size_t j = 0; j < a.size(); ++j) {
+      const rational& g = c.gamma_lo[j];
+      if (a[j] > 0) {
+        pos += a[j] * lambda_[j];
+        wpos = max_of(wpos, a[j] / g);
+      } else if (a[j] < 0) {
+        neg -= a[j] * lambda_[j];
+        wneg = max_of(wneg, rational(-a[j] / g));
+      }
+      abs += abs_of(a[j]) * lambda_[j];
+      wabs = max_of(wabs, abs_of(a[j]) / g);
+    }
+    return {min_of(pos, c.s_bar * wpos), min_of(neg, c.s_bar * wneg), min_of(abs, c.s_bar * wabs)};
+  }
+
+  void after_dual() {
+    const int m = d_.m, nu = d_.nu, p = d_.p;
+    const char* dual_arg = "dual bound (Slater point dU = 0) with the rounding of every update";
+    const char* from_dual = "from the dual bound: sums over lambda";
+    for (int i = 0; i < m; ++i) {
+      std::vector<rational> row(static_cast<std::size_t>(m));
+      for (int j = 0; j < m; ++j) row[static_cast<std::size_t>(j)] = d_.Tdual(i, j);
+      const rational& lam_i = lambda_[static_cast<std::size_t>(i)];
+      const rational nd = d_.neg_diag(i, 0);
+      // the accumulator: sum_j T_ij lambda_j + (-T_ii) lambda_i, in that order
+      const signed_sum all = over_lambda(row);
+      const rational acc_max = all.abs + abs_of(nd) * lam_i;
+      std::vector<rational> off = row;
+      off[static_cast<std::size_t>(i)] = 0;
+      const signed_sum offd = over_lambda(off);
+      const rational dterm = (d_.Tdual(i, i) + nd) * lam_i;
+      interval acc{-offd.neg + min_of(rational(0), dterm), offd.pos + max_of(rational(0), dterm)};
+      // (T~ lambda)_i = M_i H z - (M H F)_i + (dT lambda)_i with |M_i H z| <= sqrt(T_ii) z
+      std::vector<rational> defect(static_cast<std::size_t>(m));
+      for (int j = 0; j < m; ++j)
+        defect[static_cast<std::size_t>(j)] = abs_of(d_.Tdual(i, j) - T_(i, j));
+      const rational reach =
+          sqrt_up(T_(i, i)) * z_ + min_of(weighted(defect), over_lambda(defect).abs);
+      const interval& mhf = mhf_range_[static_cast<std::size_t>(i)];
+      const rational diag = d_.Tdual(i, i) * lam_i; // the row's own term, taken out
+      acc.lo = max_of(acc.lo, rational(-mhf.hi - reach - diag + min_of(rational(0), dterm)));
+      acc.hi = min_of(acc.hi, rational(-mhf.lo + reach + max_of(rational(0), dterm)));
+      const interval sum = rounded(f_, acc);
+      add("T lambda sum", i, true, sum, acc_max, from_dual);
+      const interval& K = k_range_[static_cast<std::size_t>(i)];
+      const interval w{sum.lo + K.lo, sum.hi + K.hi};
+      add("w", i, true, w, std::nullopt, from_dual);
+      const rational inv = d_.inv_diag(i, 0);
+      const interval prod{f_.round(w.lo * inv), f_.round(w.hi * inv)};
+      add("w / T_ii", i, true, prod, std::nullopt, from_dual);
+      add("candidate", i, true, {-prod.hi, -prod.lo}, std::nullopt, from_dual);
+      add("lambda", i, true, {0, lam_i}, std::nullopt, dual_arg);
+      add("change", i, true,
+          {-step_[static_cast<std::size_t>(i)], step_[static_cast<std::size_t>(i)]}, std::nullopt,
+          dual_arg);
+    }
+    // ||lambda - lambda_prev||^2: each row changes once a sweep, by at most its step
+    rational norm = 0;
+    for (int i = 0; i < m; ++i)
+      norm += step_[static_cast<std::size_t>(i)] * step_[static_cast<std::size_t>(i)];
+    add("dlambda2", 0, true, {0, f_.round(norm)}, norm, dual_arg);
+    std::vector<interval> dU(static_cast<std::size_t>(nu));
+    for (int i = 0; i < nu; ++i) {
+      std::vector<rational> row(static_cast<std::size_t>(m));
+      for (int j = 0; j < m; ++j) row[static_cast<std::size_t>(j)] = d_.EinvMt(i, j);
+      const signed_sum s = over_lambda(row);
+      // (E^-1 M' lambda)_k = (H z)_k - (H F)_k + (D lambda)_k, |(H z)_k| <= sqrt(H_kk) z
+      std::vector<rational> defect(static_cast<std::size_t>(m));
+      for (int j = 0; j < m; ++j)
+        defect[static_cast<std::size_t>(j)] = abs_of(d_.EinvMt(i, j) - HMt_(i, j));
+      const rational off = min_of(weighted(defect), over_lambda(defect).abs);
+      const rational hz = sqrt_up(H_(i, i)) * z_;
+      const interval& hf = hf_range_[static_cast<std::size_t>(i)];
+      const interval sum{max_of(rational(-s.neg), rational(-hf.hi - hz - off)),
+                         min_of(s.pos, rational(-hf.lo + hz + off))};
+      const interval corr = rounded(f_, sum);
+      add("E^-1 M' lambda", i, false, corr, s.abs, from_dual);
+      const interval& xu = xu_range_[static_cast<std::size_t>(i)];
+      // dU = x_unc - correction; exactly -H z plus the two roundings and the data's defect
+      interval du{xu.lo - corr.hi, xu.hi - corr.lo};
+      const rational direct = hz + off + 2 * e_ + xu_defect_[static_cast<std::size_t>(i)];
+      du.lo = max_of(du.lo, rational(-direct));
+      du.hi = min_of(du.hi, direct);
+      dU[static_cast<std::size_t>(i)] = on_grid(f_, du);
+      add("dU", i, false, dU[static_cast<std::size_t>(i)], std::nullopt, from_dual);
+    }
+    for (int j = 0; j < p; ++j) {
+      const interval& u = d_.u_prev[static_cast<std::size_t>(j)];
+      add("u", j, false,
+          {u.lo + dU[static_cast<std::size_t>(j)].lo, u.hi + dU[static_cast<std::size_t>(j)].hi},
+          std::nullopt, from_dual);
+    }
+  }
+
+  void verdict() {
+    out_.overflow_free = out_.dual.closes;
+    for (const quantity_bound& b : out_.bounds) {
+      std::string where =
+          b.quantity + "[" + std::to_string(b.index + 1) + "]" +
+          (b.every_sweep ? " (every sweep up to " + std::to_string(d_.max_sweeps) + ")" : "");
+      if (!f_.holds(b.value.lo, b.value.hi)) {
+        out_.overflow_free = false;
+        out_.first_failure = where + " needs " +
+                             std::to_string(f_.integer_bits_needed(b.value.lo, b.value.hi)) +
+                             " integer bits; " + f_.name() + " has " +
+                             std::to_string(f_.integer_bits) + ": may overflow";
+        return;
+      }
+      if (b.accumulator && !f_.accumulator_holds(*b.accumulator)) {
+        out_.overflow_free = false;
+        out_.first_failure = "the accumulator of " + where + " may leave its " +
+                             std::to_string(f_.accumulator_bits()) + " bits";
+        return;
+      }
+    }
+    if (!out_.dual.closes)
+      out_.first_failure = "lambda: the dual bound does not close (" + out_.dual.reason + ")";
+  }
+
+  const step_data& d_;
+  const qformat_exact& f_;
+  rational e_;
+  derivation out_;
+  std::vector<interval> vars_;
+  std::vector<affine> xu_, k_;
+  std::vector<interval> xu_range_, k_range_;
+  rmatrix H_, HMt_, T_;
+  std::vector<interval> hf_range_, mhf_range_; ///< H F and M H F over the box, exact
+  std::vector<rational> xu_defect_;            ///< max |x_unc~ - x_unc| before its rounding
+  std::vector<rational> k_defect_, row_weight_, lambda_;
+  rational z_;                 ///< ||M' lambda + F||_H <= z_ at every iterate
+  std::vector<rational> step_; ///< |lambda_i^new - lambda_i^old| of one update
+  rational phi_max_;
+  bool slater_ = false;
+  std::string slater_reason_;
+};
+
+} // namespace
+
+derivation derive(const step_data& d, const rational& s_bar) { return deriver(d).run(s_bar); }
+
+std::optional<rational> propose_s_bar(const step_data& d) {
+  deriver dv(d);
+  dv.prepare();
+  // the lower fixed point of S = G(S), found in doubles from phi, then proven exactly; a few
+  // margins, each proven or refused by the exact test
+  double s = to_double(dv.constants().phi_max);
+  if (!dv.closes_at(rational(s)) && dv.constants().reason.find("Slater") != std::string::npos)
+    return std::nullopt;
+  for (int it = 0; it < 200; ++it) {
+    if (!dv.closes_at(rational(s))) {
+      // not closed yet: iterate S <- G(S) in doubles (from the constants at S)
+      const dual_constants& c = dv.constants();
+      const double next = to_double(c.phi_max) + to_double(c.descent) + to_double(c.k_defect) * s +
+                          to_double(c.t_defect) * s * s / 2;
+      if (!std::isfinite(next) || next > 1e300) return std::nullopt;
+      s = std::max(next, s) * 1.0001 + 1e-12;
+      continue;
+    }
+    for (const double margin : {1.0, 1.001, 1.01, 1.1}) {
+      const rational trial = round_up(rational(s * margin), 40);
+      if (dv.closes_at(trial)) return trial;
+    }
+    return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+} // namespace qmpc::proofs

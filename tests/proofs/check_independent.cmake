@@ -1,0 +1,21 @@
+# The certificate checker links nothing of qmpc outside proofs/: no symbol it needs (undefined in
+# its archive) names qmpc:: outside qmpc::proofs::. Run with -DNM=... -DLIBRARY=...
+execute_process(COMMAND ${NM} -C --undefined-only ${LIBRARY} OUTPUT_VARIABLE symbols
+                RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${NM} failed on ${LIBRARY}")
+endif()
+string(REPLACE "\n" ";" lines "${symbols}")
+set(count 0)
+foreach(line IN LISTS lines)
+  if(line MATCHES "qmpc::" AND NOT line MATCHES "qmpc::proofs::")
+    message(SEND_ERROR "the checker needs a symbol from outside proofs/: ${line}")
+  endif()
+  if(line MATCHES " U ")
+    math(EXPR count "${count} + 1")
+  endif()
+endforeach()
+if(count EQUAL 0)
+  message(FATAL_ERROR "no undefined symbol listed: the check would pass on anything")
+endif()
+message(STATUS "${count} undefined symbols, none of qmpc outside proofs/")

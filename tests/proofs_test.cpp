@@ -1,0 +1,262 @@
+// Range certificates (proofs/): soundness against the step as it runs, the checker's refusal of
+// tampered certificates, and the exact arithmetic it rests on.
+//  - soundness: every value the instrumented step computes, at inputs drawn from the envelope
+//    (its corners, RapidCheck's points, and every grid point of a small envelope), lies inside
+//    the certified bound of its quantity and entry;
+//  - the checker re-derives the certificate and passes it; a narrowed bound, a changed datum, a
+//    smaller S_bar or a flipped verdict each fail, naming what broke;
+//  - the format's rounding in the checker's exact arithmetic is the run-time twin's, operation
+//    by operation.
+
+#include "qmpc_test_paths.hpp"
+#include "support/certified_step.hpp"
+#include "support/run_app.hpp"
+
+#include <qmpc/core/controller.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
+#include <qmpc/numerics/qvalue.hpp>
+#include <qmpc/proofs/certificate.hpp>
+#include <qmpc/proofs/certify.hpp>
+
+#include <gtest/gtest.h>
+#include <rapidcheck.h>
+#include <rapidcheck/gtest.h>
+
+#include <array>
+#include <fstream>
+#include <map>
+#include <random>
+#include <string>
+
+namespace qmpc::test {
+namespace {
+
+using proofs::interval;
+using proofs::rational;
+
+scenario quadcopter() {
+  return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+}
+
+// A one-state plant with a small envelope whose grid is enumerable (about 3600 step inputs), on
+// the constrained side (the reference is far from the state).
+scenario small_plant() {
+  const std::string text = R"({
+    "qmpc_scenario": 1, "name": "one state, small envelope",
+    "model": {"A": [[0.9]], "B": [[0.5]], "C": [[1]]},
+    "horizon": {"prediction": 6, "control": 2},
+    "weights": {"input_rate": [0.1]},
+    "constraints": {"u_min": [-1], "u_max": [1], "du_min": [-0.2], "du_max": [0.2]},
+    "state": {"xm": [0], "xm_prev": [0], "u_prev": [0]}, "reference": [0.8],
+    "simulation": {"steps": 20},
+    "envelope": {"state": {"min": [0], "max": [0.031]},
+                 "state_increment": {"min": [0], "max": [0]},
+                 "reference": {"min": [0.8], "max": [0.831]},
+                 "u_prev": {"min": [0], "max": [0.031]}}})";
+  return parse_scenario(text, "small_plant.json");
+}
+
+TEST(Certificate, EveryGridPointOfASmallEnvelopeStaysInsideItsBounds) {
+  certified_step c(small_plant(), format_named("q7.8"));
+  ASSERT_TRUE(c.bounds().dual.closes) << c.bounds().dual.reason;
+  const auto box = c.boxes();
+  std::vector<std::int64_t> v(box.size());
+  std::function<void(std::size_t)> each = [&](std::size_t k) {
+    if (k == box.size()) {
+      const std::string bad = c.run_flat(v);
+      ASSERT_EQ(bad, "");
+      return;
+    }
+    for (std::int64_t x = box[k].first; x <= box[k].second; ++x) {
+      v[k] = x;
+      each(k + 1);
+      if (::testing::Test::HasFatalFailure()) return;
+    }
+  };
+  each(0);
+  EXPECT_GT(c.steps, 1000);
+  EXPECT_TRUE(c.bounds().overflow_free) << c.bounds().first_failure;
+}
+
+// Over the quadcopter's envelope in q12.19 (the dual bound closes there): RapidCheck draws the
+// inputs, corners included (each coordinate at an end of its box with probability 1/4).
+RC_GTEST_PROP(Certificate, QuadcopterStepStaysInsideItsBounds, ()) {
+  static certified_step c(quadcopter(), format_named("q12.19"));
+  RC_ASSERT(c.bounds().dual.closes);
+  const auto box = c.boxes();
+  std::vector<std::int64_t> v;
+  for (const auto& [lo, hi] : box) {
+    const int pick = *rc::gen::inRange(0, 4);
+    v.push_back(pick == 0 ? lo : pick == 1 ? hi : *rc::gen::inRange(lo, hi + 1));
+  }
+  RC_ASSERT(c.run_flat(v) == std::string());
+}
+
+TEST(Certificate, TheCheckerPassesWhatCertifyWrites) {
+  proofs::certify_options o;
+  o.samples = 16;
+  o.corners = false;
+  o.word = 16; // every split of a 16-bit word: none proven (the closing needs finer fractions)
+  const proofs::certify_result r = proofs::certify(quadcopter(), format_named("q31.32"), o);
+  EXPECT_TRUE(r.bounds.overflow_free) << r.bounds.first_failure;
+  EXPECT_EQ(r.outside, 0U) << r.first_outside;
+  const proofs::check_outcome c = proofs::check(proofs::certificate_json(r));
+  EXPECT_TRUE(c.pass) << c.summary;
+  EXPECT_TRUE(c.overflow_free);
+  ASSERT_EQ(r.word.size(), 15U);
+  EXPECT_FALSE(r.smallest.has_value());
+  // the closed loop's first step (rest, a rate step of (2, -1, 0.5)) is infeasible after 40
+  // sweeps in every format: no distance bound there; an unconstrained step has one
+  ASSERT_EQ(r.loop.size(), 150U);
+  EXPECT_FALSE(r.loop.front().distance_bound.has_value());
+  EXPECT_GT(proofs::to_double(r.loop.front().violation), 0.1);
+}
+
+class Tampered : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    proofs::certify_options o;
+    o.samples = 0;
+    o.corners = false;
+    cert_ = new nlohmann::json(
+        proofs::certificate_json(proofs::certify(quadcopter(), format_named("q31.32"), o)));
+  }
+  static void TearDownTestSuite() { delete cert_; }
+  static nlohmann::json copy() { return *cert_; }
+  static const nlohmann::json* cert_;
+};
+const nlohmann::json* Tampered::cert_ = nullptr;
+
+std::string failures_of(const nlohmann::json& j) {
+  const proofs::check_outcome c = proofs::check(j);
+  std::string all;
+  for (const auto& f : c.failures) all += f + "\n";
+  return c.pass ? "" : all;
+}
+
+TEST_F(Tampered, ANarrowedBoundIsRejectedByName) {
+  nlohmann::json j = copy();
+  for (auto& b : j["bounds"])
+    if (b["quantity"] == "lambda" && b["index"] == 4) {
+      const rational hi = proofs::parse_rational(b["max"].get<std::string>());
+      b["max"] = proofs::to_string(rational(hi / 2));
+    }
+  EXPECT_NE(failures_of(j).find("bound lambda[5]: the stated max"), std::string::npos)
+      << failures_of(j);
+}
+
+TEST_F(Tampered, AChangedDatumIsRejectedByName) {
+  nlohmann::json j = copy();
+  j["rounded"]["Tdual"][2][7] = j["rounded"]["Tdual"][2][7].get<std::int64_t>() + 1;
+  EXPECT_NE(failures_of(j).find("rounded.Tdual(3, 8)"), std::string::npos) << failures_of(j);
+  nlohmann::json k = copy();
+  k["exact"]["E"][0][0] =
+      proofs::to_string(proofs::parse_rational(k["exact"]["E"][0][0].get<std::string>()) + 1);
+  EXPECT_NE(failures_of(k), "");
+}
+
+TEST_F(Tampered, ASmallerSBarOrAFlippedVerdictIsRejected) {
+  nlohmann::json j = copy();
+  const rational s = proofs::parse_rational(j["dual"]["s_bar"].get<std::string>());
+  j["dual"]["s_bar"] = proofs::to_string(rational(s / 2));
+  EXPECT_NE(failures_of(j).find("dual.s_bar"), std::string::npos) << failures_of(j);
+  nlohmann::json k = copy();
+  k["verdict"]["overflow_free"] = false;
+  EXPECT_NE(failures_of(k).find("verdict"), std::string::npos) << failures_of(k);
+  nlohmann::json g = copy();
+  g["dual"]["gamma_lo"][0] = "1";
+  EXPECT_NE(failures_of(g).find("dual.gamma_lo[1]"), std::string::npos) << failures_of(g);
+  nlohmann::json o = copy();
+  o["optimality"]["steps"][0]["gap"] = "0";
+  EXPECT_NE(failures_of(o).find("gap"), std::string::npos) << failures_of(o);
+}
+
+TEST_F(Tampered, AMissingFieldIsOneLineNamingIt) {
+  nlohmann::json j = copy();
+  j["rounded"].erase("EinvMt");
+  EXPECT_NE(failures_of(j).find("rounded.EinvMt: missing"), std::string::npos) << failures_of(j);
+}
+
+// The checker's rounding of an exact product is the twin's multiply, for every rounding mode.
+TEST(Certificate, ExactRoundingIsTheFormatsOwn) {
+  std::mt19937_64 rng(20261216);
+  std::cout << "seed 20261216\n";
+  for (const char* name : {"q15.16", "q7.24:floor", "q3.12:even", "q0.15:floor:wrap"}) {
+    const qformat f = format_named(name);
+    const qformat_context ctx(f);
+    const qformat_scope scope(ctx);
+    proofs::qformat_exact e;
+    e.integer_bits = f.integer_bits;
+    e.fraction_bits = f.fraction_bits;
+    e.rnd = f.rounding == rounding_mode::floor  ? proofs::rounding::floor
+            : f.rounding == rounding_mode::even ? proofs::rounding::even
+                                                : proofs::rounding::nearest;
+    const std::int64_t top = ctx.max_raw() >> (f.integer_bits / 2 + 1);
+    for (int k = 0; k < 2000; ++k) {
+      const auto a =
+          static_cast<std::int64_t>(rng() % static_cast<std::uint64_t>(2 * top + 1)) - top;
+      const auto b =
+          static_cast<std::int64_t>(rng() % static_cast<std::uint64_t>(2 * top + 1)) - top;
+      const qvalue p = qvalue::from_raw(a) * qvalue::from_raw(b);
+      const rational exact = e.value(a) * e.value(b);
+      ASSERT_EQ(e.value(p.raw()), e.round(exact)) << name << " " << a << " * " << b;
+      ASSERT_LE(proofs::abs_of(e.round(exact) - exact), e.rounding_error());
+    }
+  }
+}
+
+TEST(Certificate, ExactArithmeticHandDerived) {
+  EXPECT_EQ(proofs::parse_rational("-1.25e-1"), rational(-1, 8));
+  EXPECT_EQ(proofs::parse_rational("6/8"), rational(3, 4));
+  EXPECT_THROW((void)proofs::parse_rational("1/0"), std::invalid_argument);
+  proofs::rmatrix a(2, 2);
+  a(0, 0) = 4;
+  a(0, 1) = 2;
+  a(1, 0) = 2;
+  a(1, 1) = 3; // inverse 1/8 [3 -2; -2 4]
+  const proofs::rmatrix inv = proofs::inverse(a);
+  EXPECT_EQ(inv(0, 0), rational(3, 8));
+  EXPECT_EQ(inv(0, 1), rational(-1, 4));
+  EXPECT_EQ(inv(1, 1), rational(1, 2));
+  EXPECT_TRUE(proofs::positive_definite(a));
+  EXPECT_TRUE(proofs::eigen_lower_bound(a, rational(1))); // eigenvalues 3.5 -+ sqrt(4.25)
+  EXPECT_FALSE(proofs::eigen_lower_bound(a, rational(3, 2)));
+  proofs::qformat_exact q{3, 4, proofs::rounding::nearest, proofs::overflow::saturate};
+  EXPECT_EQ(q.highest(), rational(127, 16));
+  EXPECT_EQ(q.integer_bits_needed(rational(-9), rational(1)), 4);
+  EXPECT_EQ(q.integer_bits_needed(rational(0), rational(15, 16)), 0);
+}
+
+TEST(Certificate, CommandLine) {
+  const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  const std::string file = std::string(QMPC_TEST_TMP) + "/cert_q31_32.json";
+  const outcome ok = run_qmpc({"certify", sc, "--scalar", "q31.32", "--no-word-search",
+                               "--no-corners", "--samples", "8", "--out", file});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("proven overflow-free in the envelope"), std::string::npos) << ok.out;
+  const outcome checked = run_qmpc({"certify", "--check", file});
+  EXPECT_EQ(checked.code, 0) << checked.out << checked.err;
+  EXPECT_NE(checked.out.find("pass"), std::string::npos);
+  // the stop test's norm saturates at a corner of the envelope in q7.24: refuted, exit 1
+  const outcome refuted =
+      run_qmpc({"certify", sc, "--scalar", "q7.24", "--no-word-search", "--samples", "0"});
+  EXPECT_EQ(refuted.code, 1);
+  EXPECT_NE(refuted.out.find("verdict: refuted"), std::string::npos) << refuted.out;
+  // bad input: one line, exit 2
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"certify", sc, "--scalar", "f32"},
+        std::vector<std::string>{"certify",
+                                 std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2.json"},
+        std::vector<std::string>{"certify", "--check", file + ".missing"}}) {
+    const outcome bad = run_qmpc(args);
+    EXPECT_EQ(bad.code, 2) << args[1];
+    EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  }
+  std::ofstream(file + ".tampered") << "{\"qmpc_certificate\": 1}";
+  const outcome broken = run_qmpc({"certify", "--check", file + ".tampered"});
+  EXPECT_EQ(broken.code, 1);
+  EXPECT_NE(broken.out.find("fail: format: missing"), std::string::npos) << broken.out;
+}
+
+} // namespace
+} // namespace qmpc::test
