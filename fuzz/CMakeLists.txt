@@ -6,9 +6,11 @@ set(CMAKE_UNITY_BUILD OFF)
 # (QMPC_FUZZ_ENGINE, default libFuzzer; OSS-Fuzz and ClusterFuzzLite pass $LIB_FUZZING_ENGINE,
 # AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests each
 # corpus file and each past crash is a ctest test: replayed by the fuzzer (-runs=0) where one is
-# built, by the harness linked with replay_main.cpp elsewhere.
+# built, by the harness linked with replay_main.cpp elsewhere (QMPC_FUZZ_REPLAY; the test
+# command's release build leaves it to the sanitizer build's fuzzers).
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
 set(QMPC_FUZZ_SMOKE_SECONDS 10 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
+option(QMPC_FUZZ_REPLAY "Without a fuzzing engine: replay the corpora with replay_main.cpp" ON)
 set(QMPC_FUZZ_SMOKE_SEED 1 CACHE STRING "libFuzzer's -seed in the ctest smoke (fixed: reproducible)")
 
 set(harnesses fixed controller scenario certificate)
@@ -55,7 +57,7 @@ foreach(name IN LISTS harnesses)
                        ${QMPC_FUZZ_SMOKE_SECONDS} ${QMPC_FUZZ_SMOKE_SEED})
       set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300 COST 100)
     endif()
-  elseif(QMPC_BUILD_TESTS)
+  elseif(QMPC_BUILD_TESTS AND QMPC_FUZZ_REPLAY)
     # without a fuzzing engine, replay_main.cpp replays every input once
     add_executable(replay_${name} replay_main.cpp ${${name}_sources})
     qmpc_harness_deps(replay_${name} ${name})
