@@ -109,6 +109,7 @@ int run_target_command(const target_request& r, std::ostream& out, std::ostream&
   rs.accuracy = r.accuracy;
   rs.monte_carlo = r.monte_carlo;
   rs.seed = r.seed;
+  rs.require_proven = r.require_proven;
   rs.threads = r.threads > 0 ? r.threads
                              : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   const target::recommendation rec = target::recommend(sc, rs);

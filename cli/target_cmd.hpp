@@ -25,6 +25,7 @@ struct target_request {
   std::uint64_t seed = 1;
   std::optional<int> sweeps;
   bool warm_start = false;
+  bool require_proven = false;
   bool json = false;
   int threads = 0; ///< 0: one per core
 };

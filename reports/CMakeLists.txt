@@ -12,7 +12,7 @@ add_library(qmpc::reports ALIAS qmpc_reports)
 set_target_properties(qmpc_reports PROPERTIES EXPORT_NAME reports)
 target_include_directories(qmpc_reports PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(qmpc_reports PUBLIC qmpc::verify qmpc::target nlohmann_json::nlohmann_json
+target_link_libraries(qmpc_reports PUBLIC qmpc::verify qmpc::target qmpc::proofs nlohmann_json::nlohmann_json
                       PRIVATE fmt::fmt pugixml::pugixml $<BUILD_INTERFACE:qmpc_build_flags>)
 # The plotting library inlined into index.html: Vega and Vega-Lite from the npm registry, put in
 # node_modules/ by scripts/setup (npm ci); QMPC_PLOT_LIBRARY_DIR overrides it at run time too.

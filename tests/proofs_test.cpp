@@ -258,5 +258,38 @@ TEST(Certificate, CommandLine) {
   EXPECT_NE(broken.out.find("fail: format: missing"), std::string::npos) << broken.out;
 }
 
+// The report puts each Q format's certified bound next to its measured range: never below it,
+// null for floating point, and the verdict in words.
+TEST(Certificate, TheReportShowsTheBoundNextToTheMeasuredRange) {
+  const std::string dir = std::string(QMPC_TEST_TMP) + "/certified-report";
+  const outcome o = run_qmpc({"report", std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json",
+                              "--scalar", "f64", "--scalar", "q31.32", "--steps", "20",
+                              "--no-precision-sweep", "--out", dir});
+  ASSERT_EQ(o.code, 0) << o.err;
+  std::ifstream in(dir + "/report.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const nlohmann::json& reps = j.at("scenarios").at(0).at("nominal").at("representations");
+  ASSERT_EQ(reps.size(), 2U);
+  EXPECT_TRUE(reps[0].at("certificate").is_null());
+  EXPECT_EQ(reps[1].at("certificate").at("status"), "proven");
+  // (the closed loop itself leaves the envelope: its x reaches 1.93 where the envelope's state
+  // box ends at 1, so the bound is compared with what was seen inside the envelope)
+  int bounded = 0;
+  for (const auto& q : reps[1].at("ranges")) {
+    if (q.at("certified_max_abs").is_null() || q.at("observed_in_envelope_max_abs").is_null())
+      continue;
+    ++bounded;
+    EXPECT_GE(q.at("certified_max_abs").get<double>(),
+              q.at("observed_in_envelope_max_abs").get<double>())
+        << q.dump();
+  }
+  EXPECT_GE(bounded, 8);
+  std::ifstream md(dir + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Range certificate of q31.32 over the envelope: proven overflow-free"),
+            std::string::npos);
+  EXPECT_NE(text.find("x the worst seen in the envelope)"), std::string::npos);
+}
+
 } // namespace
 } // namespace qmpc::test

@@ -86,11 +86,21 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   EXPECT_EQ(rep.at("schema_version"), reports::report_schema_version);
   const json& s = rep.at("scenarios").at(0);
 
-  // the nominal section is exactly what the check engine says for the same settings
+  // the nominal section is exactly what the check engine says for the same settings, plus each
+  // Q format's range certificate (proofs_test.cpp checks those fields)
   verify::check_settings cs;
   cs.scalars = {"f64", "f32", "q15.16"};
   const json direct = json::parse(verify::to_json(verify::run_check(load_scenario(sc), cs)).dump());
-  EXPECT_EQ(s.at("nominal"), direct);
+  json nominal = s.at("nominal");
+  for (json& r : nominal.at("representations")) {
+    EXPECT_TRUE(r.contains("certificate"));
+    r.erase("certificate");
+    for (json& q : r.at("ranges")) {
+      q.erase("certified_max_abs");
+      q.erase("observed_in_envelope_max_abs");
+    }
+  }
+  EXPECT_EQ(nominal, direct);
 
   // the precision sweep: every split of a 32-bit word, F increasing from 0 to 31, each row the
   // check's verdict

@@ -464,6 +464,20 @@ certify_result certify(const scenario& sc, const qformat& f, const certify_optio
   return res;
 }
 
+range_summary certified_ranges(const scenario& sc, const qformat& f) {
+  certify_options o;
+  o.samples = 64;
+  o.corners = false;
+  const certify_result r = certify(sc, f, o);
+  range_summary out;
+  out.overflow_free = r.bounds.overflow_free;
+  out.verdict = r.bounds.overflow_free ? "proven" : (r.refutation ? "refuted" : "not proven");
+  out.first_failure =
+      r.refutation && !r.bounds.overflow_free ? *r.refutation : r.bounds.first_failure;
+  out.classes = r.tight;
+  return out;
+}
+
 nlohmann::json certificate_json(const certify_result& r) {
   nlohmann::json j = to_json(r.data, r.bounds);
   const qformat_exact& f = r.data.format;

@@ -173,13 +173,33 @@ std::vector<std::string> warnings_of(const json& sc) {
   return w;
 }
 
+// "|v| <= B (R x the worst seen in the envelope)", or why there is no bound
+std::string certified_cell(const json& representation, const json& range) {
+  const json& c = representation.at("certificate");
+  if (c.is_null()) return "none (measured only)";
+  const json& b = range.at("certified_max_abs");
+  if (b.is_null())
+    return c.at("status") == "not certifiable"
+               ? "none (" + c.at("first_failure").get<std::string>() + ")"
+               : std::string("none (the dual bound does not close)");
+  const json& seen = range.at("observed_in_envelope_max_abs");
+  const std::string ratio = seen.is_null()
+                                ? ""
+                                : fmt::format(" ({:.3g}x the worst seen in the envelope)",
+                                              b.get<double>() / seen.get<double>());
+  return "|v| <= " + num(b, "{:.4g}") + ratio;
+}
+
 doc::table ranges_table(const json& nom) {
   doc::table t{
       {"representation", "quantity", "min", "max", "format range", "headroom (bits)",
        "certified bound"},
       {},
       "Measured: the smallest and largest value each quantity took in the closed loop. "
-      "Certified bounds come from range certificates, which this report does not yet hold."};
+      "Certified: the largest |value| the range certificate of the Q format allows anywhere in "
+      "the scenario's envelope (qmpc certify, which names each argument), and its ratio to the "
+      "worst value a sampled run inside the envelope saw (the closed loop here may leave the "
+      "envelope); 'none' where the certificate does not reach the quantity."};
   for (const json& r : nom.at("representations")) {
     const json& f = r.at("format");
     const std::string range = f.at("lowest").is_null()
@@ -190,7 +210,7 @@ doc::table ranges_table(const json& nom) {
                         num(q.at("min")), num(q.at("max")), range,
                         q.at("headroom_bits").is_null() ? std::string("unbounded")
                                                         : num(q.at("headroom_bits"), "{:.1f}"),
-                        "none (measured only)"});
+                        certified_cell(r, q)});
   }
   return t;
 }
@@ -375,6 +395,16 @@ doc::document build_document(const json& report) {
     d.add_plot(kkt_plot(sc));
     d.heading(3, "Ranges");
     d.add_table(ranges_table(nom));
+    for (const json& r : nom.at("representations")) {
+      const json& c = r.at("certificate");
+      if (c.is_null()) continue;
+      const std::string status = c.at("status").get<std::string>();
+      d.note({text("Range certificate of " + r.at("scalar").get<std::string>() +
+                   " over the envelope: " + status +
+                   (status == "proven" ? " overflow-free"
+                                       : ": " + c.at("first_failure").get<std::string>()) +
+                   " (qmpc certify writes it with every argument, and --check re-derives it).")});
+    }
     const std::string prefix = csv_prefix(s);
     doc::inline_text data = {text("Data: "), link("trajectories", prefix + "-trajectories.csv"),
                              text(", "), link("per-step metrics", prefix + "-steps.csv")};

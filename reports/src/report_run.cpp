@@ -4,6 +4,7 @@
 #include "part_shape.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/proofs/certify.hpp>
 #include <qmpc/reports/report.hpp>
 #include <qmpc/verify/fingerprint.hpp>
 
@@ -113,6 +114,41 @@ double least_headroom(const representation_check& r) {
 
 /// One row of the precision sweep; a format that cannot hold the controller's offline data is
 /// a row that says so.
+// A Q format's certified ranges over the scenario's envelope (qmpc certify with a short
+// sampled run), next to each measured range; null for other types and without an envelope.
+void attach_certificate(json& representation, const scenario& sc) {
+  json certificate = nullptr;
+  const scalar_spec spec = parse_scalar_name(representation.at("scalar").get<std::string>());
+  std::map<std::string, proofs::tightness> bounds;
+  if (spec.kind == scalar_spec::family::fixed && sc.envelope) {
+    try {
+      const proofs::range_summary c = proofs::certified_ranges(sc, spec.format);
+      json classes = json::array();
+      for (const proofs::tightness& t : c.classes) {
+        bounds[t.quantity] = t;
+        classes.push_back(
+            {{"quantity", t.quantity},
+             {"bound", t.bound},
+             {"observed_in_envelope", t.observed > 0 ? json(t.observed) : json(nullptr)}});
+      }
+      certificate = {{"status", c.verdict},
+                     {"first_failure", c.first_failure},
+                     {"classes", std::move(classes)}};
+    } catch (const std::exception& e) { // a remedy, or data the format cannot hold
+      certificate = {
+          {"status", "not certifiable"}, {"first_failure", e.what()}, {"classes", json::array()}};
+    }
+  }
+  for (json& q : representation.at("ranges")) {
+    const auto it = bounds.find(q.at("quantity").get<std::string>());
+    const bool known = it != bounds.end();
+    q["certified_max_abs"] = known ? json(it->second.bound) : json(nullptr);
+    q["observed_in_envelope_max_abs"] =
+        known && it->second.observed > 0 ? json(it->second.observed) : json(nullptr);
+  }
+  representation["certificate"] = std::move(certificate);
+}
+
 json sweep_entry(const representation_check& r) {
   const scalar_spec spec = parse_scalar_name(r.scalar);
   json e = {{"scalar", r.scalar},
@@ -437,6 +473,7 @@ json compute_report_part(const std::vector<report_scenario>& scenarios,
       entry["warnings"] = sc.warnings;
       entry["problem"] = problem_json(sc);
       entry["nominal"] = to_json(sessions[s]->report(std::move(nominal[s])));
+      for (json& r : entry["nominal"]["representations"]) attach_certificate(r, sc);
       json rows = json::array();
       for (const representation_check& r : sweep[s]) rows.push_back(sweep_entry(r));
       entry["precision_sweep"] = std::move(rows);

@@ -1,5 +1,6 @@
 // qmpc recommend (recommend.hpp): screen, judge, measure, rank, say why.
 
+#include <qmpc/proofs/certify.hpp>
 #include <qmpc/target/export.hpp>
 #include <qmpc/target/recommend.hpp>
 #include <qmpc/verify/check.hpp>
@@ -86,8 +87,29 @@ std::string why_not(const candidate& k, double accuracy) {
     for (const case_cost& c : k.cost->cases)
       if (!c.bits_match) return "the target's answer differs from the host's: " + c.mismatch;
   }
+  if (!k.certificate.empty() && k.certificate != "proven")
+    return "overflow freedom required: " + k.certificate;
   if (!k.fits) return fmt::format("{:.0f}% of the sample period", 100 * k.period_share);
   return {};
+}
+
+// The certificate of a Q-format candidate's step over the envelope: it fits only when proven.
+void certify_candidate(candidate& k, const scenario& v) {
+  const scalar_spec spec = parse_scalar_name(k.scalar);
+  if (spec.kind != scalar_spec::family::fixed) return;
+  if (!v.envelope) {
+    k.certificate = "no envelope to certify over";
+  } else if (k.warm_start) {
+    k.certificate = "not certified: the certificate covers the cold-started step";
+  } else {
+    try {
+      const proofs::range_summary c = proofs::certified_ranges(v, spec.format);
+      k.certificate = c.overflow_free ? "proven" : "not proven: " + c.first_failure;
+    } catch (const std::exception& e) {
+      k.certificate = std::string("not certifiable: ") + e.what();
+    }
+  }
+  if (k.certificate != "proven") k.fits = false;
 }
 
 void rank(std::vector<candidate>& all) {
@@ -108,9 +130,11 @@ std::string summary(const recommendation& r) {
       best = &k;
       break;
     }
+  if (r.require_proven)
+    s = "Required: a fixed-point step proven overflow-free over the envelope (qmpc certify). ";
   if (best == nullptr) {
-    s = fmt::format("Nothing meets the requirement on {} at {:g} MHz and {:g} Hz.", r.target,
-                    r.clock_mhz, r.rate_hz);
+    s += fmt::format("Nothing meets the requirement on {} at {:g} MHz and {:g} Hz.", r.target,
+                     r.clock_mhz, r.rate_hz);
     const candidate* cheapest_accurate = nullptr;
     for (const candidate& k : r.candidates)
       if (k.accurate && k.cost && k.cost->bits_match &&
@@ -153,12 +177,12 @@ std::string summary(const recommendation& r) {
     }
     return s;
   }
-  s = fmt::format("Recommended: {}: {:.3g} M instructions, {:.0f} us of the {:.0f} us period at "
-                  "{:g} MHz ({:.0f}%, modelled cycles), applied moves within {:.2g} of the "
-                  "smallest rate limit of the exact optimum.",
-                  settings_in_words(*best), static_cast<double>(best->instructions) / 1e6,
-                  best->step_us, period_us, r.clock_mhz, 100 * best->period_share,
-                  best->worst_move_error);
+  s += fmt::format("Recommended: {}: {:.3g} M instructions, {:.0f} us of the {:.0f} us period at "
+                   "{:g} MHz ({:.0f}%, modelled cycles), applied moves within {:.2g} of the "
+                   "smallest rate limit of the exact optimum.",
+                   settings_in_words(*best), static_cast<double>(best->instructions) / 1e6,
+                   best->step_us, period_us, r.clock_mhz, 100 * best->period_share,
+                   best->worst_move_error);
   for (const candidate& k : r.candidates) {
     if (&k == best || (k.scalar == best->scalar && k.fits)) continue;
     if (k.fits) {
@@ -185,6 +209,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   r.clock_mhz = st.clock_mhz.value_or(t.typical_clock_mhz);
   r.rate_hz = st.rate_hz;
   r.accuracy = st.accuracy;
+  r.require_proven = st.require_proven;
   r.scenario_budget = sc.problem.solver.max_sweeps;
   r.monte_carlo = sc.envelope ? st.monte_carlo : 0;
   r.seed = st.seed;
@@ -238,6 +263,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
           k.period_share = k.step_us * r.rate_hz / 1e6;
           k.fits = k.accurate && k.cost->bits_match && k.period_share <= 1;
         }
+        if (st.require_proven) certify_candidate(k, v);
         k.verdict_in_words = k.fits ? "fits" : why_not(k, st.accuracy);
         r.candidates.push_back(std::move(k));
       }
@@ -336,6 +362,8 @@ nlohmann::json to_json(const recommendation& r) {
                         {"unfit", k.unfit},
                         {"accurate", k.accurate},
                         {"fits", k.fits},
+                        {"certificate", k.certificate.empty() ? nlohmann::json(nullptr)
+                                                              : nlohmann::json(k.certificate)},
                         {"verdict_in_words", k.verdict_in_words}};
     if (k.cost) {
       j["instructions_max"] = k.instructions;
@@ -351,6 +379,7 @@ nlohmann::json to_json(const recommendation& r) {
           {"clock_mhz", r.clock_mhz},
           {"rate_hz", r.rate_hz},
           {"accuracy", r.accuracy},
+          {"require_proven", r.require_proven},
           {"monte_carlo_samples", r.monte_carlo},
           {"seed", r.seed},
           {"scenario_budget", r.scenario_budget},

@@ -69,6 +69,17 @@ struct certify_result {
 
 certify_result certify(const scenario& sc, const qformat& f, const certify_options& o);
 
+/// What reports show next to the measured ranges: the verdict, and by quantity class the
+/// largest |value| the certificate allows and the worst a sampled run inside the envelope saw
+/// (64 interior points and the closed loop's steps inside it). Throws what collect() throws.
+struct range_summary {
+  bool overflow_free = false;
+  std::string verdict; ///< "proven", "refuted" or "not proven"
+  std::string first_failure;
+  std::vector<tightness> classes;
+};
+range_summary certified_ranges(const scenario& sc, const qformat& f);
+
 /// The certificate file: to_json(data, bounds) with the a-posteriori steps and the tightness.
 nlohmann::json certificate_json(const certify_result& r);
 /// The human summary.

@@ -11,8 +11,10 @@
 
 namespace qmpc::proofs {
 
-using rational = boost::multiprecision::mpq_rational;
-using integer = boost::multiprecision::mpz_int;
+using rational = boost::multiprecision::number<boost::multiprecision::gmp_rational,
+                                               boost::multiprecision::et_off>;
+using integer =
+    boost::multiprecision::number<boost::multiprecision::gmp_int, boost::multiprecision::et_off>;
 
 /// A rational from "p/q", "p" or a decimal ("-1.25", "3e-2"); throws std::invalid_argument.
 rational parse_rational(const std::string& text);

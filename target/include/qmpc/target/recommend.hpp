@@ -24,6 +24,9 @@ struct recommend_settings {
   int monte_carlo = 8;             ///< with an envelope: samples each candidate is judged on too
   std::uint64_t seed = 1;          ///< their seed
   int threads = 1;
+  /// fixed-point candidates fit only when qmpc certify proves their step overflow-free over
+  /// the scenario's envelope (floating point has no such certificate and is not held to it)
+  bool require_proven = false;
 };
 
 struct candidate {
@@ -41,6 +44,8 @@ struct candidate {
   std::uint64_t fixed_events = 0;
   std::string unfit; ///< why the format cannot hold the data, if so
   bool accurate = false;
+  /// with require_proven, Q formats: "proven", or why not (the certificate's first failure)
+  std::string certificate;
   // cost, measured on the target (when accurate)
   std::optional<measurement> cost;
   std::uint64_t instructions = 0; ///< the most over the measured steps
@@ -54,7 +59,8 @@ struct candidate {
 struct recommendation {
   std::string scenario, target;
   double clock_mhz = 0, rate_hz = 0, accuracy = 0;
-  int monte_carlo = 0; ///< samples drawn from the envelope (0: none, or no envelope)
+  bool require_proven = false; ///< Q formats fit only when proven overflow-free
+  int monte_carlo = 0;         ///< samples drawn from the envelope (0: none, or no envelope)
   std::uint64_t seed = 1;
   int scenario_budget = 40;
   int needed_budget = 40; ///< the smallest that meets the accuracy in reference precision
