@@ -17,6 +17,7 @@
 #include <qmpc/numerics/qvalue.hpp>
 #include <qmpc/proofs/certificate.hpp>
 #include <qmpc/proofs/certify.hpp>
+#include <qmpc/target/recommend.hpp>
 
 #include <gtest/gtest.h>
 #include <rapidcheck.h>
@@ -289,6 +290,20 @@ TEST(Certificate, TheReportShowsTheBoundNextToTheMeasuredRange) {
   EXPECT_NE(text.find("Range certificate of q31.32 over the envelope: proven overflow-free"),
             std::string::npos);
   EXPECT_NE(text.find("x the worst seen in the envelope)"), std::string::npos);
+}
+
+// recommend --require-proven: what a candidate is held to.
+TEST(Certificate, RecommendHoldsFixedPointCandidatesToTheCertificate) {
+  const scenario sc = quadcopter();
+  EXPECT_EQ(target::overflow_certificate(sc, "q31.32", false), "proven");
+  EXPECT_EQ(target::overflow_certificate(sc, "q15.16", false).rfind("not proven: lambda", 0), 0U);
+  EXPECT_EQ(
+      target::overflow_certificate(sc, "q7.24", false).rfind("refuted: the step overflows", 0), 0U);
+  EXPECT_EQ(target::overflow_certificate(sc, "q31.32", true).rfind("not certified", 0), 0U);
+  EXPECT_EQ(target::overflow_certificate(sc, "f32", false), "");
+  scenario bare = sc;
+  bare.envelope.reset();
+  EXPECT_EQ(target::overflow_certificate(bare, "q31.32", false), "no envelope to certify over");
 }
 
 } // namespace

@@ -93,23 +93,10 @@ std::string why_not(const candidate& k, double accuracy) {
   return {};
 }
 
-// The certificate of a Q-format candidate's step over the envelope: it fits only when proven.
+// With require_proven a Q-format candidate fits only when its certificate says proven.
 void certify_candidate(candidate& k, const scenario& v) {
-  const scalar_spec spec = parse_scalar_name(k.scalar);
-  if (spec.kind != scalar_spec::family::fixed) return;
-  if (!v.envelope) {
-    k.certificate = "no envelope to certify over";
-  } else if (k.warm_start) {
-    k.certificate = "not certified: the certificate covers the cold-started step";
-  } else {
-    try {
-      const proofs::range_summary c = proofs::certified_ranges(v, spec.format);
-      k.certificate = c.overflow_free ? "proven" : "not proven: " + c.first_failure;
-    } catch (const std::exception& e) {
-      k.certificate = std::string("not certifiable: ") + e.what();
-    }
-  }
-  if (k.certificate != "proven") k.fits = false;
+  k.certificate = overflow_certificate(v, k.scalar, k.warm_start);
+  if (!k.certificate.empty() && k.certificate != "proven") k.fits = false;
 }
 
 void rank(std::vector<candidate>& all) {
@@ -198,6 +185,19 @@ std::string summary(const recommendation& r) {
 }
 
 } // namespace
+
+std::string overflow_certificate(const scenario& sc, const std::string& scalar, bool warm_start) {
+  const scalar_spec spec = parse_scalar_name(scalar);
+  if (spec.kind != scalar_spec::family::fixed) return {};
+  if (!sc.envelope) return "no envelope to certify over";
+  if (warm_start) return "not certified: the certificate covers the cold-started step";
+  try {
+    const proofs::range_summary c = proofs::certified_ranges(sc, spec.format);
+    return c.overflow_free ? "proven" : c.verdict + ": " + c.first_failure;
+  } catch (const std::exception& e) {
+    return std::string("not certifiable: ") + e.what();
+  }
+}
 
 recommendation recommend(const scenario& sc, const recommend_settings& st) {
   const auto start = std::chrono::steady_clock::now();

@@ -75,6 +75,11 @@ struct recommendation {
 /// without the cross compiler or QEMU.
 recommendation recommend(const scenario& sc, const recommend_settings& settings);
 
+/// What recommend --require-proven holds a candidate to: "proven" when qmpc certify proves the
+/// cold-started step of this Q format overflow-free over the scenario's envelope, else why not
+/// ("refuted: ...", "not proven: ...", a warm start, no envelope); empty for floating point.
+std::string overflow_certificate(const scenario& sc, const std::string& scalar, bool warm_start);
+
 std::string to_text(const recommendation& r);
 nlohmann::json to_json(const recommendation& r);
 
