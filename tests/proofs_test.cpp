@@ -32,9 +32,6 @@
 namespace qmpc::test {
 namespace {
 
-using proofs::interval;
-using proofs::rational;
-
 scenario quadcopter() {
   return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
 }
@@ -186,12 +183,7 @@ TEST(Certificate, ExactRoundingIsTheFormatsOwn) {
     const qformat f = format_named(name);
     const qformat_context ctx(f);
     const qformat_scope scope(ctx);
-    proofs::qformat_exact e;
-    e.integer_bits = f.integer_bits;
-    e.fraction_bits = f.fraction_bits;
-    e.rnd = f.rounding == rounding_mode::floor  ? proofs::rounding::floor
-            : f.rounding == rounding_mode::even ? proofs::rounding::even
-                                                : proofs::rounding::nearest;
+    const proofs::qformat_exact e = proofs::exact_format(f);
     const std::int64_t top = ctx.max_raw() >> (f.integer_bits / 2 + 1);
     for (int k = 0; k < 2000; ++k) {
       const auto a =

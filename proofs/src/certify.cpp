@@ -35,7 +35,7 @@ rmatrix rounded_matrix(const std::vector<qvalue>& v, int rows, int cols, const q
   return out;
 }
 
-qformat_exact exact_format(const qformat& f) {
+qformat_exact exact_format_of(const qformat& f) {
   qformat_exact e;
   e.integer_bits = f.integer_bits;
   e.fraction_bits = f.fraction_bits;
@@ -199,7 +199,7 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
                        const controller_data<qvalue>& cd) {
   step_data d;
   d.scenario = sc.name;
-  d.format = exact_format(f);
+  d.format = exact_format_of(f);
   const step_dims& dims = off.solver.dims;
   d.n = dims.n;
   d.q = dims.q;
@@ -414,6 +414,8 @@ rational eigen_floor(const rmatrix& E) {
 
 } // namespace
 
+qformat_exact exact_format(const qformat& f) { return exact_format_of(f); }
+
 step_data collect(const scenario& sc, const qformat& f) {
   require_certifiable(sc);
   const controller_offline off = prepare_controller(sc.problem);
@@ -471,9 +473,8 @@ range_summary certified_ranges(const scenario& sc, const qformat& f) {
   const certify_result r = certify(sc, f, o);
   range_summary out;
   out.overflow_free = r.bounds.overflow_free;
-  out.verdict = r.bounds.overflow_free ? "proven" : (r.refutation ? "refuted" : "not proven");
-  out.first_failure =
-      r.refutation && !r.bounds.overflow_free ? *r.refutation : r.bounds.first_failure;
+  out.verdict = r.verdict();
+  out.first_failure = r.why();
   out.classes = r.tight;
   return out;
 }
@@ -540,11 +541,8 @@ std::string certify_text(const certify_result& r) {
   o << "certificate of one controller step of " << r.data.scenario << " in " << f.name()
     << " over the scenario's envelope (" << r.data.max_sweeps << " sweeps, m = " << r.data.m
     << " rows)\n";
-  o << "verdict: "
-    << (r.bounds.overflow_free ? "proven overflow-free in the envelope"
-        : r.refutation         ? "refuted: " + *r.refutation
-                               : "not proven: " + r.bounds.first_failure)
-    << "\n";
+  o << "verdict: " << r.verdict()
+    << (r.bounds.overflow_free ? " overflow-free in the envelope" : ": " + r.why()) << "\n";
   if (r.refutation && !r.bounds.overflow_free)
     o << "(the bounds' first failure: " << r.bounds.first_failure << ")\n";
   const dual_constants& c = r.bounds.dual;

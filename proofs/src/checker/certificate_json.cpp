@@ -24,7 +24,7 @@ json raws(const rmatrix& a, const qformat_exact& f) {
     json row = json::array();
     for (int j = 0; j < a.cols; ++j) {
       const rational r = a(i, j) * s;
-      row.push_back(json::parse(floor_of(r).str())); // an integer: the value is on the grid
+      row.push_back(floor_of(r).convert_to<std::int64_t>()); // on the grid: an integer
     }
     rows.push_back(std::move(row));
   }
@@ -35,8 +35,8 @@ json box_json(const std::vector<interval>& b, const qformat_exact& f) {
   json lo = json::array(), hi = json::array();
   const rational s = pow2(f.fraction_bits);
   for (const interval& i : b) {
-    lo.push_back(json::parse(floor_of(i.lo * s).str()));
-    hi.push_back(json::parse(floor_of(i.hi * s).str()));
+    lo.push_back(floor_of(i.lo * s).convert_to<std::int64_t>());
+    hi.push_back(floor_of(i.hi * s).convert_to<std::int64_t>());
   }
   return {{"min_raw", lo}, {"max_raw", hi}};
 }

@@ -15,6 +15,9 @@
 
 namespace qmpc::proofs {
 
+/// The certificate's description of a Q format (its integer/fraction split and policies).
+qformat_exact exact_format(const qformat& f);
+
 /// The step's data in the format: the exact QP and the rounded data the controller really
 /// runs (the core's own rounding), the envelope rounded outward. Throws setup_error (a value
 /// of the offline data the format cannot hold, a remedy the certificate does not cover) or
@@ -65,6 +68,15 @@ struct certify_result {
   };
   std::vector<format_verdict> word;    ///< every split of the word, when asked
   std::optional<std::string> smallest; ///< the proven format with the fewest integer bits
+
+  /// "proven", "refuted" (a sampled input overflowed) or "not proven"
+  [[nodiscard]] std::string verdict() const {
+    return bounds.overflow_free ? "proven" : (refutation ? "refuted" : "not proven");
+  }
+  /// why not proven: the refuting input, or the bounds' first failure (empty when proven)
+  [[nodiscard]] std::string why() const {
+    return bounds.overflow_free ? std::string() : (refutation ? *refutation : bounds.first_failure);
+  }
 };
 
 certify_result certify(const scenario& sc, const qformat& f, const certify_options& o);
