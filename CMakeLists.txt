@@ -72,6 +72,18 @@ set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-O1,-O0>" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
 set(QMPC_HEAVY_TEST_OPTIMIZATION "-O1" CACHE STRING
     "Extra compile options of the test programs that spend their time in their own code")
+# The libraries whose time is not arithmetic (scenario files, the reports and the gate, the
+# command line, the target tools, the certificates' checker) under the sanitizers: their
+# sanitized -O1 backend was most of their compile time (the reports' first unity source 43 s at
+# -O1, 19 s at -O0; the command line's 42 s and 16 s), and the arithmetic they call (the engine,
+# the core, the step) keeps the build's own optimisation. Empty in other builds.
+if(QMPC_SANITIZE)
+  set(qmpc_glue_default -O0)
+else()
+  set(qmpc_glue_default "")
+endif()
+set(QMPC_GLUE_OPTIMIZATION "${qmpc_glue_default}" CACHE STRING
+    "Extra compile options of the libraries that do no arithmetic of their own")
 
 add_subdirectory(numerics)
 add_subdirectory(core)
@@ -87,13 +99,18 @@ if(QMPC_BUILD_BENCHMARKS)
 endif()
 if(QMPC_BUILD_TESTS)
   enable_testing()
-  add_subdirectory(tests)
 endif()
 if(QMPC_BUILD_FUZZERS AND NOT QMPC_BUILD_CLI)
   message(FATAL_ERROR "QMPC_BUILD_FUZZERS needs QMPC_BUILD_CLI (the scenario harness drives it)")
 endif()
+# The harnesses before the tests: Ninja starts ready jobs in the order of the build file, and a
+# harness is one long compile each (the controller's 55 s under the sanitizers), which at the end
+# of the build ran alone for 20 s.
 if(QMPC_BUILD_TESTS OR QMPC_BUILD_FUZZERS)
   add_subdirectory(fuzz)
+endif()
+if(QMPC_BUILD_TESTS)
+  add_subdirectory(tests)
 endif()
 
 # ---- install + export: find_package(qmpc) -------------------------------------------------

@@ -5,11 +5,15 @@ set(CMAKE_UNITY_BUILD OFF)
 # Fuzz harnesses. With QMPC_BUILD_FUZZERS (clang) they link a fuzzing engine
 # (QMPC_FUZZ_ENGINE, default libFuzzer; OSS-Fuzz and ClusterFuzzLite pass $LIB_FUZZING_ENGINE,
 # AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests each
-# corpus file and each past crash is a ctest test: replayed by the fuzzer (-runs=0) where one is
-# built, by the harness linked with replay_main.cpp elsewhere (QMPC_FUZZ_REPLAY; the test
-# command's release build leaves it to the sanitizer build's fuzzers).
+# corpus file and each past crash is replayed by a ctest test: by the fuzzer, in its smoke
+# (fuzz_smoke.NAME: the committed inputs, then a fixed number of mutations), where one is built;
+# by the harness linked with replay_main.cpp elsewhere (fuzz_replay.NAME; QMPC_FUZZ_REPLAY: the
+# test command's release build leaves it to the sanitizer build's fuzzers).
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
-set(QMPC_FUZZ_SMOKE_SECONDS 10 CACHE STRING "Seconds each harness fuzzes in the ctest smoke")
+# The ctest smoke: after the committed inputs, a fixed number of executions from a fixed seed, so
+# that it mutates the same inputs on every machine (a few seconds each under the sanitizers).
+set(QMPC_FUZZ_SMOKE_RUNS "fixed=20000;controller=100;scenario=3000;certificate=400" CACHE STRING
+    "Executions of each harness after its committed inputs in the ctest smoke (harness=runs;...)")
 option(QMPC_FUZZ_REPLAY "Without a fuzzing engine: replay the corpora with replay_main.cpp" ON)
 set(QMPC_FUZZ_SMOKE_SEED 1 CACHE STRING "libFuzzer's -seed in the ctest smoke (fixed: reproducible)")
 
@@ -46,15 +50,24 @@ foreach(name IN LISTS harnesses)
     qmpc_harness_deps(fuzz_${name} ${name})
     target_link_options(fuzz_${name} PRIVATE ${QMPC_FUZZ_ENGINE})
     if(QMPC_BUILD_TESTS)
-      # the fuzzer itself replays every input once (-runs=0) ...
-      add_test(NAME fuzz_replay.${name} COMMAND fuzz_${name} -runs=0 -rss_limit_mb=2048 ${inputs})
-      # ... and the smoke: a bounded run from a copy of the committed corpus
+      # the smoke: the fuzzer replays every committed input (corpus and past crashes), then
+      # mutates a copy of the corpus for a fixed number of executions
+      set(runs "")
+      foreach(entry IN LISTS QMPC_FUZZ_SMOKE_RUNS)
+        if(entry MATCHES "^${name}=([0-9]+)$")
+          set(runs ${CMAKE_MATCH_1})
+        endif()
+      endforeach()
+      if(NOT runs)
+        message(FATAL_ERROR "QMPC_FUZZ_SMOKE_RUNS has no entry ${name}=N")
+      endif()
       add_test(NAME fuzz_smoke.${name}
                COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
                        ${CMAKE_CURRENT_SOURCE_DIR}/smoke.sh $<TARGET_FILE:fuzz_${name}>
                        ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
+                       ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}
                        ${CMAKE_CURRENT_SOURCE_DIR}/dictionaries/${name}.dict
-                       ${QMPC_FUZZ_SMOKE_SECONDS} ${QMPC_FUZZ_SMOKE_SEED})
+                       ${runs} ${QMPC_FUZZ_SMOKE_SEED})
       set_tests_properties(fuzz_smoke.${name} PROPERTIES TIMEOUT 300 COST 100)
     endif()
   elseif(QMPC_BUILD_TESTS AND QMPC_FUZZ_REPLAY)

@@ -1,14 +1,20 @@
 #!/usr/bin/env bash
-# Runs one harness for a bounded time from a copy of its committed corpus.
-#   smoke.sh HARNESS CORPUS_DIR DICT SECONDS SEED
-# The seed is fixed so that a failure in CI can be reproduced: the same command with the same
-# seed mutates the same way (how far it gets in SECONDS depends on the machine's speed).
+# Replays a harness's committed corpus and past crashes, then fuzzes it for a fixed number of
+# executions from a copy of that corpus.
+#   smoke.sh HARNESS CORPUS_DIR REGRESSIONS_DIR DICT RUNS SEED
+# Seed and count are fixed, so a failure in CI reproduces anywhere: the same command mutates the
+# same inputs in the same order. (libFuzzer counts the replayed inputs as runs: RUNS are added
+# to their number.)
 set -euo pipefail
-harness=$1 corpus=$2 dict=$3 seconds=$4 seed=$5
-echo "smoke.sh: $harness -seed=$seed for $seconds s"
+harness=$1 corpus=$2 regressions=$3 dict=$4 runs=$5 seed=$6
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cp -r "$corpus"/. "$work"/
-args=(-seed="$seed" -max_total_time="$seconds" -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$work/")
+mkdir "$work/corpus" "$work/artifacts"
+cp -r "$corpus"/. "$work/corpus"/
+replayed=$(find "$corpus" "$regressions" -type f | wc -l)
+total=$((replayed + runs))
+echo "smoke.sh: $harness: $replayed committed inputs, then $runs executions (-seed=$seed -runs=$total)"
+args=(-seed="$seed" -runs="$total" -rss_limit_mb=2048 -print_final_stats=1
+      -artifact_prefix="$work/artifacts/")
 [ -f "$dict" ] && args+=(-dict="$dict")
-"$harness" "${args[@]}" "$work"
+"$harness" "${args[@]}" "$work/corpus" "$regressions"
