@@ -139,11 +139,12 @@ void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>
 namespace {
 void check_problem(const generated& g) {
   validate(g.pb);
-  require_controllable(g.pb.model);
-  const qp_structure<R> s = build_qp<R>(g.pb);
+  // controllability, the QP's structure and the offline matrices, once for everything below
+  const controller_offline off = prepare_controller(g.pb);
+  const qp_structure<R>& s = off.qp;
   const qp_instance<R> exact =
       instantiate(s, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev));
-  const hildreth_matrices h = make_hildreth_matrices(s);
+  const hildreth_matrices& h = off.solver;
   const auto ref_data = make_hildreth_data<R>(h, g.pb.solver);
   hildreth_workspace<R> ref(ref_data.dims);
   hildreth_online(ref_data, ref, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev),
@@ -187,7 +188,7 @@ void check_problem(const generated& g) {
     const auto rep = verify::run_check(sc, settings);
     if (rep.representations.at(0).unfit) return; // the data do not fit q15.16: a finding
     const auto& m = rep.representations.at(0).per_step.at(0);
-    mpc_controller<q> ctrl(make_controller_data<q>(g.pb), matrix_cast<q>(g.xm_prev),
+    mpc_controller<q> ctrl(make_controller_data<q>(off), matrix_cast<q>(g.xm_prev),
                            matrix_cast<q>(g.u_prev));
     const auto outcome = ctrl.step(matrix_cast<q>(g.xm), matrix_cast<q>(g.r));
     const vector<R> x_exact =

@@ -42,8 +42,11 @@ controllability_report check_controllability(const plant_model& m) {
 }
 
 void require_controllable(const plant_model& m) {
+  // the augmented rank decides; the theorem's two conditions only explain a refusal
+  const augmented_model<reference> a = augment<reference>(m);
+  if (reference_rank(controllability_matrix<reference>(a.A, a.B)) == m.states() + m.outputs())
+    return;
   const controllability_report r = check_controllability(m);
-  if (r.augmented_controllable) return;
   std::string why = "the augmented model is not controllable (rank " +
                     std::to_string(r.augmented_rank) + " of " + std::to_string(r.augmented_size) +
                     ", relative tolerance 1e-10)";
