@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <string>
 
 namespace qmpc::test {
@@ -229,6 +230,33 @@ TEST(ScalarTraits, NoDoubleRoundingFromReference) {
   EXPECT_EQ(from_reference<q>(y), q::lsb());
   using q_floor = fixed<15, 16, round_floor>;
   EXPECT_EQ(from_reference<q_floor>(y).raw(), 0);
+}
+
+// The reference's multiply-accumulate works on the backend without a temporary; it must round
+// as acc += a * b does (the product to 50 digits, then the sum): random terms over many scales,
+// cancellations, an operand that is the accumulator itself, all compared bit for bit.
+TEST(ScalarTraits, ReferenceMacRoundsLikeTheExpression) {
+  std::mt19937_64 rng(test_seed("ScalarTraits.ReferenceMacRoundsLikeTheExpression"));
+  std::uniform_int_distribution<long long> mantissa(-(1LL << 62), 1LL << 62);
+  std::uniform_int_distribution<int> scale(-120, 40);
+  const auto draw = [&] { // full 50-digit significands, so that products round
+    return ldexp(reference(mantissa(rng)) / reference(mantissa(rng) | 1), scale(rng));
+  };
+  using tr = scalar_traits<reference>;
+  reference by_mac = tr::zero_accumulator();
+  reference by_expression = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const reference a = draw();
+    const reference b = k % 7 == 0 ? reference(-by_expression / a) : draw(); // cancellations
+    tr::mac(by_mac, a, b);
+    by_expression += a * b;
+    ASSERT_TRUE(by_mac == by_expression) << "term " << k;
+    if (k % 1000 == 999) { // the accumulator as an operand
+      tr::mac(by_mac, by_mac, b);
+      by_expression += by_expression * b;
+      ASSERT_TRUE(by_mac == by_expression) << "term " << k << " with acc as an operand";
+    }
+  }
 }
 
 } // namespace

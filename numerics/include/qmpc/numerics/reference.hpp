@@ -46,7 +46,13 @@ struct scalar_traits<reference> {
   static double highest() { return std::numeric_limits<double>::infinity(); }
   static double default_tolerance() { return 1e-7; }
   static accumulator zero_accumulator() { return reference(0); }
-  static void mac(accumulator& acc, const reference& a, const reference& b) { acc += a * b; }
+  /// acc += a * b with the same two roundings as that expression, without constructing (and
+  /// zeroing) a temporary for the product: most of the reference's time is in these.
+  static void mac(accumulator& acc, const reference& a, const reference& b) {
+    thread_local reference product;
+    mpfr_mul(product.backend().data(), a.backend().data(), b.backend().data(), MPFR_RNDN);
+    mpfr_add(acc.backend().data(), acc.backend().data(), product.backend().data(), MPFR_RNDN);
+  }
   static reference round(const accumulator& acc) { return acc; }
   static bool is_finite(const reference& x) { return boost::multiprecision::isfinite(x); }
 };
