@@ -3,8 +3,9 @@
 # executions from a copy of that corpus.
 #   smoke.sh HARNESS CORPUS_DIR REGRESSIONS_DIR DICT RUNS SEED
 # Seed and count are fixed, so a failure in CI reproduces anywhere: the same command mutates the
-# same inputs in the same order. (libFuzzer counts the replayed inputs as runs: RUNS are added
-# to their number.)
+# same inputs in the same order. (libFuzzer counts the replayed inputs as runs, so RUNS are added
+# to their number, and it ends its last batch of mutations past the count: the controller's smoke
+# asks for 479 and stops at 552, the same 552 every time.)
 set -euo pipefail
 harness=$1 corpus=$2 regressions=$3 dict=$4 runs=$5 seed=$6
 work=$(mktemp -d)
