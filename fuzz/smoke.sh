@@ -5,7 +5,7 @@
 # Seed and count are fixed, so a failure in CI reproduces anywhere: the same command mutates the
 # same inputs in the same order. (libFuzzer counts the replayed inputs as runs, so RUNS are added
 # to their number, and it ends its last batch of mutations past the count: the controller's smoke
-# asks for 479 and stops at 552, the same 552 every time.)
+# asks for 479 and stops at 587, at the same count on every run of one build.)
 set -euo pipefail
 harness=$1 corpus=$2 regressions=$3 dict=$4 runs=$5 seed=$6
 work=$(mktemp -d)
