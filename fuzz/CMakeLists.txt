@@ -11,7 +11,8 @@ set(CMAKE_UNITY_BUILD OFF)
 # test command's release build leaves it to the sanitizer build's fuzzers).
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
 # The ctest smoke: after the committed inputs, a fixed number of executions from a fixed seed, so
-# that it mutates the same inputs on every machine (a few seconds each under the sanitizers).
+# that a build mutates the same inputs however fast the machine (a few seconds each under the
+# sanitizers).
 set(QMPC_FUZZ_SMOKE_RUNS "fixed=20000;controller=100;scenario=3000;certificate=400" CACHE STRING
     "Executions of each harness after its committed inputs in the ctest smoke (harness=runs;...)")
 option(QMPC_FUZZ_REPLAY "Without a fuzzing engine: replay the corpora with replay_main.cpp" ON)

@@ -2,8 +2,8 @@
 # Replays a harness's committed corpus and past crashes, then fuzzes it for a fixed number of
 # executions from a copy of that corpus.
 #   smoke.sh HARNESS CORPUS_DIR REGRESSIONS_DIR DICT RUNS SEED
-# Seed and count are fixed, so a failure in CI reproduces anywhere: the same command mutates the
-# same inputs in the same order. (libFuzzer counts the replayed inputs as runs, so RUNS are added
+# Seed and count are fixed, so a failure in CI reproduces with the same build however fast the
+# machine (a time bound would not): the same command mutates the same inputs in the same order. (libFuzzer counts the replayed inputs as runs, so RUNS are added
 # to their number, and it ends its last batch of mutations past the count: the controller's smoke
 # asks for 479 and stops at 587, at the same count on every run of one build.)
 set -euo pipefail
