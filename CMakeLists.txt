@@ -72,18 +72,18 @@ set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-O1,-O0>" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
 set(QMPC_HEAVY_TEST_OPTIMIZATION "-O1" CACHE STRING
     "Extra compile options of the test programs that spend their time in their own code")
-# The libraries whose time is not arithmetic (scenario files, the reports and the gate, the
-# command line, the target tools, the certificates' checker) under the sanitizers: their
-# sanitized -O1 backend was most of their compile time (the reports' first unity source 43 s at
-# -O1, 19 s at -O0; the command line's 42 s and 16 s), and the arithmetic they call (the engine,
-# the core, the step) keeps the build's own optimisation. Empty in other builds.
+# The certificates' checker (exact rationals through GMP: its time is in GMP) under the
+# sanitizers: at -O0 its compile is cut and its tests ran no slower. Not for the libraries that
+# share inline numeric code with the engine (reports, CLI, target, scenario): tried, their
+# compiles halved, but the linker kept their -O0 copies of that code (MPFR wrappers, Eigen
+# kernels) and the command-line tests ran twice as long. Empty in other builds.
 if(QMPC_SANITIZE)
   set(qmpc_glue_default -O0)
 else()
   set(qmpc_glue_default "")
 endif()
 set(QMPC_GLUE_OPTIMIZATION "${qmpc_glue_default}" CACHE STRING
-    "Extra compile options of the libraries that do no arithmetic of their own")
+    "Extra compile options of the certificates' checker (its time is in GMP)")
 
 add_subdirectory(numerics)
 add_subdirectory(core)

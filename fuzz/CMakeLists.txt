@@ -59,7 +59,7 @@ foreach(name IN LISTS harnesses)
           set(runs ${CMAKE_MATCH_1})
         endif()
       endforeach()
-      if(NOT runs)
+      if(runs STREQUAL "")
         message(FATAL_ERROR "QMPC_FUZZ_SMOKE_RUNS has no entry ${name}=N")
       endif()
       add_test(NAME fuzz_smoke.${name}
