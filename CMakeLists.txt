@@ -78,11 +78,11 @@ set(QMPC_HEAVY_TEST_OPTIMIZATION "-O1" CACHE STRING
 # compiles halved, but the linker kept their -O0 copies of that code (MPFR wrappers, Eigen
 # kernels) and the command-line tests ran twice as long. Empty in other builds.
 if(QMPC_SANITIZE)
-  set(qmpc_glue_default -O0)
+  set(qmpc_checker_default -O0)
 else()
-  set(qmpc_glue_default "")
+  set(qmpc_checker_default "")
 endif()
-set(QMPC_GLUE_OPTIMIZATION "${qmpc_glue_default}" CACHE STRING
+set(QMPC_CHECKER_OPTIMIZATION "${qmpc_checker_default}" CACHE STRING
     "Extra compile options of the certificates' checker (its time is in GMP)")
 
 add_subdirectory(numerics)

@@ -5,7 +5,7 @@ add_library(qmpc_proof_checker STATIC
   src/checker/exact.cpp src/checker/derive.cpp src/checker/certificate_json.cpp
   src/checker/check.cpp src/checker/posteriori.cpp)
 add_library(qmpc::proof_checker ALIAS qmpc_proof_checker)
-target_compile_options(qmpc_proof_checker PRIVATE ${QMPC_GLUE_OPTIMIZATION})
+target_compile_options(qmpc_proof_checker PRIVATE ${QMPC_CHECKER_OPTIMIZATION})
 set_target_properties(qmpc_proof_checker PROPERTIES EXPORT_NAME proof_checker)
 target_include_directories(qmpc_proof_checker PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -19,14 +19,21 @@ Eigen::Index reference_rank(const matrix<reference>& X) {
   return r;
 }
 
+namespace {
+/// rank of [B AB ... A^(n+q-1) B] of the augmented model: the decision of controllability
+Eigen::Index augmented_rank(const plant_model& m) {
+  const augmented_model<reference> a = augment<reference>(m);
+  return reference_rank(controllability_matrix<reference>(a.A, a.B));
+}
+} // namespace
+
 controllability_report check_controllability(const plant_model& m) {
   const Eigen::Index n = m.states();
   const Eigen::Index p = m.inputs();
   const Eigen::Index q = m.outputs();
-  const augmented_model<reference> a = augment<reference>(m);
   controllability_report r;
   r.augmented_size = n + q;
-  r.augmented_rank = reference_rank(controllability_matrix<reference>(a.A, a.B));
+  r.augmented_rank = augmented_rank(m);
   r.augmented_controllable = r.augmented_rank == n + q;
   const matrix<reference> Am = m.Am.cast<reference>();
   const matrix<reference> Bm = m.Bm.cast<reference>();
@@ -43,9 +50,7 @@ controllability_report check_controllability(const plant_model& m) {
 
 void require_controllable(const plant_model& m) {
   // the augmented rank decides; the theorem's two conditions only explain a refusal
-  const augmented_model<reference> a = augment<reference>(m);
-  if (reference_rank(controllability_matrix<reference>(a.A, a.B)) == m.states() + m.outputs())
-    return;
+  if (augmented_rank(m) == m.states() + m.outputs()) return;
   const controllability_report r = check_controllability(m);
   std::string why = "the augmented model is not controllable (rank " +
                     std::to_string(r.augmented_rank) + " of " + std::to_string(r.augmented_size) +
