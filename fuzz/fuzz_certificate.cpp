@@ -15,8 +15,9 @@ namespace {
 
 qmpc::test::certified_step& step_in(std::size_t which) {
   static const qmpc::scenario sc = qmpc::load_scenario(QMPC_FUZZ_CERTIFY_SCENARIO);
-  static std::unique_ptr<qmpc::test::certified_step> steps[2];
-  static const char* const formats[2] = {"q12.19", "q31.32"};
+  static std::unique_ptr<qmpc::test::certified_step> steps[3];
+  // q15.16 rests on the semidefinite argument, the others on the entrywise one
+  static const char* const formats[3] = {"q12.19", "q31.32", "q15.16"};
   if (!steps[which])
     steps[which] =
         std::make_unique<qmpc::test::certified_step>(sc, qmpc::test::format_named(formats[which]));
@@ -27,7 +28,7 @@ qmpc::test::certified_step& step_in(std::size_t which) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
-  qmpc::test::certified_step& c = step_in(data[0] & 1U);
+  qmpc::test::certified_step& c = step_in(data[0] % 3U);
   const auto box = c.boxes();
   std::vector<std::int64_t> v;
   std::size_t at = 1;

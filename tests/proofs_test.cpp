@@ -19,6 +19,7 @@
 #include <qmpc/proofs/certify.hpp>
 #include <qmpc/target/recommend.hpp>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <rapidcheck.h>
 #include <rapidcheck/gtest.h>
@@ -76,18 +77,134 @@ TEST(Certificate, EveryGridPointOfASmallEnvelopeStaysInsideItsBounds) {
   EXPECT_TRUE(c.bounds().overflow_free) << c.bounds().first_failure;
 }
 
-// Over the quadcopter's envelope in q12.19 (the dual bound closes there): RapidCheck draws the
-// inputs, corners included (each coordinate at an end of its box with probability 1/4).
-RC_GTEST_PROP(Certificate, QuadcopterStepStaysInsideItsBounds, ()) {
-  static certified_step c(quadcopter(), format_named("q12.19"));
-  RC_ASSERT(c.bounds().dual.closes);
-  const auto box = c.boxes();
+// A point of the step's envelope, corners included (each coordinate at an end of its box with
+// probability 1/4), as raw integers.
+std::vector<std::int64_t> draw_inputs(const certified_step& c) {
   std::vector<std::int64_t> v;
-  for (const auto& [lo, hi] : box) {
+  for (const auto& [lo, hi] : c.boxes()) {
     const int pick = *rc::gen::inRange(0, 4);
     v.push_back(pick == 0 ? lo : pick == 1 ? hi : *rc::gen::inRange(lo, hi + 1));
   }
-  RC_ASSERT(c.run_flat(v) == std::string());
+  return v;
+}
+
+// Over the quadcopter's envelope in q12.19 (the dual bound closes there): RapidCheck draws the
+// inputs.
+RC_GTEST_PROP(Certificate, QuadcopterStepStaysInsideItsBounds, ()) {
+  static certified_step c(quadcopter(), format_named("q12.19"));
+  RC_ASSERT(c.bounds().dual.closes);
+  RC_ASSERT(c.run_flat(draw_inputs(c)) == std::string());
+}
+
+// q15.16 is proven by the semidefinite argument (T~ - t T + beta W^2 positive definite), and
+// its stop-test norm's bound needs all 15 integer bits: the tightest of the proven formats.
+RC_GTEST_PROP(Certificate, QuadcopterStepInQ15_16StaysInsideItsBounds, ()) {
+  static certified_step c(quadcopter(), format_named("q15.16"));
+  RC_ASSERT(c.bounds().dual.closes);
+  RC_ASSERT(c.bounds().dual.split > 0);
+  RC_ASSERT(c.bounds().overflow_free);
+  RC_ASSERT(c.run_flat(draw_inputs(c)) == std::string());
+}
+
+// What the semidefinite argument claims, checked exactly at points other than the proof's: for
+// lambda >= 0, lambda'(T~ - t T) lambda + beta (gamma_lo' lambda)^2 >= 0, at the most negative
+// points a search in doubles finds for lambda'(T~ - t T) lambda / (gamma_lo' lambda)^2 (which
+// is negative there: without beta the claim fails) and at random sparse points. T is computed
+// here from E and M, not by the checker's code.
+TEST(Certificate, TheSemidefiniteArgumentHoldsAtSearchedPoints) {
+  const proofs::step_data d = proofs::collect(quadcopter(), format_named("q15.16"));
+  const std::optional<proofs::dual_choice> choice = proofs::propose_dual(d);
+  ASSERT_TRUE(choice.has_value());
+  ASSERT_GT(choice->split, 0);
+  const proofs::derivation r = proofs::derive(d, *choice);
+  ASSERT_TRUE(r.dual.closes) << r.dual.reason;
+  const int m = d.m;
+  const int nu = d.nu;
+  // T = M X with E X = M', X by Gaussian elimination written here (exact rationals)
+  std::vector<std::vector<rational>> aug(static_cast<std::size_t>(nu));
+  for (int i = 0; i < nu; ++i) {
+    auto& row = aug[static_cast<std::size_t>(i)];
+    for (int j = 0; j < nu; ++j) row.push_back(d.E(i, j));
+    for (int j = 0; j < m; ++j) row.push_back(d.M(j, i));
+  }
+  for (int k = 0; k < nu; ++k) {
+    int p = k;
+    while (aug[static_cast<std::size_t>(p)][static_cast<std::size_t>(k)] == 0) ++p;
+    std::swap(aug[static_cast<std::size_t>(p)], aug[static_cast<std::size_t>(k)]);
+    const auto& pivot_row = aug[static_cast<std::size_t>(k)];
+    for (int i = 0; i < nu; ++i) {
+      if (i == k) continue;
+      auto& row = aug[static_cast<std::size_t>(i)];
+      const rational f = row[static_cast<std::size_t>(k)] / pivot_row[static_cast<std::size_t>(k)];
+      if (f == 0) continue;
+      for (std::size_t j = 0; j < row.size(); ++j) row[j] -= f * pivot_row[j];
+    }
+  }
+  const auto X = [&](int i, int j) { // (E^-1 M')_ij
+    const auto& row = aug[static_cast<std::size_t>(i)];
+    return rational(row[static_cast<std::size_t>(nu + j)] / row[static_cast<std::size_t>(i)]);
+  };
+  std::vector<std::vector<rational>> A(static_cast<std::size_t>(m),
+                                       std::vector<rational>(static_cast<std::size_t>(m)));
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) {
+      rational t = 0;
+      for (int k = 0; k < nu; ++k)
+        if (d.M(i, k) != 0) t += d.M(i, k) * X(k, j);
+      A[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] =
+          d.Tdual(i, j) - choice->split * t;
+    }
+  std::vector<rational> g(r.dual.gamma_lo.begin(), r.dual.gamma_lo.end());
+  const auto claim = [&](const std::vector<rational>& lam, rational& quad) {
+    rational s = 0;
+    quad = 0;
+    for (int i = 0; i < m; ++i) {
+      s += g[static_cast<std::size_t>(i)] * lam[static_cast<std::size_t>(i)];
+      for (int j = 0; j < m; ++j)
+        quad += lam[static_cast<std::size_t>(i)] *
+                A[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] *
+                lam[static_cast<std::size_t>(j)];
+    }
+    return quad + choice->beta * s * s;
+  };
+  Eigen::MatrixXd Ad(m, m);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      Ad(i, j) = proofs::to_double(A[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)]);
+  Eigen::VectorXd gd(m);
+  for (int i = 0; i < m; ++i) gd(i) = proofs::to_double(g[static_cast<std::size_t>(i)]);
+  std::mt19937_64 rng(20261217);
+  std::cout << "seed 20261217\n";
+  std::uniform_real_distribution<double> unit(0, 1);
+  double most_negative = 0;
+  for (int start = 0; start < 24; ++start) {
+    Eigen::VectorXd l(m);
+    for (int i = 0; i < m; ++i) l(i) = unit(rng) < 0.3 ? unit(rng) : 0;
+    l(start % m) += 1;
+    for (int it = 0; it < 3000; ++it) { // projected gradient on the ratio, scale kept at g'l = 1
+      l /= gd.dot(l);
+      const double q = l.dot(Ad * l);
+      const Eigen::VectorXd grad = 2 * Ad * l - 2 * q * gd;
+      l = (l - 0.5 * grad).cwiseMax(0.0);
+      if (gd.dot(l) <= 0) break;
+    }
+    if (gd.dot(l) <= 0) continue;
+    l /= gd.dot(l);
+    std::vector<rational> lam(static_cast<std::size_t>(m));
+    for (int i = 0; i < m; ++i) lam[static_cast<std::size_t>(i)] = rational(l(i));
+    rational quad;
+    EXPECT_GE(claim(lam, quad), 0) << "start " << start;
+    most_negative = std::min(most_negative, proofs::to_double(quad));
+  }
+  EXPECT_LT(most_negative, 0) << "the search found no point where beta is needed";
+  for (int k = 0; k < 500; ++k) {
+    std::vector<rational> lam(static_cast<std::size_t>(m));
+    for (int j = 0; j < 4; ++j)
+      lam[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(m))] +=
+          rational(static_cast<long>(rng() % 4096), 64);
+    rational quad;
+    ASSERT_GE(claim(lam, quad), 0) << "sample " << k;
+  }
 }
 
 TEST(Certificate, TheCheckerPassesWhatCertifyWrites) {
@@ -167,6 +284,29 @@ TEST_F(Tampered, ASmallerSBarOrAFlippedVerdictIsRejected) {
   nlohmann::json o = copy();
   o["optimality"]["steps"][0]["gap"] = "0";
   EXPECT_NE(failures_of(o).find("gap"), std::string::npos) << failures_of(o);
+}
+
+// q15.16's certificate rests on the semidefinite argument: a smaller beta, or t moved to 1
+// (where the same beta is far too small), no longer proves T~ - t T + beta W^2 definite.
+TEST(Certificate, ASmallerBetaOrAnotherSplitIsRejected) {
+  proofs::certify_options o;
+  o.samples = 0;
+  o.corners = false;
+  const nlohmann::json cert =
+      proofs::certificate_json(proofs::certify(quadcopter(), format_named("q15.16"), o));
+  ASSERT_EQ(cert["dual"]["argument"], "semidefinite");
+  ASSERT_EQ(failures_of(cert), "");
+  nlohmann::json j = cert;
+  const rational beta = proofs::parse_rational(j["dual"]["beta"].get<std::string>());
+  j["dual"]["beta"] = proofs::to_string(rational(beta / 2));
+  EXPECT_NE(failures_of(j).find("is not positive definite"), std::string::npos) << failures_of(j);
+  nlohmann::json k = cert;
+  k["dual"]["split"] = "1";
+  EXPECT_NE(failures_of(k).find("is not positive definite"), std::string::npos) << failures_of(k);
+  nlohmann::json e = cert; // the entrywise argument does not close here
+  e["dual"]["split"] = "0";
+  EXPECT_NE(failures_of(e).find("dual.s_bar: the bound does not close"), std::string::npos)
+      << failures_of(e);
 }
 
 TEST_F(Tampered, AMissingFieldIsOneLineNamingIt) {
@@ -288,7 +428,8 @@ TEST(Certificate, TheReportShowsTheBoundNextToTheMeasuredRange) {
 TEST(Certificate, RecommendHoldsFixedPointCandidatesToTheCertificate) {
   const scenario sc = quadcopter();
   EXPECT_EQ(target::overflow_certificate(sc, "q31.32", false), "proven");
-  EXPECT_EQ(target::overflow_certificate(sc, "q15.16", false).rfind("not proven: lambda", 0), 0U);
+  EXPECT_EQ(target::overflow_certificate(sc, "q15.16", false), "proven");
+  EXPECT_EQ(target::overflow_certificate(sc, "q14.17", false).rfind("not proven: dlambda2", 0), 0U);
   EXPECT_EQ(
       target::overflow_certificate(sc, "q7.24", false).rfind("refuted: the step overflows", 0), 0U);
   EXPECT_EQ(target::overflow_certificate(sc, "q31.32", true).rfind("not certified", 0), 0U);

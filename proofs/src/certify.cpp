@@ -252,9 +252,9 @@ void require_certifiable(const scenario& sc) {
 
 // Derives the bounds, with the best S_bar found.
 derivation bounds_of(const step_data& d) {
-  const std::optional<rational> s_bar = propose_s_bar(d);
-  derivation r = derive(d, s_bar ? *s_bar : rational(0));
-  if (!s_bar && r.dual.reason.find("Slater") == std::string::npos) {
+  const std::optional<dual_choice> choice = propose_dual(d);
+  derivation r = derive(d, choice ? *choice : dual_choice{});
+  if (!choice && r.dual.reason.find("Slater") == std::string::npos) {
     const dual_constants& c = r.dual;
     const double need = 2 * to_double(c.t_defect) * (to_double(c.phi_max) + to_double(c.descent));
     const double room = (1 - to_double(c.k_defect)) * (1 - to_double(c.k_defect));
@@ -264,7 +264,8 @@ derivation bounds_of(const step_data& d) {
         << to_double(c.phi_max) << ", a = " << to_double(c.k_defect)
         << ", b = " << to_double(c.t_defect) << ": closing needs 2 b (phi + Q) < (1 - a)^2, here "
         << need << " against " << room << "; b is the rounded dual Hessian's defect over the "
-        << "product of two rows' slacks)";
+        << "product of two rows' slacks), nor S <= phi / t + Q + a S + beta S^2 / 2 for any t "
+           "tried with a beta that makes T~ - t T + beta W^2 positive definite";
     r.dual.reason = why.str();
     if (!r.overflow_free && r.first_failure.rfind("lambda:", 0) == 0)
       r.first_failure = "lambda: the dual bound does not close (" + r.dual.reason + ")";
@@ -549,7 +550,12 @@ std::string certify_text(const certify_result& r) {
   if (c.closes)
     o << "dual bound: gamma' lambda <= " << to_double(c.s_bar)
       << " at every update (1/2 F'E^-1 F <= " << to_double(c.phi_max)
-      << ", rounding over the budget " << to_double(c.descent) << ")\n";
+      << ", rounding over the budget " << to_double(c.descent) << "; the rounded dual Hessian's "
+      << (c.split == 0 ? "defect bounded entrywise, b = " + std::to_string(to_double(c.t_defect))
+                       : "defect by T~ - t T + beta W^2 positive definite at t = " +
+                             std::to_string(to_double(c.split)) +
+                             ", beta = " + std::to_string(to_double(c.beta)))
+      << ")\n";
   else
     o << "dual bound: does not close (" << c.reason << ")\n";
   o << "\nquantity          bound |v|   observed |v|   bound/observed   integer bits needed ("

@@ -60,8 +60,8 @@ class certified_step {
 public:
   certified_step(const scenario& sc, const qformat& f)
       : ctx_(f), off_(prepare_controller(sc.problem)), cd_(in_format(ctx_, off_)),
-        data_(proofs::collect(sc, f)),
-        bounds_(proofs::derive(data_, *proofs::propose_s_bar(data_))), table_(bounds_) {}
+        data_(proofs::collect(sc, f)), bounds_(proofs::derive(data_, *proofs::propose_dual(data_))),
+        table_(bounds_) {}
 
   [[nodiscard]] const proofs::step_data& data() const { return data_; }
   [[nodiscard]] const proofs::derivation& bounds() const { return bounds_; }

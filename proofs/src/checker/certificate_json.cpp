@@ -145,6 +145,9 @@ json to_json(const step_data& d, const derivation& r) {
   const dual_constants& c = r.dual;
   json dual = {{"s_bar", to_string(c.s_bar)},
                {"s_bar_value", to_double(c.s_bar)},
+               {"argument", c.split == 0 ? "entrywise" : "semidefinite"},
+               {"split", to_string(c.split)},
+               {"beta", to_string(c.beta)},
                {"closes", c.closes},
                {"reason", c.reason},
                {"phi_max", to_string(round_up(c.phi_max, 64))},

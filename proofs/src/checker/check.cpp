@@ -220,8 +220,10 @@ check_outcome check(const json& certificate) {
     const json& dual = certificate.at("dual");
     if (!dual.is_object() || !dual.contains("s_bar") || !dual.at("s_bar").is_string())
       throw certificate_error("dual.s_bar: expected a rational \"p/q\"");
-    const rational s_bar = rational_of_text(dual.at("s_bar"), "dual.s_bar");
-    const derivation r = derive(d, s_bar);
+    dual_choice choice{rational_of_text(dual.at("s_bar"), "dual.s_bar")};
+    for (const auto& [key, value] : {std::pair{"split", &choice.split}, {"beta", &choice.beta}})
+      if (dual.contains(key)) *value = rational_of_text(dual.at(key), std::string("dual.") + key);
+    const derivation r = derive(d, choice);
     if (!certificate.contains("bounds")) throw certificate_error("bounds: missing");
     check_bounds(certificate, r, d.format, out.failures);
     check_constants(dual, r.dual, out.failures);

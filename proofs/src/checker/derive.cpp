@@ -58,9 +58,9 @@ class deriver {
 public:
   deriver(const step_data& d) : d_(d), f_(d.format), e_(f_.rounding_error()) { validate(); }
 
-  derivation run(const rational& s_bar) {
+  derivation run(const dual_choice& choice) {
     prepare();
-    dual(s_bar);
+    dual(choice);
     if (out_.dual.closes) after_dual();
     verdict();
     return std::move(out_);
@@ -72,11 +72,139 @@ public:
     exact_problem();
     dual_setup();
   }
-  [[nodiscard]] bool closes_at(const rational& s) {
-    dual(s);
+  [[nodiscard]] bool closes_at(const dual_choice& choice) {
+    dual(choice);
     return out_.dual.closes;
   }
   [[nodiscard]] const dual_constants& constants() const { return out_.dual; }
+  [[nodiscard]] bool slater() const { return slater_; }
+
+  // Rows whose rows of M are equal or opposite (a limit pair, or a move's limit that a u limit
+  // repeats) enter lambda'T lambda and lambda'T~ lambda only through nu_c = sum over the class
+  // of +-lambda_i, when T~ keeps the exact data's relation (row i of T~ is +-row c: rounding to
+  // nearest is odd, so a pair's rounded rows are opposite). Then lambda'(T~ - t T) lambda =
+  // nu'(T~ - t T)_c nu and S >= sum_i gamma_lo_i lambda_i >= sum_c W_c |nu_c| >= ||W nu||_2,
+  // W_c the smallest gamma_lo of the class: the test runs on the classes, with W in place of G.
+  // Without the relation each row is its own class.
+  void reduce_rows() {
+    const int m = d_.m, nu = d_.nu;
+    class_rep_.clear();
+    class_of_.assign(static_cast<std::size_t>(m), 0);
+    class_sign_.assign(static_cast<std::size_t>(m), 1);
+    for (int i = 0; i < m; ++i) {
+      int found = -1, sign = 1;
+      for (std::size_t c = 0; c < class_rep_.size() && found < 0; ++c) {
+        const int r = class_rep_[c];
+        bool same = true, opposite = true;
+        for (int k = 0; k < nu; ++k) {
+          same = same && d_.M(i, k) == d_.M(r, k);
+          opposite = opposite && d_.M(i, k) == -d_.M(r, k);
+        }
+        if (same || opposite) {
+          found = static_cast<int>(c);
+          sign = same ? 1 : -1;
+        }
+      }
+      if (found < 0) {
+        found = static_cast<int>(class_rep_.size());
+        class_rep_.push_back(i);
+      }
+      class_of_[static_cast<std::size_t>(i)] = found;
+      class_sign_[static_cast<std::size_t>(i)] = sign;
+    }
+    bool consistent = true;
+    for (int i = 0; i < m && consistent; ++i) {
+      const int r = class_rep_[static_cast<std::size_t>(class_of_[static_cast<std::size_t>(i)])];
+      const int si = class_sign_[static_cast<std::size_t>(i)];
+      for (int j = 0; j < m && consistent; ++j) consistent = d_.Tdual(i, j) == si * d_.Tdual(r, j);
+    }
+    if (!consistent) {
+      class_rep_.resize(static_cast<std::size_t>(m));
+      for (int i = 0; i < m; ++i) {
+        class_rep_[static_cast<std::size_t>(i)] = i;
+        class_of_[static_cast<std::size_t>(i)] = i;
+        class_sign_[static_cast<std::size_t>(i)] = 1;
+      }
+    }
+    class_weight_.assign(class_rep_.size(), rational(-1));
+    for (int i = 0; i < m; ++i) {
+      rational& w = class_weight_[static_cast<std::size_t>(class_of_[static_cast<std::size_t>(i)])];
+      const rational& g = out_.dual.gamma_lo[static_cast<std::size_t>(i)];
+      if (w < 0 || g < w) w = g;
+    }
+  }
+
+  // Whether T~ - t T + beta W^2 on the classes (reduce_rows) is positive definite: each entry
+  // rounded down to 2^-64 (R = A - A_r has 0 <= R_ij < 2^-64, so ||R||_2 < m 2^-64) and A_r - m
+  // 2^-64 I tested by an exact LDL'. The last answer is kept: the search asks again at each S_bar.
+  [[nodiscard]] bool semidefinite_holds(const rational& t, const rational& beta) {
+    if (psd_cache_ && psd_cache_->t == t && psd_cache_->beta == beta) return psd_cache_->holds;
+    const int m = static_cast<int>(class_rep_.size());
+    constexpr int bits = 64;
+    rmatrix a(m, m);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j <= i; ++j) {
+        const int ri = class_rep_[static_cast<std::size_t>(i)];
+        const int rj = class_rep_[static_cast<std::size_t>(j)];
+        rational v = d_.Tdual(ri, rj) - t * T_(ri, rj);
+        if (i == j) {
+          const rational& g = class_weight_[static_cast<std::size_t>(i)];
+          v += beta * g * g;
+        }
+        a(i, j) = round_down(v, bits);
+        a(j, i) = a(i, j);
+      }
+    for (int i = 0; i < m; ++i) a(i, i) -= m * pow2(-bits);
+    psd_cache_ = psd_answer{t, beta, positive_definite(a)};
+    return psd_cache_->holds;
+  }
+
+  // The smallest beta (in doubles, by bisection on a Cholesky factorisation) with T~ - t T +
+  // beta W^2 positive definite on the classes, then a dyadic value above it that the exact test
+  // proves.
+  [[nodiscard]] std::optional<rational> propose_beta(const rational& t) {
+    const int m = static_cast<int>(class_rep_.size());
+    std::vector<double> base(static_cast<std::size_t>(m * m)), g2(static_cast<std::size_t>(m));
+    for (int i = 0; i < m; ++i) {
+      const double g = to_double(class_weight_[static_cast<std::size_t>(i)]);
+      g2[static_cast<std::size_t>(i)] = g * g;
+      const int ri = class_rep_[static_cast<std::size_t>(i)];
+      for (int j = 0; j < m; ++j) {
+        const int rj = class_rep_[static_cast<std::size_t>(j)];
+        base[static_cast<std::size_t>(i * m + j)] = to_double(d_.Tdual(ri, rj) - t * T_(ri, rj));
+      }
+    }
+    const auto definite = [&](double beta) {
+      std::vector<double> a = base;
+      for (int i = 0; i < m; ++i)
+        a[static_cast<std::size_t>(i * m + i)] += beta * g2[static_cast<std::size_t>(i)];
+      for (int k = 0; k < m; ++k) {
+        const double pivot = a[static_cast<std::size_t>(k * m + k)];
+        if (!(pivot > 0)) return false;
+        for (int i = k + 1; i < m; ++i) {
+          const double f = a[static_cast<std::size_t>(i * m + k)] / pivot;
+          for (int j = k; j < m; ++j)
+            a[static_cast<std::size_t>(i * m + j)] -= f * a[static_cast<std::size_t>(k * m + j)];
+        }
+      }
+      return true;
+    };
+    double hi = 1e-12;
+    while (!definite(hi)) {
+      hi *= 2;
+      if (hi > 1e6) return std::nullopt;
+    }
+    double lo = 0;
+    for (int it = 0; it < 60 && hi - lo > 1e-9 * hi; ++it) {
+      const double mid = (lo + hi) / 2;
+      (definite(mid) ? hi : lo) = mid;
+    }
+    for (const double margin : {1.001, 1.01, 1.1, 2.0}) {
+      const rational beta = round_up(rational(hi * margin + 1e-300), 48);
+      if (semidefinite_holds(t, beta)) return beta;
+    }
+    return std::nullopt;
+  }
 
 private:
   [[nodiscard]] int var_x(int j) const { return j; }
@@ -359,11 +487,16 @@ private:
   // dual q~ (T~, K~) one coordinate at a time, each update within delta_i of the exact
   // coordinate minimiser's value (terms()), so from lambda = 0 every iterate has q~ <= Q =
   // sweeps sum_i delta_i; and q <= q~ + a S + b S^2 / 2 (the defects of K~ and T~). So every
-  // iterate has S <= G(S) = phi + Q + a S + b S^2 / 2, where G(S) - S is convex: with
-  // G(S_bar) < S_bar, {S <= G(S)} is [0, r1] and [r2, inf) with r1 < S_bar < r2. One update
-  // moves lambda along a segment of one coordinate on which q~ is convex, so stays below Q, and
-  // S moves continuously: it cannot cross (r1, r2). So S <= S_bar at every update of the budget.
-  // What does not depend on S_bar: the Slater check and the defects of the rounded data.
+  // iterate has S <= G(S) = phi + Q + a S + b S^2 / 2 (the entrywise argument). The
+  // semidefinite one keeps 1/2 ||M'lambda + F||_H^2 = 1/2 y^2: with T~ - t T + beta W^2
+  // positive definite on the classes (reduce_rows), -1/2 lambda'D lambda <= 1/2 (1 - t)
+  // lambda'T lambda + 1/2 beta S^2 (||W nu||^2 <= S^2 for lambda >= 0), and lambda'T lambda <= (1 +
+  // e) y^2 + (1 + 1/e) 2 phi with e = t / (1 - t) cancels the y^2, so S <= G(S) = phi / t + Q + a S
+  // + beta S^2 / 2. Either way G(S) - S is convex: with G(S_bar) < S_bar, {S <= G(S)} is [0, r1]
+  // and [r2, inf) with r1 < S_bar < r2. One update moves lambda along a segment of one coordinate
+  // on which q~ is convex, so stays below Q, and S moves continuously: it cannot cross (r1, r2). So
+  // S <= S_bar at every update of the budget. What does not depend on S_bar: the Slater check and
+  // the defects of the rounded data.
   void dual_setup() {
     dual_constants& c = out_.dual;
     const int m = d_.m;
@@ -377,6 +510,7 @@ private:
                          "point";
         return;
       }
+    reduce_rows();
     row_weight_.assign(static_cast<std::size_t>(m), 0);
     c.k_defect = 0;
     c.t_defect = 0;
@@ -393,20 +527,92 @@ private:
     }
   }
 
-  void dual(const rational& s_bar) {
+  // Q, how far the rounded updates can raise q~ over the budget. One update of row i from o
+  // (its value before) to the stored s raises q~ by at most q~(s) - q~(lambda*), lambda* =
+  // max(0, c*) the exact coordinate minimiser (q~(lambda*) <= q~(o)), with e1 = e + d_i o
+  // (d_i = |T~_ii + (-T_ii)~|), rho = T~_ii |inv~ - 1/T~_ii| < 1:
+  //  - interior (lambda* = c* > 0): 1/2 T~_ii eps^2 with |s - c*| <= eps = e + |w| |inv~ -
+  //    1/T~_ii| + e1 inv~ = e + rho lambda* + e1 inv~;
+  //  - clamped (w >= 0): nothing unless s > 0, and then (w + e1') inv~ < e, so w < e / inv~ +
+  //    e1 and s <= e1 inv~ + e: w s + 1/2 T~_ii s^2.
+  // lambda* in terms of s: s >= c* - eps, so lambda* <= h(s) = (s + e + e1 inv~) / (1 - rho),
+  // and the interior bound is at most 1/2 T~_ii ((e + e1 inv~ + rho s) / (1 - rho))^2. Call F_i
+  // the larger of the two, with s standing for lambda* in the row being updated and for the
+  // stored value in the rows already updated this sweep: F_i is convex and nondecreasing in (o,
+  // s). The rows already updated hold their stored values, the others o; and the point with
+  // lambda* in row i lies in {lambda >= 0, gamma_lo' lambda <= S_bar} = P: it is the minimum of
+  // q~ along the row from the iterate before (in P by induction), so q~ <= Q on the segment to
+  // it, and S cannot cross (r1, r2) there (dual()). So a sweep's rises sum to at most sum_i
+  // F_i(o_i, v_i) with o, v in P, whose maximum is at vertices (0 and S_bar / gamma_lo_k e_k):
+  // the sum at 0 plus the largest rise of one row from 0 to its vertex, twice when o matters
+  // (d_i != 0 for some row, and the two vertices may differ). Falls back to the per-row bounds
+  // of terms() when rho >= 1 or inv~ <= 0 somewhere.
+  [[nodiscard]] rational descent(const rational& s_bar) const {
+    const int m = d_.m;
+    bool vertex = true, uses_old = false;
+    for (int i = 0; i < m; ++i) {
+      const rational& tii = d_.Tdual(i, i);
+      const rational& inv = d_.inv_diag(i, 0);
+      if (!(inv > 0) || !(tii * abs_of(inv - rational(1) / tii) < 1)) vertex = false;
+      if (tii + d_.neg_diag(i, 0) != 0) uses_old = true;
+    }
+    if (!vertex) {
+      rational sum_delta = 0;
+      for (int i = 0; i < m; ++i) sum_delta += terms(i, s_bar).delta;
+      return sum_delta * d_.max_sweeps;
+    }
+    const auto rise = [&](int i, const rational& o, const rational& s) {
+      const rational& tii = d_.Tdual(i, i);
+      const rational& inv = d_.inv_diag(i, 0);
+      const rational rho = tii * abs_of(inv - rational(1) / tii);
+      const rational e1 = e_ + abs_of(tii + d_.neg_diag(i, 0)) * o;
+      const rational eps = (e_ + rho * s + e1 * inv) / (1 - rho);
+      const rational interior = tii * eps * eps / 2;
+      const rational s_clamped = e1 * inv + e_;
+      const rational clamped = (e_ / inv + e1) * s_clamped + tii * s_clamped * s_clamped / 2;
+      return max_of(interior, clamped);
+    };
+    rational at_zero = 0, largest = 0;
+    for (int i = 0; i < m; ++i) {
+      const rational base = rise(i, 0, 0);
+      const rational vertex_value = s_bar / out_.dual.gamma_lo[static_cast<std::size_t>(i)];
+      at_zero += base;
+      largest = max_of(largest, rational(rise(i, vertex_value, vertex_value) - base));
+    }
+    return (at_zero + (uses_old ? 2 : 1) * largest) * d_.max_sweeps;
+  }
+
+  void dual(const dual_choice& ch) {
     dual_constants& c = out_.dual;
     const int m = d_.m;
-    c.s_bar = s_bar;
+    c.s_bar = ch.s_bar;
+    c.split = ch.split;
+    c.beta = ch.beta;
     c.closes = false;
     if (!slater_) {
       c.reason = slater_reason_;
       return;
     }
-    rational sum_delta = 0;
-    for (int i = 0; i < m; ++i) sum_delta += terms(i, s_bar).delta;
-    c.descent = sum_delta * d_.max_sweeps;
+    const bool semidefinite = ch.split != 0;
+    if (semidefinite) {
+      if (!(ch.split > 0 && ch.split <= 1 && ch.beta >= 0)) {
+        c.reason = "the semidefinite argument needs 0 < t <= 1 and beta >= 0";
+        return;
+      }
+      if (!semidefinite_holds(ch.split, ch.beta)) {
+        c.reason = "T~ - t T + beta W^2 is not positive definite at t = " +
+                   std::to_string(to_double(ch.split)) +
+                   ", beta = " + std::to_string(to_double(ch.beta));
+        return;
+      }
+    }
+    const rational& s_bar = ch.s_bar;
+    c.descent = descent(s_bar);
+    const rational split = semidefinite ? ch.split : rational(1);
+    const rational& quad = semidefinite ? ch.beta : c.t_defect;
+    const rational offset = c.phi_max / split;
     const auto G = [&](const rational& y) {
-      return c.phi_max + c.descent + c.k_defect * y + c.t_defect * y * y / 2;
+      return offset + c.descent + c.k_defect * y + quad * y * y / 2;
     };
     if (!(G(s_bar) < s_bar)) {
       c.reason = "G(S_bar) = " + std::to_string(to_double(G(s_bar))) +
@@ -414,8 +620,16 @@ private:
       return;
     }
     c.closes = true;
-    // ||M'lambda + F||_H^2 = 2 (q(lambda) + 1/2 F'HF - S) <= 2 (G(S) - S) <= 2 G(0) on [0, S_bar]
-    z_ = sqrt_up(2 * (c.phi_max + c.descent));
+    // y = ||M'lambda + F||_H: 1/2 y^2 = 1/2 F'HF + q(lambda) - S <= phi + Q + (a - 1) S + 1/2
+    // quad S^2 + 1/2 (1 - t) lambda'T lambda (the last term only in the semidefinite argument),
+    // and lambda'T lambda <= (y + sqrt(2 phi))^2 <= (1 + e) y^2 + (1 + 1/e) 2 phi; with e =
+    // t / (2 - t): y^2 <= 2 r (r phi + Q + tail), r = (2 - t) / t, where tail is the largest
+    // value of (a - 1) S + 1/2 quad S^2 on [0, S_bar] (convex: at an end). t = 1: y^2 <= 2 (phi
+    // + Q + tail).
+    const rational r = (2 - split) / split;
+    const rational tail =
+        max_of(rational(0), rational((c.k_defect - 1) * s_bar + quad * s_bar * s_bar / 2));
+    z_ = sqrt_up(2 * r * (r * c.phi_max + c.descent + tail));
     c.z = z_;
     lambda_.resize(static_cast<std::size_t>(m));
     step_.clear();
@@ -596,39 +810,65 @@ private:
   rational z_;                 ///< ||M' lambda + F||_H <= z_ at every iterate
   std::vector<rational> step_; ///< |lambda_i^new - lambda_i^old| of one update
   rational phi_max_;
+  struct psd_answer {
+    rational t, beta;
+    bool holds;
+  };
+  std::optional<psd_answer> psd_cache_;
+  std::vector<int> class_rep_, class_of_, class_sign_; ///< reduce_rows()
+  std::vector<rational> class_weight_;
   bool slater_ = false;
   std::string slater_reason_;
 };
 
 } // namespace
 
-derivation derive(const step_data& d, const rational& s_bar) { return deriver(d).run(s_bar); }
+derivation derive(const step_data& d, const dual_choice& choice) { return deriver(d).run(choice); }
 
-std::optional<rational> propose_s_bar(const step_data& d) {
-  deriver dv(d);
-  dv.prepare();
-  // the lower fixed point of S = G(S), found in doubles from phi, then proven exactly; a few
-  // margins, each proven or refused by the exact test
-  double s = to_double(dv.constants().phi_max);
-  if (!dv.closes_at(rational(s)) && dv.constants().reason.find("Slater") != std::string::npos)
-    return std::nullopt;
+namespace {
+
+// The lower fixed point of S = G(S) for one argument, found in doubles from phi / t, then
+// proven exactly; a few margins, each proven or refused by the exact test.
+std::optional<rational> lowest_closing(deriver& dv, const rational& split, const rational& beta) {
+  const double t = split == 0 ? 1.0 : to_double(split);
+  double s = to_double(dv.constants().phi_max) / t;
   for (int it = 0; it < 200; ++it) {
-    if (!dv.closes_at(rational(s))) {
-      // not closed yet: iterate S <- G(S) in doubles (from the constants at S)
+    if (!dv.closes_at({rational(s), split, beta})) {
       const dual_constants& c = dv.constants();
-      const double next = to_double(c.phi_max) + to_double(c.descent) + to_double(c.k_defect) * s +
-                          to_double(c.t_defect) * s * s / 2;
+      const double quad = split == 0 ? to_double(c.t_defect) : to_double(beta);
+      const double next = to_double(c.phi_max) / t + to_double(c.descent) +
+                          to_double(c.k_defect) * s + quad * s * s / 2;
       if (!std::isfinite(next) || next > 1e300) return std::nullopt;
       s = std::max(next, s) * 1.0001 + 1e-12;
       continue;
     }
     for (const double margin : {1.0, 1.001, 1.01, 1.1}) {
       const rational trial = round_up(rational(s * margin), 40);
-      if (dv.closes_at(trial)) return trial;
+      if (dv.closes_at({trial, split, beta})) return trial;
     }
     return std::nullopt;
   }
   return std::nullopt;
+}
+
+} // namespace
+
+std::optional<dual_choice> propose_dual(const step_data& d) {
+  deriver dv(d);
+  dv.prepare();
+  if (!dv.slater()) return std::nullopt;
+  std::optional<dual_choice> best;
+  const auto consider = [&](const rational& split, const rational& beta) {
+    const std::optional<rational> s = lowest_closing(dv, split, beta);
+    if (s && (!best || *s < best->s_bar)) best = dual_choice{*s, split, beta};
+  };
+  consider(0, 0);
+  for (const int k : {16, 15, 14, 12, 10, 8, 6, 4, 2, 1}) {
+    const rational t(k, 16);
+    const std::optional<rational> beta = dv.propose_beta(t);
+    if (beta) consider(t, *beta);
+  }
+  return best;
 }
 
 } // namespace qmpc::proofs

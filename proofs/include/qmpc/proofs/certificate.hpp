@@ -15,7 +15,9 @@
 //    rounding of each earlier result (rounding is monotone, so the rounded range is exact);
 //  - dual bound: the weighted sum S = gamma' lambda of every iterate of every sweep is at most
 //    S_bar, from weak duality at the Slater point dU = 0 and the descent of the dual along each
-//    coordinate, extended to the rounded data and to the rounding of every update;
+//    coordinate, extended to the rounded data and to the rounding of every update; the rounded
+//    dual Hessian's defect is bounded entrywise or, where that is too coarse, by a matrix that
+//    is proven positive definite exactly (dual_choice);
 //  - from the dual bound: sums over lambda bounded by S_bar and the row's data.
 
 #include <qmpc/proofs/exact.hpp>
@@ -62,6 +64,8 @@ struct dual_constants {
   rational t_defect;                        ///< b = max_ij |T~_ij - T_ij| / (gamma_lo_i gamma_lo_j)
   rational descent; ///< Q: how far the rounded updates can raise the dual over the budget
   rational s_bar;   ///< the claimed bound on gamma' lambda
+  rational split;   ///< t of the semidefinite argument (0: the entrywise argument)
+  rational beta;    ///< its beta
   rational z;       ///< ||M' lambda + F||_H <= z at every iterate (from the dual bound)
   bool closes = false;
   std::string reason; ///< why it does not close
@@ -74,13 +78,29 @@ struct derivation {
   std::string first_failure; ///< the first quantity, in the step's order, that may overflow
 };
 
-/// The bounds of every stored quantity of the step over its envelope, with the dual bound at
-/// S_bar. Throws std::invalid_argument when the data are not a step (shapes, T~ not symmetric
+/// The dual bound's claim and how it bounds lambda' D lambda, D = T~ - T the defect of the
+/// rounded dual Hessian (S = gamma' lambda):
+///  - entrywise (split = 0): |lambda' D lambda| <= b S^2 with b = t_defect;
+///  - semidefinite (0 < split = t <= 1): T~ - t T + beta W^2 is positive definite, proven
+///    exactly, on the classes of rows of M that are equal or opposite (where T~ keeps that
+///    relation; otherwise row by row), W the smallest gamma_lo of each class; so lambda' D lambda
+///    >= -(1 - t) lambda' T lambda - beta S^2 for lambda >= 0. It keeps the part of 1/2 ||M' lambda
+///    + F||_H^2 that the entrywise argument drops, which is what the defect on the rows of small
+///    slack needs.
+struct dual_choice {
+  rational s_bar;
+  rational split = 0;
+  rational beta = 0;
+};
+
+/// The bounds of every stored quantity of the step over its envelope, with the dual bound as
+/// chosen. Throws std::invalid_argument when the data are not a step (shapes, T~ not symmetric
 /// or a diagonal entry not positive).
-derivation derive(const step_data& d, const rational& s_bar);
-/// A value of S_bar at which the dual bound closes, found numerically (derive proves it), or
-/// nullopt when none is found (no Slater point 0 in the envelope, or rounding too coarse).
-std::optional<rational> propose_s_bar(const step_data& d);
+derivation derive(const step_data& d, const dual_choice& choice);
+/// A choice at which the dual bound closes, found numerically (derive proves it): the one with
+/// the smallest S_bar; nullopt when none is found (no Slater point 0 in the envelope, or
+/// rounding too coarse).
+std::optional<dual_choice> propose_dual(const step_data& d);
 
 /// One computed step at given inputs, for the a-posteriori distance to the optimum.
 struct step_point {
