@@ -8,7 +8,8 @@
 // the representation; each iteration solves every constrained QP of it again from its recorded
 // state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
 // date; full: every w from scratch), then two remedies with the incremental update
-// (relaxation_1.5: projected SOR; stop_kkt_1e-4: the stop test on optimality). Time per QP is
+// (relaxation_1.5: projected SOR; stop_kkt_1e-4: the stop test on optimality; two_sided: each
+// pair of opposite rows updated together). Time per QP is
 // the iteration time / the QPs counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
@@ -152,6 +153,9 @@ void register_for(const char* name) {
   solver_settings kkt;
   kkt.stop = stop_rule::kkt;
   settings.emplace_back("stop_kkt_1e-4", kkt);
+  solver_settings two;
+  two.two_sided = true;
+  settings.emplace_back("two_sided", two);
   for (const auto& [label, s] : settings)
     benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s);
 }

@@ -2,6 +2,8 @@
 // over-relaxation (solver.relaxation) and the stop test on optimality (solver.stop = "kkt").
 //  - run long enough, over-relaxation reaches the exact optimum (the engine's active-set
 //    solution in 50 digits) for factors below and above 1;
+//  - two-sided rows update each pair of opposite rows together (hand-derived one sweep), pair
+//    every limit of the quadcopter, and reach the exact optimum;
 //  - a step that the KKT stop test ends is optimal to its tolerance on the exact QP, where the
 //    seed's ||dlambda||^2 test ends steps that are not;
 //  - the seed's settings are untouched: no remedy is on by default, and each is named.
@@ -30,6 +32,23 @@ scenario quadcopter() {
   return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
 }
 
+// Sweeps until every row is optimal to 1e-9, for 20000 sweeps at most.
+solver_settings until_optimal(solver_settings s) {
+  s.max_sweeps = 20000;
+  s.stop = stop_rule::kkt;
+  s.kkt_tolerance = 1e-9;
+  return s;
+}
+
+// The exact optimum (active set in 50 digits) of the QP at augmented state x.
+active_set_result<R> exact_optimum(const scenario& sc, const qp_structure<R>& s, const vector<R>& x,
+                                   const closed_loop_setup& setup) {
+  const qp_instance<R> qp =
+      instantiate(s, x, matrix_cast<R>(sc.reference), matrix_cast<R>(setup.u_prev));
+  const active_set_data<R> ad(qp.E, qp.M);
+  return solve_active_set(ad, qp.F, qp.gamma, R(1e-30));
+}
+
 TEST(Remedies, TheSeedsSettingsAreTheDefault) {
   const solver_settings s;
   EXPECT_EQ(s.relaxation, 1.0);
@@ -54,18 +73,12 @@ TEST(Remedies, OverRelaxationReachesTheExactOptimum) {
   const qp_structure<R> s = build_qp<R>(sc.problem);
   const vector<R> x = augmented_state<R>(sc.problem.model, matrix_cast<R>(setup.xm0),
                                          matrix_cast<R>(setup.xm_prev));
-  const qp_instance<R> qp =
-      instantiate(s, x, matrix_cast<R>(sc.reference), matrix_cast<R>(setup.u_prev));
-  const active_set_data<R> ad(qp.E, qp.M);
-  const active_set_result<R> opt = solve_active_set(ad, qp.F, qp.gamma, R(1e-30));
+  const active_set_result<R> opt = exact_optimum(sc, s, x, setup);
   ASSERT_EQ(opt.status, active_set_status::optimal);
   const hildreth_matrices h = make_hildreth_matrices(s);
   for (const double omega : {0.7, 1.5}) {
-    solver_settings settings = sc.problem.solver;
+    solver_settings settings = until_optimal(sc.problem.solver);
     settings.relaxation = omega;
-    settings.max_sweeps = 20000;
-    settings.stop = stop_rule::kkt;
-    settings.kkt_tolerance = 1e-9;
     const hildreth_data<double> data = make_hildreth_data<double>(h, settings);
     hildreth_workspace<double> ws(data.dims);
     const auto out =
@@ -184,6 +197,104 @@ TEST(Remedies, TheShiftedWarmStartIsJudgedOnTheSameStartingPoint) {
 
 // qmpc check --remedies: every setting once, the seed's first, and the seed's row holds the
 // numbers the plain check gives.
+// Two-sided rows, hand-derived: min x^2 - 6x (E = 2, F = -6, unconstrained x = 3) with -1 <= x
+// <= 1, M = [1; -1], gamma = [1; 1]: T = [1/2 -1/2; -1/2 1/2], K = gamma - M x_unc = [-2; 4],
+// the optimum x = 1 with lambda = (4, 0). From the wrong side (lambda = (0, 3), a warm start),
+// the seed's row-by-row sweep first overshoots: row 1 sees w = -2 - 3/2, lambda_1 = 7, then row
+// 2 sees w = 4 - 7/2 > 0, lambda_2 = 0; the pair's update puts (4, 0) in one sweep.
+TEST(Remedies, TwoSidedRowsUpdateAPairTogether) {
+  hildreth_data<double> d;
+  d.dims = {1, 1, 1, 1, 2};
+  d.Kx = {0, 0};
+  d.Kr = {3};
+  d.M = {1, -1};
+  d.g0 = {1, 1};
+  d.Gu = {0, 0};
+  d.Gx = {0, 0, 0, 0};
+  d.Tdual = {0.5, -0.5, -0.5, 0.5};
+  d.neg_diag = {-0.5, -0.5};
+  d.inv_diag = {2, 2};
+  d.EinvMt = {0.5, -0.5};
+  d.tolerance = 1e-12;
+  d.max_sweeps = 1;
+  const vector<double> x = vector<double>::Zero(2), r = vector<double>::Constant(1, 1.0),
+                       u = vector<double>::Zero(1);
+  hildreth_workspace<double> ws(d.dims);
+  ws.lambda << 0, 3;
+  (void)hildreth_online(d, ws, x, r, u, true);
+  EXPECT_EQ(ws.lambda(0), 7.0);
+  EXPECT_EQ(ws.lambda(1), 0.0);
+  d.partner = {1, 0};
+  ws.lambda << 0, 3;
+  (void)hildreth_online(d, ws, x, r, u, true);
+  EXPECT_EQ(ws.lambda(0), 4.0);
+  EXPECT_EQ(ws.lambda(1), 0.0);
+  EXPECT_EQ(ws.dU(0), 1.0);
+  // from the other side of the box (unconstrained x = -3): the lower row, lambda = (0, 4)
+  d.Kr = {-3};
+  ws.lambda << 3, 0;
+  (void)hildreth_online(d, ws, x, r, u, true);
+  EXPECT_EQ(ws.lambda(0), 0.0);
+  EXPECT_EQ(ws.lambda(1), 4.0);
+  EXPECT_EQ(ws.dU(0), -1.0);
+}
+
+// The pairs of the quadcopter's rows: each rate limit with its opposite rate limit, each input
+// limit with its opposite input limit (the first move's rate and input rows have the same M
+// row; the order keeps them apart), every row paired. Run long enough, two-sided rows reach the
+// exact optimum.
+TEST(Remedies, TwoSidedRowsPairEveryLimitAndReachTheExactOptimum) {
+  const scenario sc = quadcopter();
+  const qp_structure<R> s = build_qp<R>(sc.problem);
+  const hildreth_matrices h = make_hildreth_matrices(s);
+  const std::vector<int> partner = opposite_rows(h.M);
+  ASSERT_EQ(partner.size(), 36U);
+  for (int i = 0; i < 36; ++i) {
+    const int o = partner[static_cast<std::size_t>(i)];
+    ASSERT_GE(o, 0) << i;
+    EXPECT_EQ(partner[static_cast<std::size_t>(o)], i);
+    EXPECT_EQ(o, i < 9 ? i + 9 : i < 18 ? i - 9 : i < 27 ? i + 9 : i - 9) << i;
+    EXPECT_TRUE((h.M.row(i) + h.M.row(o)).isZero(0)) << i;
+  }
+  const closed_loop_setup setup = closed_loop_from(sc, 1);
+  const vector<R> x = augmented_state<R>(sc.problem.model, matrix_cast<R>(setup.xm0),
+                                         matrix_cast<R>(setup.xm_prev));
+  const active_set_result<R> opt = exact_optimum(sc, s, x, setup);
+  ASSERT_EQ(opt.status, active_set_status::optimal);
+  solver_settings settings = until_optimal(sc.problem.solver);
+  settings.two_sided = true;
+  const hildreth_data<double> data = make_hildreth_data<double>(h, settings);
+  ASSERT_EQ(data.partner, partner);
+  hildreth_workspace<double> ws(data.dims);
+  const auto out =
+      hildreth_online(data, ws, matrix_cast<double>(x), sc.reference, setup.u_prev, false);
+  EXPECT_EQ(out.status, hildreth_status::converged);
+  double worst = 0;
+  for (Eigen::Index i = 0; i < ws.dU.size(); ++i)
+    worst = std::max(worst, std::fabs(ws.dU(i) - scalar_traits<R>::to_double(opt.x(i))));
+  EXPECT_LT(worst, 1e-6) << "after " << out.sweeps << " sweeps";
+  for (int i = 0; i < 36; ++i) // at most one multiplier of a pair is positive
+    EXPECT_FALSE(ws.lambda(i) > 0 && ws.lambda(partner[static_cast<std::size_t>(i)]) > 0) << i;
+}
+
+TEST(Remedies, TwoSidedRowsAreNamedAndRefusedWithARelaxation) {
+  const std::string base = R"({"qmpc_scenario": 1, "model": {"A": [[1]], "B": [[1]], "C": [[1]]},
+    "horizon": {"prediction": 4, "control": 2}, "weights": {"input_rate": [0.1]},
+    "constraints": {"du_min": [-0.1], "du_max": [0.1]}, "reference": [1],
+    "state": {"xm": [0], "xm_prev": [0], "u_prev": [0]}, "solver": )";
+  const scenario sc = parse_scenario(base + R"({"two_sided": true}})", "two.json");
+  EXPECT_TRUE(sc.problem.solver.two_sided);
+  const std::vector<std::string> named = options_in_force(sc.problem);
+  ASSERT_EQ(named.size(), 1U);
+  EXPECT_EQ(named[0].rfind("two_sided", 0), 0U) << named[0];
+  try {
+    (void)parse_scenario(base + R"({"two_sided": true, "relaxation": 1.5}})", "two.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const scenario_error& e) {
+    EXPECT_NE(std::string(e.what()).find("solver.two_sided"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Remedies, CheckComparesThemSideBySide) {
   const std::string file = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
   const outcome o =

@@ -67,6 +67,14 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
       EXPECT_EQ(fns.count("__aeabi_dmul") + fns.count("__muldf3"), 1U) << t.name;
     }
   }
+  if (t.name == "cortex-m4f") { // a remedy's step exported: two-sided rows (data::partner)
+    scenario two = sc;
+    two.problem.solver.two_sided = true;
+    const target::measurement m = target::measure_step(two, parse_scalar_name("q15.16"), t, tools);
+    EXPECT_TRUE(m.bits_match) << "two-sided rows on " << t.name;
+    for (const target::case_cost& c : m.cases)
+      EXPECT_TRUE(c.bits_match) << "two-sided " << c.host.name << ": " << c.mismatch;
+  }
 }
 
 std::string target_test_name(const ::testing::TestParamInfo<std::string>& p) {

@@ -345,7 +345,8 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
   if (doc.contains("solver")) {
     const json& s = rd.object(doc, "solver", "solver");
     rd.known_keys(s, "solver",
-                  {"max_sweeps", "tolerance", "dual_update", "relaxation", "stop", "kkt_tolerance"},
+                  {"max_sweeps", "tolerance", "dual_update", "relaxation", "stop", "kkt_tolerance",
+                   "two_sided"},
                   sc.warnings);
     if (s.contains("max_sweeps"))
       pb.solver.max_sweeps = rd.integer(s["max_sweeps"], "solver.max_sweeps", 1, 10000000);
@@ -369,6 +370,13 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     if (s.contains("dual_update"))
       pb.solver.update = rd.choice(s["dual_update"], "solver.dual_update", dual_update::incremental,
                                    dual_update::full);
+    if (s.contains("two_sided")) {
+      if (!s["two_sided"].is_boolean()) rd.fail("solver.two_sided", "expected true or false");
+      pb.solver.two_sided = s["two_sided"].get<bool>();
+      if (pb.solver.two_sided && pb.solver.relaxation != 1)
+        rd.fail("solver.two_sided",
+                "expected false with a relaxation (the two-sided update is not relaxed)");
+    }
   }
   if (doc.contains("options")) {
     const json& o = rd.object(doc, "options", "options");

@@ -243,8 +243,8 @@ void require_certifiable(const scenario& sc) {
                          "an envelope (boxes on the state, its increment, the reference and "
                          "u(k-1)) to certify the step over");
   const mpc_problem& pb = sc.problem;
-  if (pb.solver.relaxation != 1 || pb.solver.stop != stop_rule::dlambda || pb.options.warm_start ||
-      pb.options.project_applied_move)
+  if (pb.solver.relaxation != 1 || pb.solver.stop != stop_rule::dlambda || pb.solver.two_sided ||
+      pb.options.warm_start || pb.options.project_applied_move)
     throw setup_error("solver", "the certificate covers the seed's step (cold start, no "
                                 "relaxation, the stop test on ||dlambda||^2, no projection of "
                                 "the applied move); this scenario sets a remedy");

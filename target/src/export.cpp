@@ -165,6 +165,12 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       h += fmt::format("{}{}", i ? ", " : "", im.shift_from[i]);
     h += "};\n";
   }
+  if (!im.partner.empty()) {
+    h += "inline constexpr int partner[] = {";
+    for (std::size_t i = 0; i < im.partner.size(); ++i)
+      h += fmt::format("{}{}", i ? ", " : "", im.partner[i]);
+    h += "};\n";
+  }
   h += "} // namespace data\n\n";
   h += fmt::format(
       "// the offline data as the step reads them; {} sweeps at most\n"
@@ -172,11 +178,11 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "    {{{{n, q, p, nu, m}}, data::Kx, data::Kr, data::M, data::g0, data::Gu, data::Gx,\n"
       "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
       "     qmpc::dual_update::{}, /* relaxed */ {}, data::omega, qmpc::stop_rule::{},\n"
-      "     data::kkt_tolerance, data::lambda_guard}},\n"
+      "     data::kkt_tolerance, data::lambda_guard, /* partner */ {}}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
       "    /* warm_start */ {}, /* project_applied_move */ {}, /* shift_from */ {}}};\n\n",
       im.max_sweeps, im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
-      im.warm_start, im.project_applied_move,
+      im.partner.empty() ? "nullptr" : "data::partner", im.warm_start, im.project_applied_move,
       im.shift_from.empty() ? "nullptr" : "data::shift_from");
   h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
 

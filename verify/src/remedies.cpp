@@ -15,6 +15,9 @@ std::vector<remedy> remedies_from(const solver_settings& seed, const controller_
     r.solver.relaxation = omega;
     out.push_back(r);
   }
+  remedy two{"two-sided rows", seed, opts};
+  two.solver.two_sided = true;
+  out.push_back(two);
   remedy kkt{"stop kkt 1e-4", seed, opts};
   kkt.solver.stop = stop_rule::kkt;
   kkt.solver.kkt_tolerance = 1e-4;

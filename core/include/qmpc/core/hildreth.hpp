@@ -140,13 +140,30 @@ struct hildreth_data {
   T omega{};
   stop_rule stop = stop_rule::dlambda;
   T kkt_tolerance{};
-  T lambda_guard{}; ///< fixed point: see hildreth_view
+  T lambda_guard{};         ///< fixed point: see hildreth_view
+  std::vector<int> partner; ///< two-sided rows: see hildreth_view (empty: off)
 
   [[nodiscard]] hildreth_view<T> view() const {
-    return {dims,          Kx.data(), Kr.data(),     M.data(),        g0.data(),
-            Gu.data(),     Gx.data(), Tdual.data(),  neg_diag.data(), inv_diag.data(),
-            EinvMt.data(), tolerance, max_sweeps,    update,          relaxed,
-            omega,         stop,      kkt_tolerance, lambda_guard};
+    return {dims,
+            Kx.data(),
+            Kr.data(),
+            M.data(),
+            g0.data(),
+            Gu.data(),
+            Gx.data(),
+            Tdual.data(),
+            neg_diag.data(),
+            inv_diag.data(),
+            EinvMt.data(),
+            tolerance,
+            max_sweeps,
+            update,
+            relaxed,
+            omega,
+            stop,
+            kkt_tolerance,
+            lambda_guard,
+            partner.empty() ? nullptr : partner.data()};
   }
 };
 
@@ -179,6 +196,25 @@ T dual_lambda_guard(const std::vector<T>& Tdual, const std::vector<T>& neg_diag,
   }
 }
 
+/// Two-sided rows: for each row of M the first unpaired row that is exactly its negative (a
+/// lower and an upper limit of the same combination of moves), or -1.
+inline std::vector<int> opposite_rows(const matrix<reference>& M) {
+  const auto rows = static_cast<int>(M.rows());
+  std::vector<int> partner(static_cast<std::size_t>(rows), -1);
+  for (int i = 0; i < rows; ++i) {
+    if (partner[static_cast<std::size_t>(i)] >= 0) continue;
+    for (int j = i + 1; j < rows; ++j) {
+      if (partner[static_cast<std::size_t>(j)] >= 0) continue;
+      if ((M.row(i) + M.row(j)).cwiseAbs().maxCoeff() == 0 && M.row(i).cwiseAbs().maxCoeff() != 0) {
+        partner[static_cast<std::size_t>(i)] = j;
+        partner[static_cast<std::size_t>(j)] = i;
+        break;
+      }
+    }
+  }
+  return partner;
+}
+
 /// Rounds the offline matrices once into T.
 template <scalar T>
 hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_settings& settings) {
@@ -204,6 +240,7 @@ hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_set
   if (d.stop == stop_rule::kkt)
     d.kkt_tolerance = scalar_traits<T>::from_double(settings.kkt_tolerance);
   d.lambda_guard = dual_lambda_guard<T>(d.Tdual, d.neg_diag, d.dims.m);
+  if (settings.two_sided) d.partner = opposite_rows(h.M);
   return d;
 }
 

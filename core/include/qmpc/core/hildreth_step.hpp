@@ -18,6 +18,14 @@
 #include <cstdint>
 #include <type_traits>
 
+// The sweep's helpers are lambdas; inlined, they cost what the code written out in the loop
+// would (GCC otherwise outlines them once a second call site appears).
+#if defined(__GNUC__)
+#define QMPC_STEP_INLINE __attribute__((always_inline))
+#else
+#define QMPC_STEP_INLINE
+#endif
+
 namespace qmpc {
 
 enum class hildreth_status : std::uint8_t {
@@ -70,6 +78,9 @@ struct hildreth_view {
   /// |T_ii| lambda_i, can leave the accumulator (incremental falls back to full above it).
   /// Unused in floating point.
   T lambda_guard;
+  /// A remedy, two-sided rows: partner[i] is the row of M opposite to row i (-1: none), and each
+  /// such pair is updated together, as one two-sided limit. nullptr: the seed's row-by-row sweep.
+  const int* partner;
 };
 
 namespace detail {
@@ -196,21 +207,12 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     return acc;
   };
 
+  const int* const partner = d.partner;
   hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero};
   for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
     dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
-    for (int i = 0; i < m; ++i) {
-      // w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
-      acc_t acc = row_sum(i);
-      traits::mac(acc, neg_diag[i], lambda[i]);
-      const T w = traits::round(acc) + Kv[i];
-      trace.value(quantity::w, w);
-      const T candidate = -(w * inv_diag[i]);
-      T next = zero < candidate ? candidate : zero; // (2.5.58)
-      if (d.relaxed) {
-        const T relaxed = lambda[i] + d.omega * (candidate - lambda[i]);
-        next = zero < relaxed ? relaxed : zero;
-      }
+    // lambda_i = next: the stop test's sum, and g = T lambda kept up to date
+    const auto update = [&](int i, const T& next) QMPC_STEP_INLINE {
       const T change = next - lambda[i];
       lambda[i] = next;
       trace.value(quantity::lambda, next);
@@ -227,6 +229,51 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
           }
         }
       }
+    };
+    // one row: w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
+    const auto row_update = [&](int i) QMPC_STEP_INLINE {
+      acc_t acc = row_sum(i);
+      traits::mac(acc, neg_diag[i], lambda[i]);
+      const T w = traits::round(acc) + Kv[i];
+      trace.value(quantity::w, w);
+      const T candidate = -(w * inv_diag[i]);
+      T next = zero < candidate ? candidate : zero; // (2.5.58)
+      if (d.relaxed) {
+        const T relaxed = lambda[i] + d.omega * (candidate - lambda[i]);
+        next = zero < relaxed ? relaxed : zero;
+      }
+      update(i, next);
+    };
+    for (int i = 0; i < m && partner == nullptr; ++i) row_update(i); // the seed's sweep
+    for (int i = 0; i < m && partner != nullptr; ++i) {
+      const int o = partner[i];
+      if (o < 0) {
+        row_update(i);
+        continue;
+      }
+      if (o < i) continue; // updated with row o
+      // two-sided rows (a remedy): rows i and o limit M_i dU from both sides; both multipliers
+      // minimise the dual together. With w'_i = T(i,:) lambda - T_ii lambda_i - T_io lambda_o +
+      // K_i (both rows' own terms out), and w'_o likewise: lambda_i = -w'_i / T_ii where w'_i <
+      // 0, else lambda_o = -w'_o / T_oo where w'_o < 0, the other (or both) zero (w'_i + w'_o =
+      // gamma_i + gamma_o > 0: at most one of them is negative).
+      const auto without_pair = [&](int a, int other) QMPC_STEP_INLINE {
+        acc_t acc = row_sum(a);
+        traits::mac(acc, neg_diag[a], lambda[a]);
+        traits::mac(acc, -Tdual[a * m + other], lambda[other]);
+        const T w = traits::round(acc) + Kv[a];
+        trace.value(quantity::w, w);
+        return w;
+      };
+      const T wi = without_pair(i, o);
+      const T wo = without_pair(o, i);
+      T next_i = zero, next_o = zero;
+      if (wi < zero)
+        next_i = -(wi * inv_diag[i]);
+      else if (wo < zero)
+        next_o = -(wo * inv_diag[o]);
+      update(i, next_i);
+      update(o, next_o);
     }
     out.last_dlambda2 = norm2.result();
     out.sweeps = sweep;

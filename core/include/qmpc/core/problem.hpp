@@ -59,6 +59,9 @@ struct solver_settings {
   double relaxation = 1;               ///< projected SOR's omega in (0, 2); 1: the seed's sweep
   stop_rule stop = stop_rule::dlambda; ///< kkt: stop on optimality (step_options.hpp)
   double kkt_tolerance = 1e-4;         ///< stop_rule::kkt's largest row residual
+  /// each pair of opposite rows (du_min/du_max, u_min/u_max, y limits) updated together as one
+  /// two-sided limit (hildreth_view::partner)
+  bool two_sided = false;
 };
 
 /// Options beyond the seed: all off by default, always named in output when on.
@@ -96,6 +99,9 @@ inline std::vector<std::string> options_in_force(const mpc_problem& pb) {
     t << "relaxation = " << pb.solver.relaxation << " (projected SOR; the seed: 1)";
     o.push_back(t.str());
   }
+  if (pb.solver.two_sided)
+    o.emplace_back("two_sided (each pair of opposite rows updated together as one two-sided "
+                   "limit; the seed: row by row)");
   if (pb.solver.stop == stop_rule::kkt) {
     std::ostringstream t;
     t << "stop = kkt, kkt_tolerance = " << pb.solver.kkt_tolerance

@@ -20,7 +20,9 @@
 // the same bits as "full" in fixed point) or "full" (every w from scratch); see step_options.hpp.
 // Remedies beyond the seed, all off by default: "relaxation": omega in (0, 2) (projected SOR;
 // 1 is the seed's sweep), "stop": "kkt" with "kkt_tolerance" (stop on optimality instead of
-// ||dlambda||^2; default 1e-4, in the rows' own units); in "options", "shift_warm_start": true
+// ||dlambda||^2; default 1e-4, in the rows' own units), "two_sided": true (each pair of opposite
+// rows, a lower and an upper limit of the same thing, updated together as one two-sided limit;
+// not with a relaxation); in "options", "shift_warm_start": true
 // (with "warm_start") starts each row from the previous lambda of the same limit one move
 // later: the horizon shifted by one sample.
 

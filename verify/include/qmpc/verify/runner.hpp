@@ -81,6 +81,7 @@ struct controller_image {
   bool warm_start = false;
   bool project_applied_move = false;
   std::vector<int> shift_from; ///< the shifted warm start's map (empty: none)
+  std::vector<int> partner;    ///< two-sided rows: hildreth_view::partner (empty: off)
   std::vector<std::int64_t> xm_prev, u_prev, lambda, r; ///< the state the next step starts from
   std::vector<std::int64_t> xm, dU;                     ///< the last step's input and move sequence
   [[nodiscard]] const raw_array& array(const std::string& name) const;

@@ -193,6 +193,7 @@ public:
     im.warm_start = data_.options.warm_start;
     im.project_applied_move = data_.options.project_applied_move;
     im.shift_from = data_.shift_from;
+    im.partner = s.partner;
     im.xm_prev = raw_bits(xm_prev_);
     im.u_prev = raw_bits(u_prev_);
     im.lambda = raw_bits(ws_.lambda);
