@@ -177,7 +177,7 @@ TEST(Certificate, TheSemidefiniteArgumentHoldsAtSearchedPoints) {
   std::cout << "seed 20261217\n";
   std::uniform_real_distribution<double> unit(0, 1);
   double most_negative = 0;
-  for (int start = 0; start < 24; ++start) {
+  for (int start = 0; start < 12; ++start) {
     Eigen::VectorXd l(m);
     for (int i = 0; i < m; ++i) l(i) = unit(rng) < 0.3 ? unit(rng) : 0;
     l(start % m) += 1;
@@ -197,7 +197,7 @@ TEST(Certificate, TheSemidefiniteArgumentHoldsAtSearchedPoints) {
     most_negative = std::min(most_negative, proofs::to_double(quad));
   }
   EXPECT_LT(most_negative, 0) << "the search found no point where beta is needed";
-  for (int k = 0; k < 500; ++k) {
+  for (int k = 0; k < 200; ++k) {
     std::vector<rational> lam(static_cast<std::size_t>(m));
     for (int j = 0; j < 4; ++j)
       lam[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(m))] +=

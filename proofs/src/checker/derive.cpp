@@ -863,7 +863,7 @@ std::optional<dual_choice> propose_dual(const step_data& d) {
     if (s && (!best || *s < best->s_bar)) best = dual_choice{*s, split, beta};
   };
   consider(0, 0);
-  for (const int k : {16, 15, 14, 12, 10, 8, 6, 4, 2, 1}) {
+  for (const int k : {16, 15, 14, 12, 8, 4}) {
     const rational t(k, 16);
     const std::optional<rational> beta = dv.propose_beta(t);
     if (beta) consider(t, *beta);
