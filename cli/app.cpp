@@ -181,6 +181,12 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                   "run the check with the seed's settings and with each named remedy (" +
                       verify::remedy_names() +
                       ") and compare them side by side (default representation: f64)");
+  std::string remedies_target;
+  check->add_option("--target", remedies_target,
+                    "with --remedies: also count each setting's step on this Cortex-M in QEMU (" +
+                        target::target_names() +
+                        "; the closed loop's step with the most sweeps, in the first "
+                        "representation)");
   check->add_flag("--json", json, "print every number as one JSON document");
   check->add_option("--output", output_path, output_help());
 
@@ -353,9 +359,31 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         progress = progress_bar(&err, "qmpc check");
       }
       const int threads = check_threads > 0 ? check_threads : default_threads();
+      if (!remedies_target.empty() && !check_remedies)
+        return fail("--target: expected --remedies with it (qmpc cost measures one setting)");
+      std::optional<target::toolchain> tools;
+      const target::target_spec* remedy_target = nullptr;
+      if (!remedies_target.empty()) {
+        try {
+          remedy_target = &target::find_target(remedies_target);
+        } catch (const std::invalid_argument& e) {
+          return fail("--target: expected " + std::string(e.what()) + ", found '" +
+                      printable(remedies_target) + "'");
+        }
+        tools = target::find_toolchain(); // before any work
+      }
       if (check_remedies) {
-        const auto results =
+        auto results =
             verify::compare_remedies(sc, check_settings, verify::default_remedies(sc), threads);
+        if (remedy_target != nullptr)
+          for (verify::remedy_result& r : results) {
+            const scalar_spec spec = parse_scalar_name(check_settings.scalars.front());
+            const target::measurement m = target::measure_step(verify::with_remedy(sc, r.setting),
+                                                               spec, *remedy_target, *tools);
+            const target::case_cost& most = m.cases.back(); // the most sweeps
+            r.cost = verify::remedy_cost{remedy_target->name, spec.canonical_name(),
+                                         most.instructions, most.modelled_cycles, m.bits_match};
+          }
         text = json ? verify::to_json(results).dump(2) + "\n" : reports::to_text(results);
       } else {
         const verify::check_report rep = verify::run_check(sc, check_settings, threads, progress);

@@ -15,13 +15,16 @@
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/core/model.hpp>
 #include <qmpc/core/scenario.hpp>
+#include <qmpc/reports/text.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/remedies.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <string>
+#include <utility>
 
 namespace qmpc::test {
 namespace {
@@ -317,6 +320,53 @@ TEST(Remedies, CheckComparesThemSideBySide) {
   const outcome text = run_qmpc({"check", file, "--remedies", "--steps", "3", "--sweep-cap", "50"});
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("relaxation 1.5"), std::string::npos) << text.out;
+}
+
+// A measured step cost (qmpc check --remedies --target) is shown beside the setting it belongs
+// to, in the text and in JSON; without a measurement neither shows one.
+TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
+  verify::check_settings settings;
+  settings.scalars = {"q15.16"};
+  settings.steps = 3;
+  settings.sweep_cap = 50;
+  const std::vector<verify::remedy> all = verify::default_remedies(quadcopter());
+  std::vector<verify::remedy_result> r = verify::compare_remedies(
+      quadcopter(), settings, {all[0], all[4]}); // the seed, two-sided rows
+  ASSERT_EQ(r[1].setting.name, "two-sided rows");
+  const std::string plain = reports::to_text(r);
+  EXPECT_EQ(plain.find("instructions"), std::string::npos) << plain;
+  EXPECT_TRUE(verify::to_json(r)[1].at("target_cost").is_null());
+  r[0].cost = verify::remedy_cost{"cortex-m4f", "q15.16", 471230, 500000.5, true};
+  r[1].cost = verify::remedy_cost{"cortex-m4f", "q15.16", 457890, 480000.25, false};
+  const std::string text = reports::to_text(r);
+  const std::size_t seed_line = text.find("\nseed ");
+  const std::size_t two_line = text.find("\ntwo-sided rows ");
+  ASSERT_NE(seed_line, std::string::npos) << text;
+  ASSERT_NE(two_line, std::string::npos) << text;
+  EXPECT_NE(text.substr(seed_line, text.find('\n', seed_line + 1) - seed_line).find("471230"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(
+      text.substr(two_line, text.find('\n', two_line + 1) - two_line).find("457890 (bits differ)"),
+      std::string::npos)
+      << text;
+  EXPECT_NE(text.find("on cortex-m4f (QEMU) in q15.16"), std::string::npos) << text;
+  const nlohmann::json j = verify::to_json(r);
+  EXPECT_EQ(j[1].at("target_cost").at("instructions"), 457890);
+  EXPECT_EQ(j[1].at("target_cost").at("bits_match"), false);
+  EXPECT_EQ(j[0].at("target_cost").at("target"), "cortex-m4f");
+  // --target belongs to --remedies, and names a target
+  const std::string file = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  for (const auto& [args, says] :
+       {std::pair{std::vector<std::string>{"check", file, "--target", "cortex-m4f"},
+                  "--target: expected --remedies"},
+        std::pair{std::vector<std::string>{"check", file, "--remedies", "--target", "m9"},
+                  "--target: expected"}}) {
+    const outcome o = run_qmpc(args);
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+    EXPECT_NE(o.err.find(says), std::string::npos) << o.err;
+  }
 }
 
 } // namespace

@@ -50,15 +50,18 @@ std::string remedy_names() {
   return out;
 }
 
+scenario with_remedy(const scenario& sc, const remedy& r) {
+  scenario variant = sc;
+  variant.problem.solver = r.solver;
+  variant.problem.options = r.options;
+  return variant;
+}
+
 std::vector<remedy_result> compare_remedies(const scenario& sc, const check_settings& settings,
                                             const std::vector<remedy>& remedies, int threads) {
   std::vector<remedy_result> out;
-  for (const remedy& r : remedies) {
-    scenario variant = sc;
-    variant.problem.solver = r.solver;
-    variant.problem.options = r.options;
-    out.push_back({r, run_check(variant, settings, threads)});
-  }
+  for (const remedy& r : remedies)
+    out.push_back({r, run_check(with_remedy(sc, r), settings, threads), std::nullopt});
   return out;
 }
 
@@ -77,8 +80,17 @@ nlohmann::json to_json(const std::vector<remedy_result>& results) {
                       {"worst_du_violation_fraction", c.worst_du.fraction},
                       {"worst_u_violation_fraction", c.worst_u.fraction},
                       {"worst_primal_violation", c.worst_kkt.primal_violation}});
+    nlohmann::json cost = nullptr;
+    if (r.cost)
+      cost = {{"target", r.cost->target},
+              {"representation", r.cost->representation},
+              {"case", "the closed loop's step with the most sweeps"},
+              {"instructions", r.cost->instructions},
+              {"modelled_cycles", r.cost->modelled_cycles},
+              {"bits_match", r.cost->bits_match}};
     out.push_back({{"setting", r.setting.name},
                    {"options", r.report.options},
+                   {"target_cost", cost},
                    {"accuracy", r.report.settings.accuracy},
                    {"sweeps_needed",
                     {{"p50", r.report.sweeps_needed.p50},

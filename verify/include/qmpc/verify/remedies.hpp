@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,10 +29,24 @@ std::vector<remedy> default_remedies(const scenario& sc);
 /// The names of default_remedies after the seed's, in order, joined by "; ".
 std::string remedy_names();
 
+/// The step's cost on a target (filled by the caller that measures it: qmpc check --remedies
+/// --target): the instructions of the closed loop's step with the most sweeps, counted in QEMU.
+struct remedy_cost {
+  std::string target;
+  std::string representation;
+  std::uint64_t instructions = 0;
+  double modelled_cycles = 0;
+  bool bits_match = false; ///< the target computed the host's bits
+};
+
 struct remedy_result {
   remedy setting;
   check_report report;
+  std::optional<remedy_cost> cost;
 };
+
+/// The scenario with the remedy's solver settings and options in place of its own.
+scenario with_remedy(const scenario& sc, const remedy& r);
 
 /// Runs the check of `sc` once per remedy (each with the scenario's own problem, only the
 /// solver settings and options replaced), the representations on `threads` threads.
