@@ -228,6 +228,12 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                      "(default qmpc-part-K-of-N.json)");
   report->add_option("--max-work", report_req.max_work, max_work_help())
       ->check(CLI::PositiveNumber);
+  report->add_flag("--remedies", report_req.remedies,
+                   "also compare the named remedies with the seed's settings, each scenario's "
+                   "closed loop checked once per setting (" +
+                       verify::remedy_names() +
+                       "); with --target, each setting's step counted "
+                       "on the target in the first representation");
   report->add_option("--target", report_req.target,
                      "also measure on this Cortex-M and recommend a representation (qmpc "
                      "recommend), as each scenario's first section");
@@ -376,14 +382,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         auto results =
             verify::compare_remedies(sc, check_settings, verify::default_remedies(sc), threads);
         if (remedy_target != nullptr)
-          for (verify::remedy_result& r : results) {
-            const scalar_spec spec = parse_scalar_name(check_settings.scalars.front());
-            const target::measurement m = target::measure_step(verify::with_remedy(sc, r.setting),
-                                                               spec, *remedy_target, *tools);
-            const target::case_cost& most = m.cases.back(); // the most sweeps
-            r.cost = verify::remedy_cost{remedy_target->name, spec.canonical_name(),
-                                         most.instructions, most.modelled_cycles, m.bits_match};
-          }
+          target::measure_remedies(sc, results, parse_scalar_name(check_settings.scalars.front()),
+                                   *remedy_target, *tools);
         text = json ? verify::to_json(results).dump(2) + "\n" : reports::to_text(results);
       } else {
         const verify::check_report rep = verify::run_check(sc, check_settings, threads, progress);

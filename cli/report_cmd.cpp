@@ -4,7 +4,9 @@
 #include "progress.hpp"
 
 #include <qmpc/numerics/scalar_names.hpp>
+#include <qmpc/target/measure.hpp>
 #include <qmpc/target/recommend.hpp>
+#include <qmpc/verify/remedies.hpp>
 
 #include <fmt/format.h>
 
@@ -29,6 +31,9 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
       err << "qmpc: warning: " << line << '\n';
     }
   }
+  if (request.remedies && !request.shard.empty())
+    throw reports::report_error("--remedies: not with --shard (the comparison is made by the run "
+                                "that writes the whole report)");
   std::optional<target::toolchain> tools;
   if (!request.target.empty()) {
     if (!request.shard.empty())
@@ -76,6 +81,29 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
     for (std::size_t i = 0; i < scenarios.size(); ++i)
       report["scenarios"][i]["recommendation"] =
           target::to_json(target::recommend(scenarios[i].sc, rs));
+  }
+  if (request.remedies) {
+    const int threads = s.threads > 0
+                            ? s.threads
+                            : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+    verify::check_settings cs;
+    cs.scalars = s.scalars;
+    cs.steps = s.steps;
+    cs.sweep_cap = s.sweep_cap;
+    cs.accuracy = s.accuracy;
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      const scenario& sc = scenarios[i].sc;
+      std::vector<verify::remedy_result> results =
+          verify::compare_remedies(sc, cs, verify::default_remedies(sc), threads);
+      if (tools)
+        target::measure_remedies(sc, results, parse_scalar_name(s.scalars.front()),
+                                 target::find_target(request.target), *tools);
+      report["scenarios"][i]["remedies"] = verify::to_json(results);
+      report["scenarios"][i]["provenance"]["remedies"] =
+          tools ? "measured: each setting's closed loop judged in 50 digits, and its step counted "
+                  "on the target in QEMU"
+                : "measured: each setting's closed loop judged in 50 digits";
+    }
   }
   write_directory(dir, reports::render_report(report, library));
   return dir;

@@ -21,6 +21,7 @@ struct report_request {
   double max_work = 0; ///< refuse to start above this many multiply-accumulates (0: no cap)
   /// With a target: each scenario's recommendation (qmpc recommend) is its first section.
   std::string target;
+  bool remedies = false; ///< each scenario's remedies side by side (verify/remedies.hpp)
   std::optional<double> clock_mhz;
   double rate_hz = 250;
 };

@@ -163,6 +163,41 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   expect_no_temporaries();
 }
 
+// report --remedies: each scenario's remedies side by side, as check --remedies computes them
+// (the seed's row is the nominal run's own figures), in report.json and as a table.
+TEST_F(Report, RemediesAreComparedWhenAsked) {
+  const std::string sc = file("s.json", small_scenario());
+  const std::vector<std::string> tail = {"--scalar", "f64", "--no-precision-sweep"};
+  ASSERT_EQ(run(args({"report", sc, "--out", path("plain")}, tail)).code, 0);
+  const json plain = json::parse(read(dir_ / "plain" / "report.json"));
+  EXPECT_FALSE(plain.at("scenarios").at(0).contains("remedies"));
+  const outcome o = run(args({"report", sc, "--remedies", "--out", path("r")}, tail));
+  ASSERT_EQ(o.code, 0) << o.err;
+  const json rep = json::parse(read(dir_ / "r" / "report.json"));
+  const json& s = rep.at("scenarios").at(0);
+  const json& rem = s.at("remedies");
+  ASSERT_EQ(rem.size(), verify::default_remedies(load_scenario(sc)).size());
+  EXPECT_EQ(rem[0].at("setting"), "seed");
+  const json& seed = rem[0].at("representations").at(0);
+  const json& nominal = s.at("nominal").at("representations").at(0);
+  EXPECT_EQ(seed.at("worst_du_violation_fraction"),
+            nominal.at("worst_du_violation").at("fraction_of_limit"));
+  EXPECT_EQ(seed.at("worst_move_error"), nominal.at("worst_move_error"));
+  EXPECT_EQ(seed.at("budget_hits"), nominal.at("budget_hits"));
+  EXPECT_EQ(rem[0].at("sweeps_needed").at("max"),
+            s.at("nominal").at("reference").at("sweeps_needed").at("max"));
+  EXPECT_EQ(s.at("provenance").at("remedies").get<std::string>().rfind("measured", 0), 0U);
+  const std::string md = read(dir_ / "r" / "report.md");
+  EXPECT_NE(md.find("### Remedies (measured)"), std::string::npos);
+  EXPECT_NE(md.find("| two-sided rows | f64 |"), std::string::npos) << md;
+  EXPECT_NE(read(dir_ / "r" / "index.html").find("two-sided rows"), std::string::npos);
+  // made by the run that writes the whole report
+  const outcome shard =
+      run(args({"report", sc, "--remedies", "--shard", "1/2", "--out", path("p.json")}, tail));
+  EXPECT_EQ(shard.code, 2);
+  EXPECT_NE(shard.err.find("--remedies: not with --shard"), std::string::npos) << shard.err;
+}
+
 TEST_F(Report, SameInputsAndSeedGiveTheSameBytesWhateverTheThreads) {
   const std::string sc = file("s.json", small_scenario());
   // one worker thread against one per core (the shared defaults ask for two)

@@ -333,6 +333,48 @@ doc::table recommendation_table(const json& rec) {
   return t;
 }
 
+// The remedies side by side (qmpc report --remedies): per setting and representation the sweeps
+// needed for the accuracy and, at the budget, the errors, the budget hits and the verdict; the
+// target's instruction count where it was measured.
+doc::table remedies_table(const json& rem) {
+  const bool measured = !rem.empty() && !rem.front().at("target_cost").is_null();
+  doc::table t;
+  t.header = {"setting", "repr.",       "sweeps needed (median)",
+              "(worst)", "move error",  "du viol.",
+              "u viol.", "budget hits", "verdict"};
+  if (measured) t.header.push_back("instructions");
+  for (const json& r : rem) {
+    const json& need = r.at("sweeps_needed");
+    for (const json& c : r.at("representations")) {
+      std::vector<std::string> row = {r.at("setting").get<std::string>(),
+                                      c.at("scalar").get<std::string>(),
+                                      num(need.at("p50"), "{:.0f}"),
+                                      num(need.at("max"), "{:.0f}"),
+                                      num(c.at("worst_move_error"), "{:.3g}"),
+                                      num(c.at("worst_du_violation_fraction"), "{:.3g}"),
+                                      num(c.at("worst_u_violation_fraction"), "{:.3g}"),
+                                      integer(c.at("budget_hits")) + "/" + integer(c.at("steps")),
+                                      c.at("verdict").get<std::string>()};
+      if (measured) {
+        const json& cost = r.at("target_cost");
+        row.push_back(!cost.is_null() && cost.at("representation") == c.at("scalar")
+                          ? integer(cost.at("instructions")) +
+                                (cost.at("bits_match") == true ? "" : " (bits differ)")
+                          : "-");
+      }
+      t.rows.push_back(std::move(row));
+    }
+  }
+  t.caption = "Sweeps needed: in 50 digits, to bring the applied move within the accuracy; the "
+              "median over the constrained steps and the largest (the cap when a step never gets "
+              "there). Move error and violations: fractions of the limit, at the budget.";
+  if (measured)
+    t.caption += " Instructions: the step's exact count on " +
+                 rem.front().at("target_cost").at("target").get<std::string>() +
+                 " (QEMU) at the state of the setting's closed loop with the most sweeps.";
+  return t;
+}
+
 doc::document build_document(const json& report) {
   using doc::code;
   using doc::emphasis;
@@ -415,6 +457,12 @@ doc::document build_document(const json& report) {
       d.add_plot(precision_plot(sc));
       data.insert(data.end(),
                   {text(", "), link("precision sweep", prefix + "-precision-sweep.csv")});
+    }
+    if (sc.contains("remedies")) {
+      d.heading(3, "Remedies (measured)");
+      d.paragraph({text("The seed's settings and each named remedy, the same engine and "
+                        "thresholds for every setting (qmpc check --remedies).")});
+      d.add_table(remedies_table(sc.at("remedies")));
     }
     if (!sc.at("monte_carlo").is_null()) {
       d.heading(3, "Monte Carlo (measured)");

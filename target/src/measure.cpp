@@ -449,4 +449,14 @@ measurement measure_step(const scenario& sc_in, const scalar_spec& spec, const t
   return m;
 }
 
+void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
+                      const scalar_spec& spec, const target_spec& target, const toolchain& tools) {
+  for (verify::remedy_result& r : results) {
+    const measurement m = measure_step(verify::with_remedy(sc, r.setting), spec, target, tools);
+    const case_cost& most = m.cases.back(); // the loop's step with the most sweeps
+    r.cost = verify::remedy_cost{target.name, spec.canonical_name(), most.instructions,
+                                 most.modelled_cycles, m.bits_match};
+  }
+}
+
 } // namespace qmpc::target

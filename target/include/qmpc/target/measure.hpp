@@ -7,6 +7,7 @@
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/target/cycle_model.hpp>
+#include <qmpc/verify/remedies.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -115,5 +116,11 @@ measurement measure_step(const scenario& sc, const scalar_spec& spec, const targ
 
 /// Every number of the measurement.
 nlohmann::json to_json(const measurement& m);
+
+/// Each remedy's step measured on the target in the representation: the instructions of its
+/// closed loop's step with the most sweeps (what qmpc check --remedies --target and qmpc report
+/// --remedies --target show).
+void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
+                      const scalar_spec& spec, const target_spec& target, const toolchain& tools);
 
 } // namespace qmpc::target
