@@ -82,7 +82,8 @@ public:
   // Rows whose rows of M are equal or opposite (a limit pair, or a move's limit that a u limit
   // repeats) enter lambda'T lambda and lambda'T~ lambda only through nu_c = sum over the class
   // of +-lambda_i, when T~ keeps the exact data's relation (row i of T~ is +-row c: rounding to
-  // nearest is odd, so a pair's rounded rows are opposite). Then lambda'(T~ - t T) lambda =
+  // nearest is odd away from ties, so a pair's rounded rows are usually opposite; the exact
+  // check below decides). Then lambda'(T~ - t T) lambda =
   // nu'(T~ - t T)_c nu and S >= sum_i gamma_lo_i lambda_i >= sum_c W_c |nu_c| >= ||W nu||_2,
   // W_c the smallest gamma_lo of the class: the test runs on the classes, with W in place of G.
   // Without the relation each row is its own class.
@@ -484,9 +485,9 @@ private:
   // the Slater point dU = 0, whose slack is gamma > 0):
   //   S = gamma' lambda <= 1/2 F'HF + q(lambda),  q(lambda) = 1/2 lambda'T lambda + lambda'K,
   // since q(lambda) = 1/2 ||M'lambda + F||_H^2 - 1/2 F'HF + S. The step descends the rounded
-  // dual q~ (T~, K~) one coordinate at a time, each update within delta_i of the exact
-  // coordinate minimiser's value (terms()), so from lambda = 0 every iterate has q~ <= Q =
-  // sweeps sum_i delta_i; and q <= q~ + a S + b S^2 / 2 (the defects of K~ and T~). So every
+  // dual q~ (T~, K~) one coordinate at a time, each update raising it over the exact
+  // coordinate minimiser's value by a bounded amount, so from lambda = 0 every iterate has q~ <=
+  // Q (descent()); and q <= q~ + a S + b S^2 / 2 (the defects of K~ and T~). So every
   // iterate has S <= G(S) = phi + Q + a S + b S^2 / 2 (the entrywise argument). The
   // semidefinite one keeps 1/2 ||M'lambda + F||_H^2 = 1/2 y^2: with T~ - t T + beta W^2
   // positive definite on the classes (reduce_rows), -1/2 lambda'D lambda <= 1/2 (1 - t)
@@ -542,11 +543,15 @@ private:
   // s). The rows already updated hold their stored values, the others o; and the point with
   // lambda* in row i lies in {lambda >= 0, gamma_lo' lambda <= S_bar} = P: it is the minimum of
   // q~ along the row from the iterate before (in P by induction), so q~ <= Q on the segment to
-  // it, and S cannot cross (r1, r2) there (dual()). So a sweep's rises sum to at most sum_i
-  // F_i(o_i, v_i) with o, v in P, whose maximum is at vertices (0 and S_bar / gamma_lo_k e_k):
-  // the sum at 0 plus the largest rise of one row from 0 to its vertex, twice when o matters
-  // (d_i != 0 for some row, and the two vertices may differ). Falls back to the per-row bounds
-  // of terms() when rho >= 1 or inv~ <= 0 somewhere.
+  // it, and S cannot cross (r1, r2) there (dual()). So the rises of a sweep up to and including
+  // row i's update sum to at most sum_j F_j(o_j, v_j), o the iterate at the end of the sweep
+  // before (in P) and v = (s_1 .. s_(i-1), lambda*_i, o_(i+1) .. o_m) (in P: the point above),
+  // the rows after i counted with F_j(o_j, o_j) >= 0; and a whole sweep the same with v its
+  // last iterate. The maximum of that sum over o, v in P is at vertices (0 and S_bar /
+  // gamma_lo_k e_k): the sum at 0 plus the largest rise of one row from 0 to its vertex, twice
+  // when o matters (d_i != 0 for some row, and the two vertices may differ). So every partial
+  // sum of the budget's rises is at most sweeps times that. Falls back to the per-row bounds of
+  // terms() when rho >= 1 somewhere (inv~ > 0 is validate()'s).
   [[nodiscard]] rational descent(const rational& s_bar) const {
     const int m = d_.m;
     bool vertex = true, uses_old = false;
@@ -587,7 +592,7 @@ private:
     const int m = d_.m;
     c.s_bar = ch.s_bar;
     c.split = ch.split;
-    c.beta = ch.beta;
+    c.beta = ch.split != 0 ? ch.beta : rational(0); // the entrywise argument uses none
     c.closes = false;
     if (!slater_) {
       c.reason = slater_reason_;
@@ -624,8 +629,9 @@ private:
     // quad S^2 + 1/2 (1 - t) lambda'T lambda (the last term only in the semidefinite argument),
     // and lambda'T lambda <= (y + sqrt(2 phi))^2 <= (1 + e) y^2 + (1 + 1/e) 2 phi; with e =
     // t / (2 - t): y^2 <= 2 r (r phi + Q + tail), r = (2 - t) / t, where tail is the largest
-    // value of (a - 1) S + 1/2 quad S^2 on [0, S_bar] (convex: at an end). t = 1: y^2 <= 2 (phi
-    // + Q + tail).
+    // value of (a - 1) S + 1/2 quad S^2 on [0, S_bar] (convex: at an end; 0 once the bound
+    // closes, since G(S_bar) < S_bar, but computed rather than assumed). t = 1: y^2 <= 2 (phi +
+    // Q + tail).
     const rational r = (2 - split) / split;
     const rational tail =
         max_of(rational(0), rational((c.k_defect - 1) * s_bar + quad * s_bar * s_bar / 2));
