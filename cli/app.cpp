@@ -370,13 +370,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       std::optional<target::toolchain> tools;
       const target::target_spec* remedy_target = nullptr;
       if (!remedies_target.empty()) {
-        try {
-          remedy_target = &target::find_target(remedies_target);
-        } catch (const std::invalid_argument& e) {
-          return fail("--target: expected " + std::string(e.what()) + ", found '" +
-                      printable(remedies_target) + "'");
-        }
-        tools = target::find_toolchain(); // before any work
+        remedy_target = &target_named(remedies_target); // toolchain_error: one line, exit 2
+        tools = target::find_toolchain();               // before any work
       }
       if (check_remedies) {
         auto results =

@@ -69,28 +69,22 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
   const std::string dir = request.out.empty() ? "qmpc-report" : request.out;
   const std::string library = reports::load_plot_library();
   nlohmann::json report = reports::compute_report(scenarios, s);
+  const int threads = s.threads > 0
+                          ? s.threads
+                          : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   if (tools) {
     target::recommend_settings rs;
     rs.target = request.target;
     rs.clock_mhz = request.clock_mhz;
     rs.rate_hz = request.rate_hz;
     rs.accuracy = s.accuracy;
-    rs.threads = s.threads > 0
-                     ? s.threads
-                     : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+    rs.threads = threads;
     for (std::size_t i = 0; i < scenarios.size(); ++i)
       report["scenarios"][i]["recommendation"] =
           target::to_json(target::recommend(scenarios[i].sc, rs));
   }
   if (request.remedies) {
-    const int threads = s.threads > 0
-                            ? s.threads
-                            : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
-    verify::check_settings cs;
-    cs.scalars = s.scalars;
-    cs.steps = s.steps;
-    cs.sweep_cap = s.sweep_cap;
-    cs.accuracy = s.accuracy;
+    const verify::check_settings cs = reports::check_settings_of(s, s.scalars);
     for (std::size_t i = 0; i < scenarios.size(); ++i) {
       const scenario& sc = scenarios[i].sc;
       std::vector<verify::remedy_result> results =

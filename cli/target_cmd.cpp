@@ -16,8 +16,6 @@
 
 namespace qmpc::cli {
 
-namespace {
-
 const target::target_spec& target_named(const std::string& name) {
   try {
     return target::find_target(name);
@@ -26,6 +24,8 @@ const target::target_spec& target_named(const std::string& name) {
                                   name + "'");
   }
 }
+
+namespace {
 
 /// A function's name without its template arguments and parameters ("qmpc::controller_step<>").
 std::string short_name(std::string f) {

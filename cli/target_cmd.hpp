@@ -3,6 +3,8 @@
 // representation's step measured on a Cortex-M) and `qmpc recommend` (float or fixed point for
 // this target, ranked, with reasons). Their options are declared in app.cpp.
 
+#include <qmpc/target/measure.hpp>
+
 #include <cstdint>
 #include <optional>
 #include <ostream>
@@ -29,6 +31,9 @@ struct target_request {
   bool json = false;
   int threads = 0; ///< 0: one per core
 };
+
+/// The target of that name; a name no target has is a toolchain_error "--target: expected ...".
+const target::target_spec& target_named(const std::string& name);
 
 /// Runs the command; exit status 0, or 1 when the target's answer differs from the host's
 /// (cost). Throws on bad input (the caller prints the one line and exits with 2).

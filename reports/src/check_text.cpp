@@ -1,6 +1,10 @@
 // The text of a check, for people.
 
+#include "document.hpp"
+#include "report_internal.hpp"
+
 #include <qmpc/reports/text.hpp>
+#include <qmpc/verify/remedies.hpp>
 
 #include <fmt/format.h>
 
@@ -106,38 +110,10 @@ std::string to_text(const check_report& r) {
 std::string to_text(const std::vector<verify::remedy_result>& results) {
   if (results.empty()) return "";
   const check_report& first = results.front().report;
-  std::string out = fmt::format(
-      "remedies on {} ({} steps; the same engine and thresholds for every setting): the sweeps "
-      "Hildreth needs in 50 digits to bring the applied move within {:g}% of the smallest rate "
-      "limit, and at the budget ({} sweeps) the applied move's worst error (fraction of that "
-      "limit), the worst rate and input violations (fractions of the limit), the budget hits\n\n",
-      first.file, first.steps, 100 * first.settings.accuracy, first.max_sweeps);
-  const remedy_cost* measured = results.front().cost ? &*results.front().cost : nullptr;
-  out += fmt::format("{:<28} {:>8} {:>10} {:>8} {:>11} {:>10} {:>10} {:>9}  {}\n", "setting",
-                     "repr.", "needed", "(worst)", "move error", "du viol.", "u viol.", "hits",
-                     measured ? "verdict    instructions" : "verdict");
-  for (const remedy_result& r : results) {
-    for (const representation_check& c : r.report.representations) {
-      std::string verdict = verdict_word(c.result);
-      if (r.cost && c.scalar == r.cost->representation)
-        verdict = fmt::format("{:<7}  {:>14}{}", verdict, r.cost->instructions,
-                              r.cost->bits_match ? "" : " (bits differ)");
-      out += fmt::format(
-          "{:<28} {:>8} {:>10.0f} {:>8.0f} {:>11.3g} {:>10.3g} {:>10.3g} {:>4}/{:<4}  {}\n",
-          r.setting.name, c.scalar, r.report.sweeps_needed.p50, r.report.sweeps_needed.max,
-          c.worst_move_error, c.worst_du.fraction, c.worst_u.fraction, c.budget_hits, c.steps,
-          verdict);
-    }
-  }
-  out += "\nneeded: median over the constrained steps; (worst): the largest (the cap when a step "
-         "never gets there). Move error within the accuracy on every step is what a remedy must "
-         "reach within the budget.\n";
-  if (measured)
-    out += fmt::format("instructions: the step's exact instruction count on {} (QEMU) in {}, at "
-                       "the state of the setting's closed loop with the most sweeps: the step's "
-                       "time at the budget, in the target's own instructions.\n",
-                       measured->target, measured->representation);
-  return out;
+  return fmt::format("remedies on {} ({} steps; accuracy {:g}% of the smallest rate limit; budget "
+                     "{} sweeps; the same engine and thresholds for every setting)\n\n",
+                     first.file, first.steps, 100 * first.settings.accuracy, first.max_sweeps) +
+         doc::to_plain_text(detail::remedies_table(verify::to_json(results)));
 }
 
 } // namespace qmpc::reports

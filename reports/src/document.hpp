@@ -119,5 +119,8 @@ private:
 /// The two renderings. `plot_library` and the assets are inlined into the HTML.
 std::string to_markdown(const document& d);
 std::string to_html(const document& d, const std::string& plot_library);
+/// A table as plain text for a terminal: columns padded to their widest cell (the first left,
+/// the others right), then the caption.
+std::string to_plain_text(const table& t);
 
 } // namespace qmpc::reports::doc

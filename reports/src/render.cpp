@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <string_view>
+#include <vector>
 
 namespace qmpc::reports {
 namespace {
@@ -146,6 +148,32 @@ std::string markdown(const table& t) {
   if (!t.caption.empty()) out.append(1, '\n').append(markdown_escape(t.caption)).append(1, '\n');
   return out.append(1, '\n');
 }
+
+} // namespace
+
+std::string to_plain_text(const table& t) {
+  std::vector<std::size_t> width(t.header.size(), 0);
+  const auto widen = [&](const std::vector<std::string>& row) {
+    for (std::size_t i = 0; i < row.size() && i < width.size(); ++i)
+      width[i] = std::max(width[i], row[i].size());
+  };
+  widen(t.header);
+  for (const auto& r : t.rows) widen(r);
+  const auto line = [&](const std::vector<std::string>& row) {
+    std::string out;
+    for (std::size_t i = 0; i < row.size() && i < width.size(); ++i) {
+      const std::string pad(width[i] - row[i].size(), ' ');
+      out += i == 0 ? row[i] + pad : "  " + pad + row[i];
+    }
+    return out + "\n";
+  };
+  std::string out = line(t.header);
+  for (const auto& r : t.rows) out += line(r);
+  if (!t.caption.empty()) out += "\n" + t.caption + "\n";
+  return out;
+}
+
+namespace {
 
 std::string html(const table& t) {
   std::string out = "<table>\n<thead><tr>";

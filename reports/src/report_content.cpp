@@ -367,11 +367,16 @@ doc::table remedies_table(const json& rem) {
   }
   t.caption = "Sweeps needed: in 50 digits, to bring the applied move within the accuracy; the "
               "median over the constrained steps and the largest (the cap when a step never gets "
-              "there). Move error and violations: fractions of the limit, at the budget.";
-  if (measured)
+              "there). Move error and violations: fractions of the limit, at the budget; move "
+              "error within the accuracy on every step is what a remedy must reach within the "
+              "budget.";
+  if (measured) {
+    const json& cost = rem.front().at("target_cost");
     t.caption += " Instructions: the step's exact count on " +
-                 rem.front().at("target_cost").at("target").get<std::string>() +
-                 " (QEMU) at the state of the setting's closed loop with the most sweeps.";
+                 cost.at("target").get<std::string>() + " (QEMU) in " +
+                 cost.at("representation").get<std::string>() + ", at " +
+                 cost.at("case").get<std::string>() + " of each setting's own closed loop.";
+  }
   return t;
 }
 

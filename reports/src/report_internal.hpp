@@ -27,6 +27,10 @@ std::string scenario_title(const json& sc);
 /// "scenario-N", the prefix of a scenario's CSV files (N from 1).
 std::string csv_prefix(std::size_t s);
 
+/// The remedies side by side (verify::to_json of compare_remedies): the table that report.md,
+/// index.html and qmpc check --remedies all show.
+doc::table remedies_table(const json& remedies);
+
 /// The document: everything the report says, once.
 doc::document build_document(const json& report);
 

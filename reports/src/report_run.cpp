@@ -98,15 +98,6 @@ json problem_json(const scenario& sc) {
   return j;
 }
 
-check_settings check_settings_of(const report_settings& s, std::vector<std::string> scalars) {
-  check_settings c;
-  c.scalars = std::move(scalars);
-  c.steps = s.steps;
-  c.sweep_cap = s.sweep_cap;
-  c.accuracy = s.accuracy;
-  return c;
-}
-
 double least_headroom(const representation_check& r) {
   double h = std::numeric_limits<double>::infinity();
   for (const range_entry& e : r.ranges) h = std::min(h, e.headroom_bits);
@@ -326,6 +317,15 @@ json monte_carlo_summary(const json& samples, const std::vector<std::string>& sc
 }
 
 } // namespace
+
+check_settings check_settings_of(const report_settings& s, std::vector<std::string> scalars) {
+  check_settings c;
+  c.scalars = std::move(scalars);
+  c.steps = s.steps;
+  c.sweep_cap = s.sweep_cap;
+  c.accuracy = s.accuracy;
+  return c;
+}
 
 shard_spec parse_shard(const std::string& text) {
   const auto slash = text.find('/');

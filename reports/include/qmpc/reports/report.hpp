@@ -60,6 +60,10 @@ struct report_scenario {
 /// 64-bit FNV-1a of `bytes`, as 16 hex digits: identifies the input a part was computed from.
 std::string fingerprint_of(const std::string& bytes);
 
+/// The check engine's settings that the report's settings imply, for these representations.
+verify::check_settings check_settings_of(const report_settings& s,
+                                         std::vector<std::string> scalars);
+
 /// Reads and parses a scenario file for a report (scenario_error on failure).
 report_scenario load_report_scenario(const std::string& path);
 
