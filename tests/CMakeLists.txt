@@ -4,7 +4,6 @@
 set(CMAKE_UNITY_BUILD OFF)
 find_package(GTest REQUIRED)
 find_package(rapidcheck REQUIRED)
-include(GoogleTest)
 
 # RapidCheck in CI: a fixed seed and a bounded case count (override with RC_PARAMS).
 set(QMPC_RC_PARAMS "seed=20261213 max_success=200" CACHE STRING "RapidCheck parameters for ctest")
@@ -45,14 +44,21 @@ target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
 set_target_properties(qmpc_test_support PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
-# qmpc_test(NAME [COST N] [HEAVY] SOURCES...): COST orders a fresh run (ctest starts costly tests
-# first, so that the long ones do not end a parallel run alone). HEAVY: the program spends its
-# time in code it compiles itself, so it is optimised (QMPC_HEAVY_TEST_OPTIMIZATION) and parses
-# its own headers (the shared precompiled header is built at the other level).
+# qmpc_test(NAME [COST N] [SHARDS N] [HEAVY] SOURCES...): ctest runs the program in SHARDS
+# processes (googletest's own sharding: the i-th test goes to shard i mod N), not one process per
+# test: under the sanitizers a process start costs 0.1 to 0.16 s, about 70 s over the 566 tests
+# (their sum was 345 s; the sharded run's test step took 134 s where it had taken 173 s). A failing shard prints the failing tests
+# (--gtest_brief); `NAME --gtest_filter=...` runs one test. COST orders a fresh run (ctest starts
+# costly tests first, so that the long ones do not end a parallel run alone). HEAVY: the program
+# spends its time in code it compiles itself, so it is optimised (QMPC_HEAVY_TEST_OPTIMIZATION)
+# and parses its own headers (the shared precompiled header is built at the other level).
 function(qmpc_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "HEAVY" "COST" "")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "HEAVY" "COST;SHARDS" "")
   if(NOT arg_COST)
     set(arg_COST 0)
+  endif()
+  if(NOT arg_SHARDS)
+    set(arg_SHARDS 1)
   endif()
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   set_target_properties(${name} PROPERTIES QMPC_NO_FUZZ_COVERAGE ON) # never fuzzed
@@ -65,11 +71,20 @@ function(qmpc_test name)
     target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})
     target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "RC_PARAMS=${QMPC_RC_PARAMS}" COST ${arg_COST})
+  math(EXPR last "${arg_SHARDS} - 1")
+  foreach(i RANGE ${last})
+    set(test ${name})
+    if(arg_SHARDS GREATER 1)
+      set(test ${name}.${i})
+    endif()
+    add_test(NAME ${test} COMMAND ${name} --gtest_brief=1)
+    set_tests_properties(${test} PROPERTIES
+      ENVIRONMENT "RC_PARAMS=${QMPC_RC_PARAMS};GTEST_TOTAL_SHARDS=${arg_SHARDS};GTEST_SHARD_INDEX=${i}"
+      COST ${arg_COST} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  endforeach()
 endfunction()
 
-qmpc_test(numerics_tests COST 10 HEAVY fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
+qmpc_test(numerics_tests COST 90 SHARDS 6 HEAVY fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
           fixed_properties_test.cpp qvalue_twin_test.cpp)
 
 # find_package(qmpc) from an installed tree, proven by a separate consumer project.
@@ -83,18 +98,18 @@ qmpc_test(core_tests core_test.cpp)
 qmpc_test(hildreth_tests hildreth_typed_test.cpp)
 qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it replaces operator new
 qmpc_test(scenario_tests scenario_test.cpp)
-qmpc_test(verification_tests verification_test.cpp verification_properties_test.cpp remedies_test.cpp)
-qmpc_test(twin_loop_tests twin_loop_test.cpp dual_update_test.cpp support/typed_runner.cpp)
+qmpc_test(verification_tests COST 30 SHARDS 2 verification_test.cpp verification_properties_test.cpp remedies_test.cpp)
+qmpc_test(twin_loop_tests COST 20 SHARDS 2 twin_loop_test.cpp dual_update_test.cpp support/typed_runner.cpp)
 
 if(QMPC_BUILD_CLI)
-  qmpc_test(cli_tests COST 100 cli_test.cpp process_test.cpp)
+  qmpc_test(cli_tests COST 100 SHARDS 3 cli_test.cpp process_test.cpp)
   add_dependencies(cli_tests qmpc)
   qmpc_test(bad_input_tests bad_input_test.cpp)
-  qmpc_test(report_tests report_test.cpp)
+  qmpc_test(report_tests COST 45 SHARDS 2 report_test.cpp)
   qmpc_test(output_tests output_test.cpp)
-  qmpc_test(gate_tests gate_test.cpp)
+  qmpc_test(gate_tests COST 40 SHARDS 2 gate_test.cpp)
   qmpc_test(target_tests target_test.cpp)
-  qmpc_test(proofs_tests proofs_test.cpp)
+  qmpc_test(proofs_tests COST 95 SHARDS 4 proofs_test.cpp)
   add_test(NAME proofs.checker_links_nothing_else
            COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIBRARY=$<TARGET_FILE:qmpc_proof_checker>
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/proofs/check_independent.cmake)
@@ -133,7 +148,7 @@ if(QMPC_BUILD_CLI)
   set_property(CACHE QMPC_BROWSER_TEST PROPERTY STRINGS AUTO ON OFF)
   if(NOT QMPC_BROWSER_TEST STREQUAL "OFF" AND NOT QMPC_SANITIZE)
     if(QMPC_CHROMIUM)
-      qmpc_test(report_browser_tests report_browser_test.cpp)
+      qmpc_test(report_browser_tests COST 60 report_browser_test.cpp)
     elseif(QMPC_BROWSER_TEST STREQUAL "ON")
       message(FATAL_ERROR "QMPC_BROWSER_TEST=ON but chromium was not found (run scripts/setup)")
     else()
@@ -181,7 +196,7 @@ if(NOT QMPC_TARGET_TESTS STREQUAL "OFF")
     # the step measured in QEMU, bit for bit against the host
     find_program(QMPC_QEMU_SYSTEM_ARM qemu-system-arm)
     if(QMPC_BUILD_CLI AND QMPC_QEMU_SYSTEM_ARM)
-      qmpc_test(target_cost_tests COST 80 target_cost_test.cpp)
+      qmpc_test(target_cost_tests COST 80 SHARDS 3 target_cost_test.cpp)
     elseif(QMPC_TARGET_TESTS STREQUAL "ON")
       message(FATAL_ERROR "QMPC_TARGET_TESTS=ON but qemu-system-arm was not found (run scripts/setup)")
     endif()
