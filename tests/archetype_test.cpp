@@ -37,12 +37,13 @@ loop_run<T> run(const mpc_problem& pb, int steps) {
   std::vector<typename scalar_traits<T>::accumulator> g(K.size());
   for (auto& v : lambda) v = T(0);
   for (auto& v : r) v = scalar_traits<T>::from_double(1.0);
-  const controller_buffers<T> b{{x_unc.data(), K.data(), lambda.data(), g.data(), dU.data()},
-                                x.data(),
-                                xm_prev.data(),
-                                u_prev.data(),
-                                u.data(),
-                                du.data()};
+  const controller_buffers<T> b{
+      {x_unc.data(), K.data(), lambda.data(), g.data(), dU.data(), nullptr, nullptr},
+      x.data(),
+      xm_prev.data(),
+      u_prev.data(),
+      u.data(),
+      du.data()};
   vector<double> plant = vector<double>::Zero(d.n);
   loop_run<T> out;
   for (int k = 0; k < steps; ++k) {

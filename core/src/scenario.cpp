@@ -346,7 +346,7 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     const json& s = rd.object(doc, "solver", "solver");
     rd.known_keys(s, "solver",
                   {"max_sweeps", "tolerance", "dual_update", "relaxation", "stop", "kkt_tolerance",
-                   "two_sided"},
+                   "two_sided", "polish_rounds"},
                   sc.warnings);
     if (s.contains("max_sweeps"))
       pb.solver.max_sweeps = rd.integer(s["max_sweeps"], "solver.max_sweeps", 1, 10000000);
@@ -377,6 +377,8 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
         rd.fail("solver.two_sided",
                 "expected false with a relaxation (the two-sided update is not relaxed)");
     }
+    if (s.contains("polish_rounds"))
+      pb.solver.polish_rounds = rd.integer(s["polish_rounds"], "solver.polish_rounds", 0, 100);
   }
   if (doc.contains("options")) {
     const json& o = rd.object(doc, "options", "options");

@@ -244,10 +244,10 @@ void require_certifiable(const scenario& sc) {
                          "u(k-1)) to certify the step over");
   const mpc_problem& pb = sc.problem;
   if (pb.solver.relaxation != 1 || pb.solver.stop != stop_rule::dlambda || pb.solver.two_sided ||
-      pb.options.warm_start || pb.options.project_applied_move)
+      pb.solver.polish_rounds > 0 || pb.options.warm_start || pb.options.project_applied_move)
     throw setup_error("solver", "the certificate covers the seed's step (cold start, no "
                                 "relaxation, the stop test on ||dlambda||^2, no projection of "
-                                "the applied move); this scenario sets a remedy");
+                                "the applied move, no polish); this scenario sets a remedy");
 }
 
 // Derives the bounds, with the best S_bar found.

@@ -147,6 +147,8 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
                    "constraint rows\ninline constexpr int n = {}, q = {}, p = {}, nu = {}, m = "
                    "{};\n\n",
                    d.n, d.q, d.p, d.nu, d.m);
+  h += fmt::format("inline constexpr bool polish = {}; // solver.polish_rounds > 0\n\n",
+                   im.polish_rounds > 0);
   h += "namespace data {\n";
   if (spec.kind == scalar_spec::family::fixed)
     h +=
@@ -159,6 +161,8 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
   h += fmt::format("inline constexpr scalar omega = {};\n", value_literal(spec, im.omega));
   h += fmt::format("inline constexpr scalar kkt_tolerance = {};\n",
                    value_literal(spec, im.kkt_tolerance));
+  h += fmt::format("inline constexpr scalar polish_pivot = {};\n",
+                   value_literal(spec, im.polish_pivot));
   if (!im.shift_from.empty()) {
     h += "inline constexpr int shift_from[] = {";
     for (std::size_t i = 0; i < im.shift_from.size(); ++i)
@@ -178,12 +182,13 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "    {{{{n, q, p, nu, m}}, data::Kx, data::Kr, data::M, data::g0, data::Gu, data::Gx,\n"
       "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
       "     qmpc::dual_update::{}, /* relaxed */ {}, data::omega, qmpc::stop_rule::{},\n"
-      "     data::kkt_tolerance, data::lambda_guard, /* partner */ {}}},\n"
+      "     data::kkt_tolerance, data::lambda_guard, /* partner */ {},\n"
+      "     /* polish_rounds */ {}, data::polish_pivot}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
       "    /* warm_start */ {}, /* project_applied_move */ {}, /* shift_from */ {}}};\n\n",
       im.max_sweeps, im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
-      im.partner.empty() ? "nullptr" : "data::partner", im.warm_start, im.project_applied_move,
-      im.shift_from.empty() ? "nullptr" : "data::shift_from");
+      im.partner.empty() ? "nullptr" : "data::partner", im.polish_rounds, im.warm_start,
+      im.project_applied_move, im.shift_from.empty() ? "nullptr" : "data::shift_from");
   h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
 
 /// The controller's state and buffers (static storage; nothing is allocated).
@@ -198,6 +203,9 @@ struct controller {
   scalar lambda[at_least_one(m)]{};     // the multipliers (kept for a warm start)
   qmpc::scalar_traits<scalar>::accumulator g[at_least_one(m)]{}; // T lambda, kept by the sweeps
   scalar dU[at_least_one(nu)]{};        // the whole move sequence
+  // the polish's factor, solves and slacks, and its rows (used with solver.polish_rounds > 0)
+  scalar polish_work[polish ? nu * nu + 3 * nu + m : 1]{};
+  int polish_rows[polish ? 2 * m + 3 * nu : 1]{};
 
   /// Starts from plant state xm(-1) and input u(-1); the multipliers start at zero.
   void reset(const scalar* xm_prev0, const scalar* u_prev0) {
@@ -208,7 +216,7 @@ struct controller {
 
   /// One sample: the measured plant state xm(k) and the reference r(k) in; u(k) in `u`.
   qmpc::controller_outcome<scalar> step(const scalar* xm, const scalar* r) {
-    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, g, dU},
+    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, g, dU, polish_work, polish_rows},
                                              x, xm_prev, u_prev, u, du};
     return qmpc::controller_step(view, b, xm, r);
   }

@@ -123,19 +123,39 @@ struct reference_trace {
 
 /// Watches the sweeps of one reference step and ends them at the first sweep whose applied
 /// move (the first p entries of dU = x_unc - E^-1 M' lambda, computed as the step computes them)
-/// is within `tolerance` of the exact optimum's.
+/// is within `tolerance` of the exact optimum's. With polish, the move is the one a step ending
+/// at that sweep applies: from the polished lambda when the polish finds a KKT point (watched
+/// over the first polish_watch_sweeps sweeps; later sweeps count without it).
 class move_watch {
 public:
+  static constexpr int polish_watch_sweeps = 2000;
   move_watch(const hildreth_view<R>& v, const vector<R>& du_star, double tolerance)
       : v_(v), du_star_(du_star), tolerance_(tolerance),
-        x_unc_(static_cast<std::size_t>(du_star.size())) {}
+        x_unc_(static_cast<std::size_t>(du_star.size())) {
+    if (v.polish_rounds > 0) {
+      const auto m = static_cast<std::size_t>(v.dims.m);
+      const auto nu = static_cast<std::size_t>(v.dims.nu);
+      K_.resize(m);
+      lambda_.resize(m);
+      work_.resize(nu * nu + 3 * nu + m);
+      rows_.resize(2 * m + 3 * nu);
+    }
+  }
   void value(quantity q, const R& value) {
     if (q == quantity::x_unc && seen_ < x_unc_.size()) x_unc_[seen_++] = value;
+    if (q == quantity::K && seen_K_ < K_.size()) K_[seen_K_++] = value;
   }
   template <class T>
   void value(quantity, const T&) {}
   void sweep_done(int sweep, const R* lambda, int m, const R&) {
     if (sweep % 256 == 0) throw_if_cancelled();
+    if (v_.polish_rounds > 0 && sweep <= polish_watch_sweeps) {
+      std::copy(lambda, lambda + m, lambda_.begin());
+      const hildreth_buffers<R> b{nullptr, K_.data(),    lambda_.data(), nullptr,
+                                  nullptr, work_.data(), rows_.data()};
+      no_trace none;
+      if (hildreth_polish(v_, b, none)) lambda = lambda_.data();
+    }
     R worst = 0;
     for (std::size_t j = 0; j < x_unc_.size(); ++j) {
       const R du = x_unc_[j] - dot(v_.EinvMt + static_cast<std::ptrdiff_t>(j) * m, lambda, m);
@@ -152,6 +172,9 @@ private:
   double tolerance_;
   std::vector<R> x_unc_;
   std::size_t seen_ = 0;
+  std::vector<R> K_, lambda_, work_; // polish: K as the step computed it, and the polish's own
+  std::vector<int> rows_;
+  std::size_t seen_K_ = 0;
   int reached_ = 0;
 };
 
@@ -193,6 +216,7 @@ public:
     m.k = pt.k;
     m.status = rec.status;
     m.sweeps = rec.sweeps;
+    m.polished = rec.polished;
     m.last_dlambda2 = rec.last_dlambda2;
     m.dlambda2 = rec.dlambda2;
     m.events = rec.events;
@@ -270,6 +294,7 @@ void accumulate(representation_check& out, step_metrics m, const step_judge& jud
     if (!std::isfinite(value)) out.non_finite = true;
   ++out.steps;
   if (m.status == hildreth_status::budget_exhausted) ++out.budget_hits;
+  if (m.polished) ++out.polished_steps;
   sweeps.push_back(m.sweeps);
   out.worst_kkt.stationarity = std::max(out.worst_kkt.stationarity, m.kkt.stationarity);
   out.worst_kkt.primal_violation = std::max(out.worst_kkt.primal_violation, m.kkt.primal_violation);

@@ -18,6 +18,16 @@ std::vector<remedy> remedies_from(const solver_settings& seed, const controller_
   remedy two{"two-sided rows", seed, opts};
   two.solver.two_sided = true;
   out.push_back(two);
+  for (const int sweeps : {40, 10, 5}) {
+    remedy polish{sweeps == 40 ? std::string("polish") : fmt::format("{} sweeps, polish", sweeps),
+                  seed, opts};
+    polish.solver.polish_rounds = 50;
+    // the acceptance test's tolerance: a Q format's rounded T and K leave slacks of active rows
+    // about 1e-2 from zero (q15.16 here), which 1e-4 would call violated
+    polish.solver.kkt_tolerance = 1e-2;
+    if (sweeps != 40) polish.solver.max_sweeps = sweeps;
+    out.push_back(polish);
+  }
   remedy kkt{"stop kkt 1e-4", seed, opts};
   kkt.solver.stop = stop_rule::kkt;
   kkt.solver.kkt_tolerance = 1e-4;
@@ -74,6 +84,7 @@ nlohmann::json to_json(const std::vector<remedy_result>& results) {
                       {"verdict", to_string(c.result)},
                       {"steps", c.steps},
                       {"budget_hits", c.budget_hits},
+                      {"polished_steps", c.polished_steps},
                       {"sweeps_p50", c.sweeps.p50},
                       {"sweeps_max", c.sweeps.max},
                       {"worst_move_error", c.worst_move_error},

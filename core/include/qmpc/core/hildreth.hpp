@@ -142,6 +142,8 @@ struct hildreth_data {
   T kkt_tolerance{};
   T lambda_guard{};         ///< fixed point: see hildreth_view
   std::vector<int> partner; ///< two-sided rows: see hildreth_view (empty: off)
+  int polish_rounds = 0;    ///< polish: see hildreth_view (0: off)
+  T polish_pivot{};
 
   [[nodiscard]] hildreth_view<T> view() const {
     return {dims,
@@ -163,7 +165,9 @@ struct hildreth_data {
             stop,
             kkt_tolerance,
             lambda_guard,
-            partner.empty() ? nullptr : partner.data()};
+            partner.empty() ? nullptr : partner.data(),
+            polish_rounds,
+            polish_pivot};
   }
 };
 
@@ -237,10 +241,21 @@ hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_set
   d.stop = settings.stop;
   // rounded only when used (1 does not fit every format)
   if (d.relaxed) d.omega = scalar_traits<T>::from_double(settings.relaxation);
-  if (d.stop == stop_rule::kkt)
+  if (d.stop == stop_rule::kkt || settings.polish_rounds > 0)
     d.kkt_tolerance = scalar_traits<T>::from_double(settings.kkt_tolerance);
   d.lambda_guard = dual_lambda_guard<T>(d.Tdual, d.neg_diag, d.dims.m);
   if (settings.two_sided) d.partner = opposite_rows(h.M);
+  if (settings.polish_rounds > 0) {
+    if constexpr (!divides<T>) {
+      throw setup_error("solver.polish_rounds", std::string("the polish divides; ") +
+                                                    scalar_traits<T>::name() + " has no division");
+    } else {
+      d.polish_rounds = settings.polish_rounds;
+      // a pivot below this share of T_ii is rounding: the row depends on the earlier ones
+      d.polish_pivot =
+          scalar_traits<T>::from_double(std::max(1e-9, 64 * scalar_traits<T>::resolution()));
+    }
+  }
   return d;
 }
 
@@ -257,13 +272,18 @@ template <class T>
 struct hildreth_workspace {
   vector<T> x_unc, K, lambda, dU;
   std::vector<typename scalar_traits<T>::accumulator> g; ///< T lambda (dual_update::incremental)
+  std::vector<T> polish_work;                            ///< the polish's factor, solves and slacks
+  std::vector<int> polish_rows;
 
   explicit hildreth_workspace(const step_dims& d)
       : x_unc(vector<T>::Constant(d.nu, T{})), K(vector<T>::Constant(d.m, T{})),
         lambda(vector<T>::Constant(d.m, T{})), dU(vector<T>::Constant(d.nu, T{})),
-        g(static_cast<std::size_t>(d.m), scalar_traits<T>::zero_accumulator()) {}
+        g(static_cast<std::size_t>(d.m), scalar_traits<T>::zero_accumulator()),
+        polish_work(static_cast<std::size_t>(d.nu * d.nu + 3 * d.nu + d.m), T{}),
+        polish_rows(static_cast<std::size_t>(2 * d.m + 3 * d.nu), 0) {}
   [[nodiscard]] hildreth_buffers<T> buffers() {
-    return {x_unc.data(), K.data(), lambda.data(), g.data(), dU.data()};
+    return {x_unc.data(), K.data(),           lambda.data(),     g.data(),
+            dU.data(),    polish_work.data(), polish_rows.data()};
   }
 };
 

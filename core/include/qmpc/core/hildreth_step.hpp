@@ -15,6 +15,7 @@
 #include <qmpc/core/step_options.hpp>
 #include <qmpc/numerics/scalar_traits.hpp>
 
+#include <concepts>
 #include <cstdint>
 #include <type_traits>
 
@@ -81,6 +82,11 @@ struct hildreth_view {
   /// A remedy, two-sided rows: partner[i] is the row of M opposite to row i (-1: none), and each
   /// such pair is updated together, as one two-sided limit. nullptr: the seed's row-by-row sweep.
   const int* partner;
+  /// A remedy, polish: after the sweeps, up to this many rounds of solving the KKT system on a
+  /// guessed active set (hildreth_polish). 0: the seed, none.
+  int polish_rounds;
+  /// polish: a row joins the active set when its LDL' pivot exceeds polish_pivot T_ii
+  T polish_pivot;
 };
 
 namespace detail {
@@ -107,6 +113,8 @@ struct hildreth_buffers {
   T* lambda;                             // m (kept between calls for a warm start)
   typename step_accumulator<T>::type* g; // m: T lambda (dual_update::incremental)
   T* dU;                                 // nu: the move sequence
+  T* polish_work;   // polish: nu nu + 3 nu + m (L, D, y, lambda_A, slack); nullptr without it
+  int* polish_rows; // polish: 2 m + 3 nu (the guess, the active set, the next guess)
 };
 
 template <class T>
@@ -114,6 +122,7 @@ struct hildreth_outcome {
   hildreth_status status;
   int sweeps;
   T last_dlambda2; ///< ||lambda - lambda_prev||^2 of the last sweep
+  bool polished;   ///< polish: lambda is the polished KKT point (the sweeps' lambda otherwise)
 };
 
 /// The trace policy that records nothing.
@@ -123,6 +132,116 @@ struct no_trace {
   template <class T>
   constexpr void sweep_done(int, const T*, int, const T&) noexcept {}
 };
+
+/// Whether T divides (the polish does; the rest of the step never divides).
+template <class T>
+inline constexpr bool divides = requires(T a, T b) {
+  { a / b } -> std::convertible_to<T>;
+};
+
+/// A remedy beyond the seed, polish (hildreth_view::polish_rounds > 0), after the sweeps: the
+/// rows with lambda_i > 0 are a guess of the active set. An independent subset A of them (an LDL'
+/// of T_AA, largest lambda first; a row whose pivot is at most polish_pivot T_ii depends on the
+/// earlier ones and is left out) gives lambda_A from T_AA lambda_A = -K_A. The answer is kept when
+/// it is a KKT point of the dual within kkt_tolerance: lambda_A >= 0 and every slack
+/// T(i,A) lambda_A + K_i >= -kkt_tolerance (the primal rows M_i dU <= gamma_i, since the slack
+/// is gamma_i - M_i dU); T_AA lambda_A = -K_A makes the rows of A tight. Otherwise one change
+/// makes the next round's guess: the most negative multiplier leaves A, or else the most
+/// violated row joins it. After polish_rounds rounds without a KKT point the sweeps' lambda stays.
+/// Divides: once a row of A and once a solve.
+template <class T, class Trace>
+bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Trace& trace) {
+  using traits = scalar_traits<T>;
+  using acc_t = typename traits::accumulator;
+  const int m = d.dims.m;
+  const int nu = d.dims.nu;
+  const T zero = T(0);
+  const T* const Tm = d.Tdual;
+  T* const L = b.polish_work; // row-major nu x nu, unit lower triangle below the diagonal
+  T* const D = L + nu * nu;
+  T* const y = D + nu;
+  T* const lA = y + nu;
+  T* const s = lA + nu;
+  int* const guess = b.polish_rows; // m + nu: a row of A can also be violated (by rounding)
+  int* const A = guess + m + nu;
+  int* const next = A + nu; // m + nu
+  // the first guess: rows with lambda > 0, largest first (insertion sort)
+  int ng = 0;
+  for (int i = 0; i < m; ++i) {
+    if (!(zero < b.lambda[i])) continue;
+    int k = ng++;
+    while (k > 0 && b.lambda[guess[k - 1]] < b.lambda[i]) {
+      guess[k] = guess[k - 1];
+      --k;
+    }
+    guess[k] = i;
+  }
+  for (int round = 0; round < d.polish_rounds; ++round) {
+    int a = 0;
+    for (int k = 0; k < ng && a < nu; ++k) {
+      const int c = guess[k];
+      // L y = T(A, c), then the pivot T_cc - sum_j y_j^2 / D_j
+      for (int j = 0; j < a; ++j) {
+        acc_t acc = traits::zero_accumulator();
+        for (int l = 0; l < j; ++l) traits::mac(acc, -L[j * nu + l], y[l]);
+        y[j] = traits::round(acc) + Tm[A[j] * m + c];
+      }
+      acc_t acc = traits::zero_accumulator();
+      for (int j = 0; j < a; ++j) traits::mac(acc, -(y[j] / D[j]), y[j]);
+      const T pivot = traits::round(acc) + Tm[c * m + c];
+      trace.value(quantity::polish, pivot);
+      if (!(d.polish_pivot * Tm[c * m + c] < pivot)) continue; // depends on the rows of A
+      for (int j = 0; j < a; ++j) {
+        L[a * nu + j] = y[j] / D[j];
+        trace.value(quantity::polish, L[a * nu + j]);
+      }
+      D[a] = pivot;
+      A[a++] = c;
+    }
+    // L D L' lambda_A = -K_A
+    for (int j = 0; j < a; ++j) {
+      acc_t acc = traits::zero_accumulator();
+      for (int l = 0; l < j; ++l) traits::mac(acc, -L[j * nu + l], y[l]);
+      y[j] = traits::round(acc) - b.K[A[j]];
+      trace.value(quantity::polish, y[j]);
+    }
+    for (int j = a - 1; j >= 0; --j) {
+      acc_t acc = traits::zero_accumulator();
+      for (int l = j + 1; l < a; ++l) traits::mac(acc, -L[l * nu + j], lA[l]);
+      lA[j] = traits::round(acc) + y[j] / D[j];
+      trace.value(quantity::polish, lA[j]);
+    }
+    // the most negative multiplier of A, and the most violated row
+    int worst_a = -1;
+    for (int j = 0; j < a; ++j)
+      if (lA[j] < zero && (worst_a < 0 || lA[j] < lA[worst_a])) worst_a = j;
+    int worst_row = -1;
+    for (int i = 0; i < m; ++i) {
+      acc_t acc = traits::zero_accumulator();
+      for (int j = 0; j < a; ++j) traits::mac(acc, Tm[i * m + A[j]], lA[j]);
+      s[i] = traits::round(acc) + b.K[i];
+      trace.value(quantity::polish, s[i]);
+      if (s[i] < -d.kkt_tolerance && (worst_row < 0 || s[i] < s[worst_row])) worst_row = i;
+    }
+    if (worst_a < 0 && worst_row < 0) { // a KKT point
+      for (int i = 0; i < m; ++i) b.lambda[i] = zero;
+      for (int j = 0; j < a; ++j) {
+        b.lambda[A[j]] = lA[j];
+        trace.value(quantity::lambda, lA[j]);
+      }
+      return true;
+    }
+    // one change a round: the most negative multiplier leaves A, or else the most violated row
+    // joins it (first, so that a row of A it depends on is the one left out)
+    int nn = 0;
+    if (worst_a < 0) next[nn++] = worst_row;
+    for (int j = 0; j < a; ++j)
+      if (j != worst_a) next[nn++] = A[j];
+    for (int k = 0; k < nn; ++k) guess[k] = next[k];
+    ng = nn;
+  }
+  return false;
+}
 
 /// One QP: Hildreth's sweeps from lambda = 0 (or, with warm_start, from the buffers' lambda).
 template <class T, class Trace>
@@ -166,7 +285,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
       trace.value(quantity::dU, b.dU[i]);
     }
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
-    return {hildreth_status::unconstrained_optimal, 0, zero};
+    return {hildreth_status::unconstrained_optimal, 0, zero, false};
   }
   if (!warm_start)
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
@@ -208,7 +327,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
   };
 
   const int* const partner = d.partner;
-  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero};
+  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero, false};
   for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
     dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
     // lambda_i = next: the stop test's sum, and g = T lambda kept up to date
@@ -297,6 +416,9 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
       out.status = hildreth_status::converged;
       break;
     }
+  }
+  if constexpr (divides<T>) {
+    if (d.polish_rounds > 0) out.polished = hildreth_polish(d, b, trace);
   }
   // dU = -E^-1 F - E^-1 M' lambda, (2.5.54)
   for (int i = 0; i < nu; ++i) {

@@ -62,6 +62,9 @@ struct solver_settings {
   /// each pair of opposite rows (du_min/du_max, u_min/u_max, y limits) updated together as one
   /// two-sided limit (hildreth_view::partner)
   bool two_sided = false;
+  /// after the sweeps, up to this many rounds of solving the KKT system on a guessed active set,
+  /// kept when it is a KKT point within kkt_tolerance (hildreth_polish); 0: none
+  int polish_rounds = 0;
 };
 
 /// Options beyond the seed: all off by default, always named in output when on.
@@ -102,6 +105,14 @@ inline std::vector<std::string> options_in_force(const mpc_problem& pb) {
   if (pb.solver.two_sided)
     o.emplace_back("two_sided (each pair of opposite rows updated together as one two-sided "
                    "limit; the seed: row by row)");
+  if (pb.solver.polish_rounds > 0) {
+    std::ostringstream t;
+    t << "polish_rounds = " << pb.solver.polish_rounds
+      << ", kkt_tolerance = " << pb.solver.kkt_tolerance
+      << " (after the sweeps, the KKT system solved on the rows with lambda > 0, kept when it "
+         "is a KKT point; the seed: none)";
+    o.push_back(t.str());
+  }
   if (pb.solver.stop == stop_rule::kkt) {
     std::ostringstream t;
     t << "stop = kkt, kkt_tolerance = " << pb.solver.kkt_tolerance
@@ -187,6 +198,9 @@ inline void validate(const mpc_problem& pb) {
                       "expected a positive integer, got " + std::to_string(pb.solver.max_sweeps));
   if (!(pb.solver.tolerance > 0) || !std::isfinite(pb.solver.tolerance))
     throw setup_error("solver.tolerance", "expected a positive number");
+  if (pb.solver.polish_rounds < 0 || pb.solver.polish_rounds > 100)
+    throw setup_error("solver.polish_rounds", "expected an integer from 0 (none) to 100, got " +
+                                                  std::to_string(pb.solver.polish_rounds));
 }
 
 } // namespace qmpc

@@ -17,10 +17,11 @@ enum class quantity : std::uint8_t {
   dlambda2,   ///< ||lambda - lambda_prev||^2 of a sweep
   correction, ///< E^-1 M' lambda
   dU,         ///< the move sequence, (2.5.54)
-  u           ///< the applied input
+  u,          ///< the applied input
+  polish      ///< polish (a remedy): its pivots, factors, solves and slacks
 };
 
-inline constexpr int quantity_count = 11;
+inline constexpr int quantity_count = 12;
 
 constexpr const char* to_string(quantity q) {
   switch (q) {
@@ -35,6 +36,7 @@ constexpr const char* to_string(quantity q) {
   case quantity::correction: return "E^-1 M' lambda";
   case quantity::dU: return "dU";
   case quantity::u: return "u";
+  case quantity::polish: return "polish";
   }
   return "?";
 }

@@ -58,6 +58,7 @@ struct step_metrics {
   int k = 0;
   hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
+  bool polished = false; ///< polish: the answer is the polished KKT point
   double last_dlambda2 = 0;
   std::vector<double> dlambda2;   ///< per sweep
   kkt_residuals<double> kkt{};    ///< on the exact QP
@@ -119,6 +120,7 @@ struct representation_check {
   double tolerance_in_type = 0;
   int steps = 0;
   int budget_hits = 0;
+  int polished_steps = 0; ///< polish: the steps whose answer is the polished KKT point
   percentiles sweeps;
   kkt_residuals<double> worst_kkt{};
   double worst_distance_to_optimum = 0;

@@ -37,6 +37,7 @@ struct representation_info {
 struct step_record {
   hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
+  bool polished = false; ///< polish: the answer is the polished KKT point
   double last_dlambda2 = 0;
   double projection_distance = 0;
   std::vector<double> dlambda2;                  ///< ||dlambda||^2 after each sweep
@@ -82,6 +83,8 @@ struct controller_image {
   bool project_applied_move = false;
   std::vector<int> shift_from; ///< the shifted warm start's map (empty: none)
   std::vector<int> partner;    ///< two-sided rows: hildreth_view::partner (empty: off)
+  int polish_rounds = 0;       ///< polish: hildreth_view::polish_rounds (0: off)
+  std::int64_t polish_pivot = 0;
   std::vector<std::int64_t> xm_prev, u_prev, lambda, r; ///< the state the next step starts from
   std::vector<std::int64_t> xm, dU;                     ///< the last step's input and move sequence
   [[nodiscard]] const raw_array& array(const std::string& name) const;

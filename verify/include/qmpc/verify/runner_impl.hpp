@@ -127,6 +127,7 @@ public:
     out.events = events.counts();
     trace_.record_into(nullptr);
     out.status = o.status;
+    out.polished = o.polished;
     out.sweeps = o.sweeps;
     out.last_dlambda2 = scalar_traits<T>::to_double(o.last_dlambda2);
     out.projection_distance = scalar_traits<T>::to_double(o.projection_distance);
@@ -151,6 +152,7 @@ public:
     out.events = events.counts();
     trace_.record_into(nullptr);
     out.status = o.status;
+    out.polished = o.polished;
     out.sweeps = o.sweeps;
     out.last_dlambda2 = scalar_traits<T>::to_double(o.last_dlambda2);
     out.dU = exact(ws_.dU);
@@ -194,6 +196,8 @@ public:
     im.project_applied_move = data_.options.project_applied_move;
     im.shift_from = data_.shift_from;
     im.partner = s.partner;
+    im.polish_rounds = s.polish_rounds;
+    im.polish_pivot = raw_bits(&s.polish_pivot, 1).front();
     im.xm_prev = raw_bits(xm_prev_);
     im.u_prev = raw_bits(u_prev_);
     im.lambda = raw_bits(ws_.lambda);
