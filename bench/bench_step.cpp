@@ -9,7 +9,8 @@
 // state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
 // date; full: every w from scratch), then two remedies with the incremental update
 // (relaxation_1.5: projected SOR; stop_kkt_1e-4: the stop test on optimality; two_sided: each
-// pair of opposite rows updated together). Time per QP is
+// pair of opposite rows updated together; polish and 5_sweeps_polish: 40 or 5 sweeps, then the
+// KKT system solved on the guessed active set, 50 rounds, tolerance 1e-2). Time per QP is
 // the iteration time / the QPs counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
@@ -156,6 +157,13 @@ void register_for(const char* name) {
   solver_settings two;
   two.two_sided = true;
   settings.emplace_back("two_sided", two);
+  for (const int sweeps : {40, 5}) {
+    solver_settings polish;
+    polish.max_sweeps = sweeps;
+    polish.polish_rounds = 50;
+    polish.kkt_tolerance = 1e-2;
+    settings.emplace_back(sweeps == 40 ? "polish" : "5_sweeps_polish", polish);
+  }
   for (const auto& [label, s] : settings)
     benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s);
 }

@@ -7,7 +7,9 @@
 //    reference-precision result of the same procedure (a silent wrap would not);
 //  - the status is consistent with the KKT residuals on the exact QP (an unconstrained answer
 //    is feasible; a converged double answer is within the bound its tolerance implies);
-//  - the divergence `qmpc check` reports is the divergence computed here.
+//  - the divergence `qmpc check` reports is the divergence computed here;
+//  - with the polish (a remedy, on one input in four), a polished double answer is feasible to
+//    the acceptance test's tolerance and has no negative multiplier.
 // Setup errors (uncontrollable model, data outside a format) are typed and fine.
 
 #include <qmpc/core/active_set.hpp>
@@ -23,6 +25,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <type_traits>
 
 namespace {
 
@@ -92,6 +95,8 @@ generated build(byte_reader& in) {
   g.x = augmented_state<double>(m, g.xm, g.xm_prev);
   g.r = vector<double>(q);
   for (auto& v : g.r) v = in.value(3.0);
+  // a remedy, the polish, on one input in four (read last: older corpus entries keep their meaning)
+  if (in.byte() % 4 == 1) g.pb.solver.polish_rounds = in.in(1, 20);
   return g;
 }
 
@@ -109,9 +114,9 @@ void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>
   }
   hildreth_workspace<T> ws(data.dims);
   const fixed_event_scope events;
-  const hildreth_status st = hildreth_online(data, ws, matrix_cast<T>(g.x), matrix_cast<T>(g.r),
-                                             matrix_cast<T>(g.u_prev), false)
-                                 .status;
+  const hildreth_outcome<T> outcome = hildreth_online(
+      data, ws, matrix_cast<T>(g.x), matrix_cast<T>(g.r), matrix_cast<T>(g.u_prev), false);
+  const hildreth_status st = outcome.status;
   const vector<double> dU = matrix_cast<double>(ws.dU);
   const bool finite = dU.allFinite() && matrix_cast<double>(ws.lambda).allFinite();
   if (scalar_traits<T>::kind == scalar_kind::binary_float &&
@@ -121,6 +126,17 @@ void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>
     const double half_range = scalar_traits<T>::highest() / 2;
     const double err = (dU - matrix_cast<double>(ref.dU)).lpNorm<Eigen::Infinity>();
     if (err > half_range) fail("an uncounted fixed-point overflow", name);
+  }
+  if constexpr (std::is_same_v<T, double>) {
+    // a polished answer is a KKT point: feasible to the acceptance test's tolerance
+    if (outcome.polished && finite) {
+      const kkt_residuals<R> k = kkt(exact, matrix_cast<R>(ws.dU), matrix_cast<R>(ws.lambda));
+      const double scale =
+          1 + d(max_abs(exact.gamma)) + d(max_abs(vector<R>(exact.M * matrix_cast<R>(ws.dU))));
+      if (d(k.primal_violation) > g.pb.solver.kkt_tolerance * (1 + 1e-6) + 1e-9 * scale)
+        fail("a polished answer beyond the acceptance test's tolerance", name);
+      if (d(k.dual_violation) > 0) fail("a polished answer with a negative multiplier", name);
+    }
   }
   if (st == hildreth_status::unconstrained_optimal && finite) {
     const kkt_residuals<R> k = kkt(exact, matrix_cast<R>(ws.dU), matrix_cast<R>(ws.lambda));

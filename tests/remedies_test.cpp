@@ -6,6 +6,9 @@
 //    every limit of the quadcopter, and reach the exact optimum;
 //  - a step that the KKT stop test ends is optimal to its tolerance on the exact QP, where the
 //    seed's ||dlambda||^2 test ends steps that are not;
+//  - the polish finds a hand-derived KKT point (a dependent row left out, one change a round),
+//    and brings every step of the quadcopter's closed loop within 1% of the exact optimum in
+//    5 sweeps, in f64, f32, q15.16 and q7.24;
 //  - the seed's settings are untouched: no remedy is on by default, and each is named.
 
 #include "qmpc_test_paths.hpp"
@@ -15,6 +18,7 @@
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/core/model.hpp>
 #include <qmpc/core/scenario.hpp>
+#include <qmpc/numerics/fixed.hpp>
 #include <qmpc/reports/text.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/remedies.hpp>
@@ -33,6 +37,14 @@ using R = reference;
 
 scenario quadcopter() {
   return load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+}
+
+// A one-state scenario's text up to its solver block, which the caller completes.
+std::string one_state_scenario() {
+  return R"({"qmpc_scenario": 1, "model": {"A": [[1]], "B": [[1]], "C": [[1]]},
+    "horizon": {"prediction": 4, "control": 2}, "weights": {"input_rate": [0.1]},
+    "constraints": {"du_min": [-0.1], "du_max": [0.1]}, "reference": [1],
+    "state": {"xm": [0], "xm_prev": [0], "u_prev": [0]}, "solver": )";
 }
 
 // Sweeps until every row is optimal to 1e-9, for 20000 sweeps at most.
@@ -280,11 +292,111 @@ TEST(Remedies, TwoSidedRowsPairEveryLimitAndReachTheExactOptimum) {
     EXPECT_FALSE(ws.lambda(i) > 0 && ws.lambda(partner[static_cast<std::size_t>(i)]) > 0) << i;
 }
 
+// min 1/2 |x - (2, 2)|^2 subject to x1 <= 1, x2 <= 1, x1 + x2 <= 3: T = M M' = [1 0 1; 0 1 1;
+// 1 1 2] (rank 2), K = gamma - M x_unc = (-1, -1, -1); the optimum x = (1, 1), lambda = (1, 1, 0).
+// From the sweeps' lambda = (0.2, 0.1, 0.5) the guess, largest first, is rows 3, 1 (row 2 does not
+// fit: A holds at most nu = 2 rows): lambda_A = (0, 1), row 2 violated (slack -1). Round 2: rows
+// 2, 3 (row 1 left out: A is full), lambda = (1, 0), row 1 violated. Round 3: rows 1, 2, lambda =
+// (1, 1), row 3's slack 1: the KKT point. With two rounds the sweeps' lambda stays.
+template <class T>
+void polish_hand_derived() {
+  hildreth_view<T> v{};
+  v.dims = {1, 1, 1, 2, 3};
+  const std::vector<T> Tm = {T(1), T(0), T(1), T(0), T(1), T(1), T(1), T(1), T(2)};
+  v.Tdual = Tm.data();
+  v.kkt_tolerance = scalar_traits<T>::from_double(1e-3);
+  v.polish_pivot = scalar_traits<T>::from_double(1e-3);
+  std::vector<T> K = {T(-1), T(-1), T(-1)}, work(2 * 2 + 3 * 2 + 3), lambda(3);
+  std::vector<int> rows(2 * 3 + 3 * 2);
+  const hildreth_buffers<T> b{nullptr, K.data(),    lambda.data(), nullptr,
+                              nullptr, work.data(), rows.data()};
+  no_trace none;
+  const auto start = [&] {
+    lambda = {scalar_traits<T>::from_double(0.2), scalar_traits<T>::from_double(0.1),
+              scalar_traits<T>::from_double(0.5)};
+  };
+  start();
+  v.polish_rounds = 2;
+  EXPECT_FALSE(hildreth_polish(v, b, none));
+  EXPECT_EQ(lambda[2], scalar_traits<T>::from_double(0.5)) << "the sweeps' lambda stays";
+  start();
+  v.polish_rounds = 3;
+  ASSERT_TRUE(hildreth_polish(v, b, none));
+  EXPECT_EQ(lambda[0], T(1));
+  EXPECT_EQ(lambda[1], T(1));
+  EXPECT_EQ(lambda[2], T(0));
+}
+
+TEST(Remedies, PolishFindsTheHandDerivedKktPoint) {
+  polish_hand_derived<double>();
+  polish_hand_derived<float>();
+  polish_hand_derived<fixed<15, 16>>();
+}
+
+// The goal of the remedies: the applied move within 1% of the exact optimum (the engine's
+// active-set solution in 50 digits) on every step of the built-in closed loop, within the budget.
+// The seed misses it by far; 5 sweeps and the polish reach it in f64, f32, q15.16 and q7.24
+// (q23.8, 8 fractional bits, does not).
+TEST(Remedies, PolishBringsEveryStepWithinOnePercentInFiveSweeps) {
+  const scenario sc = quadcopter();
+  verify::check_settings settings;
+  settings.scalars = {"f64", "f32", "q15.16", "q7.24", "q23.8"};
+  settings.sweep_cap = 200;
+  const std::vector<verify::remedy> all = verify::default_remedies(sc);
+  const auto named = [&](const std::string& name) {
+    const auto it = std::find_if(all.begin(), all.end(),
+                                 [&](const verify::remedy& r) { return r.name == name; });
+    EXPECT_NE(it, all.end()) << name;
+    return *it;
+  };
+  const verify::remedy polish = named("5 sweeps, polish");
+  EXPECT_EQ(polish.solver.max_sweeps, 5);
+  EXPECT_GT(polish.solver.polish_rounds, 0);
+  const auto results = verify::compare_remedies(sc, settings, {named("seed"), polish}, 2);
+  ASSERT_EQ(results.size(), 2U);
+  const verify::check_report& seed = results[0].report;
+  const verify::check_report& polished = results[1].report;
+  ASSERT_GT(polished.constrained_steps, 20);
+  for (std::size_t i = 0; i < settings.scalars.size(); ++i) {
+    const verify::representation_check& s = seed.representations[i];
+    const verify::representation_check& p = polished.representations[i];
+    EXPECT_GT(s.worst_move_error, 1.0) << s.scalar << ": the seed misses by more than the limit";
+    if (p.scalar == "q23.8") {
+      EXPECT_GT(p.worst_move_error, 0.01) << p.scalar;
+      continue;
+    }
+    EXPECT_LE(p.worst_move_error, 0.01) << p.scalar;
+    const auto constrained = std::count_if(p.per_step.begin(), p.per_step.end(), [](const auto& m) {
+      return m.status != hildreth_status::unconstrained_optimal;
+    });
+    EXPECT_EQ(p.polished_steps, constrained) << p.scalar << ": every constrained step polished";
+    EXPECT_LE(p.sweeps.max, 5) << p.scalar;
+  }
+  EXPECT_LT(polished.representations[0].worst_move_error, 1e-9) << "f64: the exact optimum";
+  EXPECT_LT(polished.representations[0].worst_kkt.primal_violation, 1e-9);
+}
+
+TEST(Remedies, PolishIsNamedAndItsRoundsAreChecked) {
+  const std::string base = one_state_scenario();
+  const scenario sc = parse_scenario(base + R"({"polish_rounds": 7}})", "polish.json");
+  EXPECT_EQ(sc.problem.solver.polish_rounds, 7);
+  const std::vector<std::string> named = options_in_force(sc.problem);
+  ASSERT_EQ(named.size(), 1U);
+  EXPECT_EQ(named[0].rfind("polish_rounds = 7", 0), 0U) << named[0];
+  for (const char* bad :
+       {R"({"polish_rounds": -1}})", R"({"polish_rounds": 101}})", R"({"polish_rounds": "5"}})"}) {
+    try {
+      (void)parse_scenario(base + bad, "polish.json");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const scenario_error& e) {
+      EXPECT_NE(std::string(e.what()).find("polish.json: solver.polish_rounds"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Remedies, TwoSidedRowsAreNamedAndRefusedWithARelaxation) {
-  const std::string base = R"({"qmpc_scenario": 1, "model": {"A": [[1]], "B": [[1]], "C": [[1]]},
-    "horizon": {"prediction": 4, "control": 2}, "weights": {"input_rate": [0.1]},
-    "constraints": {"du_min": [-0.1], "du_max": [0.1]}, "reference": [1],
-    "state": {"xm": [0], "xm_prev": [0], "u_prev": [0]}, "solver": )";
+  const std::string base = one_state_scenario();
   const scenario sc = parse_scenario(base + R"({"two_sided": true}})", "two.json");
   EXPECT_TRUE(sc.problem.solver.two_sided);
   const std::vector<std::string> named = options_in_force(sc.problem);

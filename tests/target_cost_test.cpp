@@ -75,6 +75,20 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
     for (const target::case_cost& c : m.cases)
       EXPECT_TRUE(c.bits_match) << "two-sided " << c.host.name << ": " << c.mismatch;
   }
+  // the polish divides (the rest of the step never does): on an FPU-less M0+ and on the M4F,
+  // in a Q format and in f32, the target computes the host's bits
+  if (t.name == "cortex-m4f" || t.name == "cortex-m0plus") {
+    scenario polish = sc;
+    polish.problem.solver.max_sweeps = 5;
+    polish.problem.solver.polish_rounds = 50;
+    polish.problem.solver.kkt_tolerance = 1e-2;
+    for (const char* name : {"q15.16", "f32"}) {
+      const target::measurement m = target::measure_step(polish, parse_scalar_name(name), t, tools);
+      EXPECT_TRUE(m.bits_match) << "polish in " << name << " on " << t.name;
+      for (const target::case_cost& c : m.cases)
+        EXPECT_TRUE(c.bits_match) << "polish " << c.host.name << ": " << c.mismatch;
+    }
+  }
 }
 
 std::string target_test_name(const ::testing::TestParamInfo<std::string>& p) {
