@@ -180,21 +180,21 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
     int a = 0;
     for (int k = 0; k < ng && a < nu; ++k) {
       const int c = guess[k];
-      // L y = T(A, c), then the pivot T_cc - sum_j y_j^2 / D_j
+      // L y = T(A, c); the new row of L, l_j = y_j / D_j (in place, where it would go); the
+      // pivot T_cc - sum_j l_j y_j
+      T* const row = L + a * nu;
       for (int j = 0; j < a; ++j) {
         acc_t acc = traits::zero_accumulator();
         for (int l = 0; l < j; ++l) traits::mac(acc, -L[j * nu + l], y[l]);
         y[j] = traits::round(acc) + Tm[A[j] * m + c];
+        row[j] = y[j] / D[j];
+        trace.value(quantity::polish, row[j]);
       }
       acc_t acc = traits::zero_accumulator();
-      for (int j = 0; j < a; ++j) traits::mac(acc, -(y[j] / D[j]), y[j]);
+      for (int j = 0; j < a; ++j) traits::mac(acc, -row[j], y[j]);
       const T pivot = traits::round(acc) + Tm[c * m + c];
       trace.value(quantity::polish, pivot);
       if (!(d.polish_pivot * Tm[c * m + c] < pivot)) continue; // depends on the rows of A
-      for (int j = 0; j < a; ++j) {
-        L[a * nu + j] = y[j] / D[j];
-        trace.value(quantity::polish, L[a * nu + j]);
-      }
       D[a] = pivot;
       A[a++] = c;
     }
