@@ -4,7 +4,7 @@
 //  - no crash, no undefined behaviour (the sanitizers watch);
 //  - finite outputs in f64 and f32 (the data are bounded, so overflow there is a bug);
 //  - a fixed-point result that reports no event stays within half its integer range of the
-//    reference-precision result of the same procedure (a silent wrap would not);
+//    double result of the same procedure (a silent wrap would not);
 //  - the status is consistent with the KKT residuals on the exact QP (an unconstrained answer
 //    is feasible; a converged double answer is within the bound its tolerance implies);
 //  - the divergence `qmpc check` reports is the divergence computed here;
@@ -104,7 +104,7 @@ double d(const R& v) { return scalar_traits<R>::to_double(v); }
 
 template <scalar T>
 void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>& exact,
-            const hildreth_workspace<R>& ref) {
+            const vector<double>& ref_dU) {
   const std::string name(scalar_traits<T>::name());
   hildreth_data<T> data;
   try {
@@ -122,9 +122,10 @@ void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>
   if (scalar_traits<T>::kind == scalar_kind::binary_float &&
       scalar_traits<T>::precision_bits >= 24 && !finite)
     fail("non-finite output", name);
-  if (scalar_traits<T>::kind == scalar_kind::fixed_point && events.counts().total() == 0) {
+  if (scalar_traits<T>::kind == scalar_kind::fixed_point && events.counts().total() == 0 &&
+      ref_dU.allFinite()) {
     const double half_range = scalar_traits<T>::highest() / 2;
-    const double err = (dU - matrix_cast<double>(ref.dU)).lpNorm<Eigen::Infinity>();
+    const double err = (dU - ref_dU).lpNorm<Eigen::Infinity>();
     if (err > half_range) fail("an uncounted fixed-point overflow", name);
   }
   if constexpr (std::is_same_v<T, double>) {
@@ -155,29 +156,37 @@ void run_in(const generated& g, const hildreth_matrices& h, const qp_instance<R>
 namespace {
 void check_problem(const generated& g) {
   validate(g.pb);
-  // controllability, the QP's structure and the offline matrices, once for everything below
-  const controller_offline off = prepare_controller(g.pb);
+  // what `qmpc check` reports for this QP, in q15.16; its session prepares, once for everything
+  // below, the controllability decision, the QP's structure and the offline matrices
+  const scenario sc = make_scenario(g.pb, g.x, g.u_prev, g.r, g.xm, g.xm_prev);
+  verify::check_settings settings;
+  settings.scalars = {"q15.16"};
+  settings.steps = 0;
+  settings.sweep_cap = 50;
+  const verify::check_session session(sc, settings);
+  const controller_offline& off = session.offline();
   const qp_structure<R>& s = off.qp;
   const qp_instance<R> exact =
       instantiate(s, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev));
   const hildreth_matrices& h = off.solver;
-  const auto ref_data = make_hildreth_data<R>(h, g.pb.solver);
-  hildreth_workspace<R> ref(ref_data.dims);
-  hildreth_online(ref_data, ref, matrix_cast<R>(g.x), matrix_cast<R>(g.r), matrix_cast<R>(g.u_prev),
-                  false);
-  run_in<double>(g, h, exact, ref);
-  run_in<float>(g, h, exact, ref);
-  run_in<Eigen::half>(g, h, exact, ref);
-  run_in<counted_fixed<15, 16>>(g, h, exact, ref);
-  run_in<counted_fixed<7, 24, round_floor>>(g, h, exact, ref);
-  run_in<counted_fixed<15, 16, round_nearest, wrap>>(g, h, exact, ref);
-  run_in<counted_fixed<31, 32>>(g, h, exact, ref);
-
-  // the converged double answer is within the bound its tolerance implies (see the property
-  // tests for the derivation), judged against the exact optimum
+  // the same procedure in double: what an uncounted fixed-point overflow would be far from (half
+  // a format's range: the double's own rounding is nothing beside it)
   const auto d64 = make_hildreth_data<double>(h, g.pb.solver);
   hildreth_workspace<double> w64(d64.dims);
-  if (hildreth_online(d64, w64, g.x, g.r, g.u_prev, false).status == hildreth_status::converged) {
+  const hildreth_outcome<double> o64 = hildreth_online(d64, w64, g.x, g.r, g.u_prev, false);
+  const vector<double> ref_dU = w64.dU;
+  run_in<double>(g, h, exact, ref_dU);
+  run_in<float>(g, h, exact, ref_dU);
+  run_in<Eigen::half>(g, h, exact, ref_dU);
+  run_in<counted_fixed<15, 16>>(g, h, exact, ref_dU);
+  run_in<counted_fixed<7, 24, round_floor>>(g, h, exact, ref_dU);
+  run_in<counted_fixed<15, 16, round_nearest, wrap>>(g, h, exact, ref_dU);
+  run_in<counted_fixed<31, 32>>(g, h, exact, ref_dU);
+
+  // the converged double answer is within the bound its tolerance implies (see the property
+  // tests for the derivation), judged against the exact optimum; a polished one has its own
+  // test (run_in)
+  if (o64.status == hildreth_status::converged && !o64.polished) {
     const active_set_data<R> ad(exact.E, exact.M);
     const auto opt = solve_active_set(ad, exact.F, exact.gamma, R(1e-30));
     if (opt.status == active_set_status::optimal) {
@@ -194,14 +203,10 @@ void check_problem(const generated& g) {
   }
 
   // what `qmpc check` reports for this step is what the controller computes here
-  const scenario sc = make_scenario(g.pb, g.x, g.u_prev, g.r, g.xm, g.xm_prev);
-  verify::check_settings settings;
-  settings.scalars = {"q15.16"};
-  settings.steps = 0;
-  settings.sweep_cap = 50;
   using q = fixed<15, 16>;
+  const auto ref_data = make_hildreth_data<R>(h, g.pb.solver);
   try {
-    const auto rep = verify::run_check(sc, settings);
+    const auto rep = session.report({session.check("q15.16")});
     if (rep.representations.at(0).unfit) return; // the data do not fit q15.16: a finding
     const auto& m = rep.representations.at(0).per_step.at(0);
     mpc_controller<q> ctrl(make_controller_data<q>(off), matrix_cast<q>(g.xm_prev),

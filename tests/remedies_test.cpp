@@ -6,7 +6,8 @@
 //    every limit of the quadcopter, and reach the exact optimum;
 //  - a step that the KKT stop test ends is optimal to its tolerance on the exact QP, where the
 //    seed's ||dlambda||^2 test ends steps that are not;
-//  - the polish finds a hand-derived KKT point (a dependent row left out, one change a round),
+//  - the polish finds a hand-derived KKT point (a full active set leaves a row out, one change a
+//  round),
 //    and brings every step of the quadcopter's closed loop within 1% of the exact optimum in
 //    5 sweeps, in f64, f32, q15.16 and q7.24;
 //  - the seed's settings are untouched: no remedy is on by default, and each is named.
@@ -27,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -346,7 +348,7 @@ TEST(Remedies, PolishBringsEveryStepWithinOnePercentInFiveSweeps) {
   const auto named = [&](const std::string& name) {
     const auto it = std::find_if(all.begin(), all.end(),
                                  [&](const verify::remedy& r) { return r.name == name; });
-    EXPECT_NE(it, all.end()) << name;
+    if (it == all.end()) throw std::runtime_error("no remedy named " + name);
     return *it;
   };
   const verify::remedy polish = named("5 sweeps, polish");

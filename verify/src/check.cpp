@@ -580,6 +580,8 @@ representation_check check_session::check(const std::string& scalar) const {
   return check_representation(*shared_, scalar, std::max(base_.steps, 1), base_);
 }
 
+const controller_offline& check_session::offline() const { return shared_->offline; }
+
 check_report check_session::report(std::vector<representation_check> representations) const {
   check_report rep = base_;
   rep.representations = std::move(representations);

@@ -22,8 +22,8 @@ std::vector<remedy> remedies_from(const solver_settings& seed, const controller_
     remedy polish{sweeps == 40 ? std::string("polish") : fmt::format("{} sweeps, polish", sweeps),
                   seed, opts};
     polish.solver.polish_rounds = 50;
-    // the acceptance test's tolerance: a Q format's rounded T and K leave slacks of active rows
-    // about 1e-2 from zero (q15.16 here), which 1e-4 would call violated
+    // the acceptance test's tolerance: with 1e-4, q15.16 accepted no KKT point on the built-in
+    // quadcopter (its move error stayed the seed's); with 1e-2 every step there is within 1%
     polish.solver.kkt_tolerance = 1e-2;
     if (sweeps != 40) polish.solver.max_sweeps = sweeps;
     out.push_back(polish);

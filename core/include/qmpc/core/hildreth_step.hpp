@@ -113,7 +113,7 @@ struct hildreth_buffers {
   T* lambda;                             // m (kept between calls for a warm start)
   typename step_accumulator<T>::type* g; // m: T lambda (dual_update::incremental)
   T* dU;                                 // nu: the move sequence
-  T* polish_work;   // polish: nu nu + 3 nu + m (L, D, y, lambda_A, slack); nullptr without it
+  T* polish_work;   // polish: nu nu + 3 nu + m (L, D, y, lambda_A, slack); unused without it
   int* polish_rows; // polish: 2 m + 3 nu (the guess, the active set, the next guess)
 };
 
@@ -143,12 +143,13 @@ inline constexpr bool divides = requires(T a, T b) {
 /// rows with lambda_i > 0 are a guess of the active set. An independent subset A of them (an LDL'
 /// of T_AA, largest lambda first; a row whose pivot is at most polish_pivot T_ii depends on the
 /// earlier ones and is left out) gives lambda_A from T_AA lambda_A = -K_A. The answer is kept when
-/// it is a KKT point of the dual within kkt_tolerance: lambda_A >= 0 and every slack
-/// T(i,A) lambda_A + K_i >= -kkt_tolerance (the primal rows M_i dU <= gamma_i, since the slack
-/// is gamma_i - M_i dU); T_AA lambda_A = -K_A makes the rows of A tight. Otherwise one change
+/// it is a KKT point of the dual within kkt_tolerance, as computed in T: lambda_A >= 0, the
+/// slack T(i,A) lambda_A + K_i of every row of A within the tolerance of 0, and of every other
+/// row above -kkt_tolerance (the slack is gamma_i - M_i dU: the primal rows). Otherwise one change
 /// makes the next round's guess: the most negative multiplier leaves A, or else the most
-/// violated row joins it. After polish_rounds rounds without a KKT point the sweeps' lambda stays.
-/// Divides: once a row of A and once a solve.
+/// violated row joins it (when neither exists, a row of A is not tight: the polish gives up).
+/// After polish_rounds rounds without a KKT point the sweeps' lambda stays. Divides: once an entry
+/// of L (for every candidate row, kept or left out) and once a row of A in each solve, each round.
 template <class T, class Trace>
 bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Trace& trace) {
   using traits = scalar_traits<T>;
@@ -162,7 +163,7 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
   T* const y = D + nu;
   T* const lA = y + nu;
   T* const s = lA + nu;
-  int* const guess = b.polish_rows; // m + nu: a row of A can also be violated (by rounding)
+  int* const guess = b.polish_rows; // m (the first guess), later at most nu + 1
   int* const A = guess + m + nu;
   int* const next = A + nu; // m + nu
   // the first guess: rows with lambda > 0, largest first (insertion sort)
@@ -211,19 +212,29 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
       lA[j] = traits::round(acc) + y[j] / D[j];
       trace.value(quantity::polish, lA[j]);
     }
-    // the most negative multiplier of A, and the most violated row
+    // the most negative multiplier of A; the rows of A tight within the tolerance; the most
+    // violated other row (a slack that is not a number counts as violated, or as not tight)
+    const T tol = d.kkt_tolerance;
     int worst_a = -1;
     for (int j = 0; j < a; ++j)
       if (lA[j] < zero && (worst_a < 0 || lA[j] < lA[worst_a])) worst_a = j;
+    bool tight = true;
     int worst_row = -1;
     for (int i = 0; i < m; ++i) {
       acc_t acc = traits::zero_accumulator();
       for (int j = 0; j < a; ++j) traits::mac(acc, Tm[i * m + A[j]], lA[j]);
       s[i] = traits::round(acc) + b.K[i];
       trace.value(quantity::polish, s[i]);
-      if (s[i] < -d.kkt_tolerance && (worst_row < 0 || s[i] < s[worst_row])) worst_row = i;
+      bool in_A = false;
+      for (int j = 0; j < a && !in_A; ++j) in_A = A[j] == i;
+      if (in_A) {
+        if (!(-tol < s[i] && s[i] < tol)) tight = false; // the solve did not make it tight
+      } else if (!(-tol < s[i]) && (worst_row < 0 || s[i] < s[worst_row])) {
+        worst_row = i;
+      }
     }
-    if (worst_a < 0 && worst_row < 0) { // a KKT point
+    // (a multiplier that is not a number leaves its own row's slack not a number: not tight)
+    if (worst_a < 0 && worst_row < 0 && tight) { // a KKT point
       for (int i = 0; i < m; ++i) b.lambda[i] = zero;
       for (int j = 0; j < a; ++j) {
         b.lambda[A[j]] = lA[j];
@@ -231,6 +242,7 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
       }
       return true;
     }
+    if (worst_a < 0 && worst_row < 0) return false; // no change would make progress
     // one change a round: the most negative multiplier leaves A, or else the most violated row
     // joins it (first, so that a row of A it depends on is the one left out)
     int nn = 0;

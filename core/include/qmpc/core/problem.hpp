@@ -58,7 +58,7 @@ struct solver_settings {
   /// Remedies beyond the seed (named in every output when set):
   double relaxation = 1;               ///< projected SOR's omega in (0, 2); 1: the seed's sweep
   stop_rule stop = stop_rule::dlambda; ///< kkt: stop on optimality (step_options.hpp)
-  double kkt_tolerance = 1e-4;         ///< stop_rule::kkt's largest row residual
+  double kkt_tolerance = 1e-4;         ///< stop_rule::kkt's largest row residual; the polish's test
   /// each pair of opposite rows (du_min/du_max, u_min/u_max, y limits) updated together as one
   /// two-sided limit (hildreth_view::partner)
   bool two_sided = false;
@@ -198,6 +198,9 @@ inline void validate(const mpc_problem& pb) {
                       "expected a positive integer, got " + std::to_string(pb.solver.max_sweeps));
   if (!(pb.solver.tolerance > 0) || !std::isfinite(pb.solver.tolerance))
     throw setup_error("solver.tolerance", "expected a positive number");
+  if ((pb.solver.polish_rounds > 0 || pb.solver.stop == stop_rule::kkt) &&
+      (!(pb.solver.kkt_tolerance > 0) || !std::isfinite(pb.solver.kkt_tolerance)))
+    throw setup_error("solver.kkt_tolerance", "expected a positive number");
   if (pb.solver.polish_rounds < 0 || pb.solver.polish_rounds > 100)
     throw setup_error("solver.polish_rounds", "expected an integer from 0 (none) to 100, got " +
                                                   std::to_string(pb.solver.polish_rounds));

@@ -176,6 +176,9 @@ public:
   [[nodiscard]] representation_check check(const std::string& scalar) const;
   /// The report with the representations given (in the order given).
   [[nodiscard]] check_report report(std::vector<representation_check> representations) const;
+  /// The offline data every representation is rounded from (the QP structure and Hildreth's
+  /// matrices in 50 digits), prepared once at construction.
+  [[nodiscard]] const controller_offline& offline() const;
 
 private:
   struct shared;
