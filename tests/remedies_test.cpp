@@ -308,8 +308,9 @@ void polish_hand_derived() {
   v.Tdual = Tm.data();
   v.kkt_tolerance = scalar_traits<T>::from_double(1e-3);
   v.polish_pivot = scalar_traits<T>::from_double(1e-3);
-  std::vector<T> K = {T(-1), T(-1), T(-1)}, work(2 * 2 + 3 * 2 + 3), lambda(3);
-  std::vector<int> rows(2 * 3 + 3 * 2);
+  std::vector<T> K = {T(-1), T(-1), T(-1)}, lambda(3);
+  std::vector<T> work(static_cast<std::size_t>(polish_work_size(v.dims)));
+  std::vector<int> rows(static_cast<std::size_t>(polish_rows_size(v.dims)));
   const hildreth_buffers<T> b{nullptr, K.data(),    lambda.data(), nullptr,
                               nullptr, work.data(), rows.data()};
   no_trace none;

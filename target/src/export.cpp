@@ -204,8 +204,8 @@ struct controller {
   qmpc::scalar_traits<scalar>::accumulator g[at_least_one(m)]{}; // T lambda, kept by the sweeps
   scalar dU[at_least_one(nu)]{};        // the whole move sequence
   // the polish's factor, solves and slacks, and its rows (used with solver.polish_rounds > 0)
-  scalar polish_work[polish ? nu * nu + 3 * nu + m : 1]{};
-  int polish_rows[polish ? 2 * m + 3 * nu : 1]{};
+  scalar polish_work[polish ? qmpc::polish_work_size({n, q, p, nu, m}) : 1]{};
+  int polish_rows[polish ? qmpc::polish_rows_size({n, q, p, nu, m}) : 1]{};
 
   /// Starts from plant state xm(-1) and input u(-1); the multipliers start at zero.
   void reset(const scalar* xm_prev0, const scalar* u_prev0) {

@@ -134,11 +134,10 @@ public:
         x_unc_(static_cast<std::size_t>(du_star.size())) {
     if (v.polish_rounds > 0) {
       const auto m = static_cast<std::size_t>(v.dims.m);
-      const auto nu = static_cast<std::size_t>(v.dims.nu);
       K_.resize(m);
       lambda_.resize(m);
-      work_.resize(nu * nu + 3 * nu + m);
-      rows_.resize(2 * m + 3 * nu);
+      work_.resize(static_cast<std::size_t>(polish_work_size(v.dims)));
+      rows_.resize(static_cast<std::size_t>(polish_rows_size(v.dims)));
     }
   }
   void value(quantity q, const R& value) {

@@ -279,8 +279,8 @@ struct hildreth_workspace {
       : x_unc(vector<T>::Constant(d.nu, T{})), K(vector<T>::Constant(d.m, T{})),
         lambda(vector<T>::Constant(d.m, T{})), dU(vector<T>::Constant(d.nu, T{})),
         g(static_cast<std::size_t>(d.m), scalar_traits<T>::zero_accumulator()),
-        polish_work(static_cast<std::size_t>(d.nu * d.nu + 3 * d.nu + d.m), T{}),
-        polish_rows(static_cast<std::size_t>(2 * d.m + 3 * d.nu), 0) {}
+        polish_work(static_cast<std::size_t>(polish_work_size(d)), T{}),
+        polish_rows(static_cast<std::size_t>(polish_rows_size(d)), 0) {}
   [[nodiscard]] hildreth_buffers<T> buffers() {
     return {x_unc.data(), K.data(),           lambda.data(),     g.data(),
             dU.data(),    polish_work.data(), polish_rows.data()};

@@ -113,8 +113,8 @@ struct hildreth_buffers {
   T* lambda;                             // m (kept between calls for a warm start)
   typename step_accumulator<T>::type* g; // m: T lambda (dual_update::incremental)
   T* dU;                                 // nu: the move sequence
-  T* polish_work;   // polish: nu nu + 3 nu + m (L, D, y, lambda_A, slack); unused without it
-  int* polish_rows; // polish: 2 m + 3 nu (the guess, the active set, the next guess)
+  T* polish_work;   // polish: polish_work_size (L, D, y, lambda_A, slack); unused without it
+  int* polish_rows; // polish: polish_rows_size (the guess, the active set, the next guess)
 };
 
 template <class T>
@@ -132,6 +132,10 @@ struct no_trace {
   template <class T>
   constexpr void sweep_done(int, const T*, int, const T&) noexcept {}
 };
+
+/// The polish's buffers (hildreth_buffers::polish_work, polish_rows), in elements.
+constexpr int polish_work_size(const step_dims& d) { return d.nu * d.nu + 3 * d.nu + d.m; }
+constexpr int polish_rows_size(const step_dims& d) { return 2 * d.m + 3 * d.nu; }
 
 /// Whether T divides (the polish does; the rest of the step never divides).
 template <class T>
