@@ -16,6 +16,11 @@ string(CONCAT qmpc_test_paths "#pragma once\n"
 if(QMPC_BUILD_CLI)
   string(APPEND qmpc_test_paths "#define QMPC_CLI_PATH \"$<TARGET_FILE:qmpc>\"\n")
 endif()
+# Under the sanitizers a whole-program run costs five to six times what it costs in the release
+# build; the few tests that run the program many times run it fewer times there (each says how).
+if(QMPC_SANITIZE)
+  string(APPEND qmpc_test_paths "#define QMPC_TEST_SANITIZED 1\n")
+endif()
 find_program(QMPC_CHROMIUM NAMES chromium chromium-browser)
 if(QMPC_CHROMIUM)
   string(APPEND qmpc_test_paths "#define QMPC_CHROMIUM \"${QMPC_CHROMIUM}\"\n")

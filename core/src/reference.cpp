@@ -1,6 +1,7 @@
 // What the core computes in reference precision for every representation, compiled once: the
 // QP structure, the offline matrices of the online step, the exact reference solver and the
-// KKT residuals (declared `extern template` in their headers).
+// KKT residuals, and the online step in reference precision, double and float (declared
+// `extern template` in their headers).
 
 #include <qmpc/core/active_set.hpp>
 #include <qmpc/core/controller.hpp>
@@ -17,6 +18,9 @@ template qp_instance<R> instantiate<R>(const qp_structure<R>&, const vector<R>&,
                                        const vector<R>&);
 template kkt_residuals<R> kkt<R>(const qp_instance<R>&, const vector<R>&, const vector<R>&);
 template struct active_set_data<R>;
+QMPC_ONLINE_STEP_INSTANCE(template, R);
+QMPC_ONLINE_STEP_INSTANCE(template, double);
+QMPC_ONLINE_STEP_INSTANCE(template, float);
 template active_set_result<R> solve_active_set<R>(const active_set_data<R>&, const vector<R>&,
                                                   const vector<R>&, const R&);
 

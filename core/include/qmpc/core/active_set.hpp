@@ -63,14 +63,19 @@ struct active_set_data {
   matrix<S> M;
 
   active_set_data() = default;
-  active_set_data(const matrix<S>& E, const matrix<S>& M_) : M(M_) {
-    const Eigen::LLT<matrix<S>> llt(E);
-    require_well_posed(llt);
-    Einv = llt.solve(matrix<S>::Identity(E.rows(), E.cols()));
-    EinvMt = Einv * M.transpose();
-    T = M * EinvMt;
-  }
+  active_set_data(const matrix<S>& E, const matrix<S>& M_);
 };
+
+// Out of the class body, so that `extern template` below keeps the 50-digit instantiation in
+// core/src/reference.cpp (a member defined in the body is inline and instantiated everywhere).
+template <class S>
+active_set_data<S>::active_set_data(const matrix<S>& E, const matrix<S>& M_) : M(M_) {
+  const Eigen::LLT<matrix<S>> llt(E);
+  require_well_posed(llt);
+  Einv = llt.solve(matrix<S>::Identity(E.rows(), E.cols()));
+  EinvMt = Einv * M.transpose();
+  T = M * EinvMt;
+}
 
 /// Solves the QP exactly (up to `tol`, a scale-relative threshold for "tight" and "zero").
 template <class S>

@@ -296,4 +296,19 @@ hildreth_outcome<T> hildreth_online(const hildreth_data<T>& d, hildreth_workspac
                        trace);
 }
 
+// The online step in reference precision, double and float, compiled once, in
+// core/src/reference.cpp (the portable step header, hildreth_step.hpp, says nothing of it: a
+// target build instantiates the step itself).
+#define QMPC_ONLINE_STEP_INSTANCE(prefix, T)                                                       \
+  prefix hildreth_data<T> make_hildreth_data<T>(const hildreth_matrices&, const solver_settings&); \
+  prefix hildreth_outcome<T> hildreth_step<T, no_trace>(const hildreth_view<T>&,                   \
+                                                        const hildreth_buffers<T>&, const T*,      \
+                                                        const T*, const T*, bool, no_trace&);      \
+  prefix hildreth_outcome<T> hildreth_online<T, no_trace>(                                         \
+      const hildreth_data<T>&, hildreth_workspace<T>&, const vector<T>&, const vector<T>&,         \
+      const vector<T>&, bool, no_trace&&)
+QMPC_ONLINE_STEP_INSTANCE(extern template, reference);
+QMPC_ONLINE_STEP_INSTANCE(extern template, double);
+QMPC_ONLINE_STEP_INSTANCE(extern template, float);
+
 } // namespace qmpc
