@@ -1,7 +1,8 @@
 // What the core computes in reference precision for every representation, compiled once: the
 // QP structure, the offline matrices of the online step, the exact reference solver and the
 // KKT residuals, and the online step in reference precision, double and float (declared
-// `extern template` in their headers).
+// `extern template` in their headers; double and float for the programs that ask, see
+// hildreth.hpp).
 
 #include <qmpc/core/active_set.hpp>
 #include <qmpc/core/controller.hpp>

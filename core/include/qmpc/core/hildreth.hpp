@@ -296,9 +296,9 @@ hildreth_outcome<T> hildreth_online(const hildreth_data<T>& d, hildreth_workspac
                        trace);
 }
 
-// The online step in reference precision, double and float, compiled once, in
-// core/src/reference.cpp (the portable step header, hildreth_step.hpp, says nothing of it: a
-// target build instantiates the step itself).
+// The online step in reference precision (and, where asked, in double and float) compiled
+// once, in core/src/reference.cpp (the portable step header, hildreth_step.hpp, says nothing of
+// it: a target build instantiates the step itself).
 #define QMPC_ONLINE_STEP_INSTANCE(prefix, T)                                                       \
   prefix hildreth_data<T> make_hildreth_data<T>(const hildreth_matrices&, const solver_settings&); \
   prefix hildreth_outcome<T> hildreth_step<T, no_trace>(const hildreth_view<T>&,                   \
