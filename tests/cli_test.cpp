@@ -150,6 +150,8 @@ TEST(Cli, DataThatDoesNotFitIsAFinding) {
 
 // The defaults work on every built-in scenario: check and report succeed, every default
 // representation gets a verdict, and one that cannot hold the data is a fail with the reason.
+// (Under the sanitizers the motor-lag quadcopter is reported without the precision sweep; the
+// other quadcopter keeps it, so the 32-format sweep of a realistic loop runs under them too.)
 TEST(Cli, EveryBuiltInScenarioChecksAndReportsWithTheDefaults) {
   const std::string dir = std::string(QMPC_TEST_TMP) + "/cli_builtin_" + std::to_string(getpid());
   int scenarios = 0;
@@ -175,9 +177,8 @@ TEST(Cli, EveryBuiltInScenarioChecksAndReportsWithTheDefaults) {
     EXPECT_EQ(scalars, (std::vector<std::string>{"f64", "f32", "q15.16", "q7.24"})) << file;
     std::string options;
 #ifdef QMPC_TEST_SANITIZED
-    // under the sanitizers the quadcopters' precision sweep (32 formats) takes 7 of their 10 s;
-    // the other scenarios run it with the defaults
-    if (entry.path().filename().string().starts_with("quadcopter"))
+    // under the sanitizers a quadcopter's precision sweep (32 formats) takes 7 of its 10 s
+    if (entry.path().filename() == "quadcopter_rate_motor_lag.json")
       options = " --no-precision-sweep";
 #endif
     const run_result rep = run("report " + file + options + " --out " + dir, &err);

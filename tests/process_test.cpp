@@ -311,7 +311,7 @@ TEST_F(Program, AnInterruptAtAnyMomentLeavesTheEarlierReportOrTheNewOneWhole) {
     }
     EXPECT_EQ(left_in_work(), (std::set<std::string>{"new", "r"}));
   }
-  EXPECT_GE(stopped, moments / 2) << "most moments fall inside the run";
+  EXPECT_GE(stopped, (moments + 1) / 2) << "most moments fall inside the run";
 }
 
 } // namespace

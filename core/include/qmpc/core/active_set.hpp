@@ -67,7 +67,8 @@ struct active_set_data {
 };
 
 // Out of the class body, so that `extern template` below keeps the 50-digit instantiation in
-// core/src/reference.cpp (a member defined in the body is inline and instantiated everywhere).
+// core/src/reference.cpp (a member defined in the body is inline, and an optimising compiler
+// may instantiate it in every program despite the declaration).
 template <class S>
 active_set_data<S>::active_set_data(const matrix<S>& E, const matrix<S>& M_) : M(M_) {
   const Eigen::LLT<matrix<S>> llt(E);

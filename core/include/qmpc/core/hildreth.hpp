@@ -308,10 +308,11 @@ hildreth_outcome<T> hildreth_online(const hildreth_data<T>& d, hildreth_workspac
       const hildreth_data<T>&, hildreth_workspace<T>&, const vector<T>&, const vector<T>&,         \
       const vector<T>&, bool, no_trace&&)
 QMPC_ONLINE_STEP_INSTANCE(extern template, reference);
-// double and float only where asked (the test programs and fuzz harnesses, built at -O0 or -O1:
-// a copy of their own would be slow and, the linker keeping the first, could replace the
-// library's): code built to run fast, the engine and the benchmarks, instantiates and inlines
-// the step itself (measured: the f64 loop 6% slower through the library's copy)
+// double and float only where asked: the test programs (built at -O0 or -O1, where a copy of
+// their own would be slow and, the linker keeping the first, could stand in for the library's)
+// and the fuzz harnesses (which then compile less); code built to run fast, the engine and the
+// benchmarks, instantiates and inlines the step itself (measured: the f64 loop 6% slower
+// through the library's copy)
 #ifdef QMPC_SHARED_HOST_STEP
 QMPC_ONLINE_STEP_INSTANCE(extern template, double);
 QMPC_ONLINE_STEP_INSTANCE(extern template, float);
