@@ -30,6 +30,12 @@ find_package(Boost 1.74 REQUIRED)
 find_package(MPFR REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
+# The online step in double and float from the core library rather than a program's own copy
+# (core/include/qmpc/core/hildreth.hpp): for the test programs, their precompiled header and
+# support library, and the fuzz harnesses (not exported).
+add_library(qmpc_shared_host_step INTERFACE)
+target_compile_definitions(qmpc_shared_host_step INTERFACE QMPC_SHARED_HOST_STEP)
+
 # Build flags shared by everything built here (not exported): warnings, sanitizers.
 add_library(qmpc_build_flags INTERFACE)
 target_compile_options(qmpc_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wconversion

@@ -29,7 +29,7 @@ set(certificate_sources fuzz_certificate.cpp)
 function(qmpc_harness_deps target name)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${target} PRIVATE qmpc_build_flags qmpc::reports)
-  target_compile_definitions(${target} PRIVATE QMPC_SHARED_HOST_STEP) # core/.../hildreth.hpp
+  target_link_libraries(${target} PRIVATE qmpc_shared_host_step)
   if(name STREQUAL "certificate")
     target_link_libraries(${target} PRIVATE qmpc::proofs)
     target_compile_definitions(${target} PRIVATE

@@ -38,9 +38,7 @@ target_include_directories(qmpc_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${C
 target_link_libraries(qmpc_test_pch PRIVATE qmpc_build_flags GTest::gtest GTest::gmock rapidcheck
                       rapidcheck_gtest ${qmpc_test_libs})
 target_compile_options(qmpc_test_pch PRIVATE ${QMPC_TEST_OPTIMIZATION})
-# the online step in double and float from the core library, not a copy of the test's own
-# (core/include/qmpc/core/hildreth.hpp)
-target_compile_definitions(qmpc_test_pch PRIVATE QMPC_SHARED_HOST_STEP)
+target_link_libraries(qmpc_test_pch PRIVATE qmpc_shared_host_step)
 target_precompile_headers(qmpc_test_pch PRIVATE pch.hpp)
 set_target_properties(qmpc_test_pch PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
@@ -50,7 +48,7 @@ target_include_directories(qmpc_test_support PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(qmpc_test_support PRIVATE qmpc_build_flags GTest::gtest GTest::gmock rapidcheck
                       rapidcheck_gtest ${qmpc_test_libs})
 target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
-target_compile_definitions(qmpc_test_support PRIVATE QMPC_SHARED_HOST_STEP)
+target_link_libraries(qmpc_test_support PRIVATE qmpc_shared_host_step)
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
 set_target_properties(qmpc_test_support PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
@@ -75,7 +73,7 @@ function(qmpc_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
                         rapidcheck rapidcheck_gtest qmpc_test_support ${qmpc_test_libs})
-  target_compile_definitions(${name} PRIVATE QMPC_SHARED_HOST_STEP)
+  target_link_libraries(${name} PRIVATE qmpc_shared_host_step)
   if(arg_HEAVY)
     target_compile_options(${name} PRIVATE ${QMPC_HEAVY_TEST_OPTIMIZATION})
   else()

@@ -311,7 +311,7 @@ QMPC_ONLINE_STEP_INSTANCE(extern template, reference);
 // double and float only where asked: the test programs (built at -O0 or -O1, where a copy of
 // their own would be slow and, the linker keeping the first, could stand in for the library's)
 // and the fuzz harnesses (which then compile less); code built to run fast, the engine and the
-// benchmarks, instantiates and inlines the step itself (measured: the f64 loop 6% slower
+// benchmarks, instantiates and inlines the step itself (measured: the f64 loop about 7% slower
 // through the library's copy)
 #ifdef QMPC_SHARED_HOST_STEP
 QMPC_ONLINE_STEP_INSTANCE(extern template, double);
