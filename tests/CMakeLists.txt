@@ -17,8 +17,7 @@ if(QMPC_BUILD_CLI)
   string(APPEND qmpc_test_paths "#define QMPC_CLI_PATH \"$<TARGET_FILE:qmpc>\"\n")
 endif()
 # Under the sanitizers a whole-program run costs five to six times what it costs in the release
-# build; the few tests that run the program many times run it fewer times or with less work
-# there (each says how).
+# build; a test that runs the program with much work may do less there (it says how).
 if(QMPC_SANITIZE)
   string(APPEND qmpc_test_paths "#define QMPC_TEST_SANITIZED 1\n")
 endif()

@@ -279,11 +279,7 @@ TEST_F(Program, AnInterruptAtAnyMomentLeavesTheEarlierReportOrTheNewOneWhole) {
   ASSERT_NE(earlier, complete);
 
   int stopped = 0;
-#ifdef QMPC_TEST_SANITIZED
-  constexpr int moments = 5; // a run takes 2.5 s under the sanitizers (0.4 s in the release build)
-#else
   constexpr int moments = 10;
-#endif
   for (int k = 0; k <= moments; ++k) {
     const int sig = k % 2 == 0 ? SIGINT : SIGTERM;
     const pid_t pid = start(report("2", "r"));
@@ -311,7 +307,7 @@ TEST_F(Program, AnInterruptAtAnyMomentLeavesTheEarlierReportOrTheNewOneWhole) {
     }
     EXPECT_EQ(left_in_work(), (std::set<std::string>{"new", "r"}));
   }
-  EXPECT_GE(stopped, (moments + 1) / 2) << "most moments fall inside the run";
+  EXPECT_GE(stopped, moments / 2) << "most moments fall inside the run";
 }
 
 } // namespace
