@@ -18,8 +18,6 @@ target_link_libraries(qmpc_reports PUBLIC qmpc::verify qmpc::target qmpc::proofs
 # node_modules/ by scripts/setup (npm ci); QMPC_PLOT_LIBRARY_DIR overrides it at run time too.
 set(QMPC_PLOT_LIBRARY_DIR "${PROJECT_SOURCE_DIR}/node_modules" CACHE PATH
     "node_modules directory holding vega and vega-lite")
-set_source_files_properties(src/report_files.cpp PROPERTIES COMPILE_DEFINITIONS
-                            "QMPC_PLOT_LIBRARY_DIR=\"${QMPC_PLOT_LIBRARY_DIR}\"")
 # The style and the plot-drawing script of index.html are files (reports/assets/), compiled into
 # the program by the assembler.
 set(qmpc_assets ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.css ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.js)
@@ -32,8 +30,11 @@ string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${qmpc_build_type}}" qmpc_fla
 if(QMPC_SANITIZE)
   string(APPEND qmpc_flags " -fsanitize=${QMPC_SANITIZE}")
 endif()
-# (for the whole library, not per file: report_run.cpp and gate.cpp then join its unity sources)
+# (for the whole library, not per file: report_run.cpp, gate.cpp and report_files.cpp then join its
+# unity source; one source for the whole library parses the headers once)
+set_target_properties(qmpc_reports PROPERTIES UNITY_BUILD_BATCH_SIZE 0)
 target_compile_definitions(qmpc_reports PRIVATE "QMPC_VERSION=\"${PROJECT_VERSION}\""
+  "QMPC_PLOT_LIBRARY_DIR=\"${QMPC_PLOT_LIBRARY_DIR}\""
   "QMPC_BUILD_FLAGS=\"${qmpc_flags}\"" "QMPC_FP_CONTRACT_MODE=\"${QMPC_FP_CONTRACT}\"")
 # An installed qmpc carries the plotting library (and its licences) in share/qmpc/plot.
 foreach(pkg vega vega-lite)
