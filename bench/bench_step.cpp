@@ -10,8 +10,10 @@
 // date; full: every w from scratch), then two remedies with the incremental update
 // (relaxation_1.5: projected SOR; stop_kkt_1e-4: the stop test on optimality; two_sided: each
 // pair of opposite rows updated together; polish and 5_sweeps_polish: 40 or 5 sweeps, then the
-// KKT system solved on the guessed active set, 50 rounds, tolerance 1e-2). Time per QP is
-// the iteration time / the QPs counted.
+// KKT system solved on the guessed active set, 50 rounds, tolerance 1e-2; N_sweeps_polish_1e-3:
+// N sweeps and the polish at 1e-3, cold or from the shifted warm start, which starts each QP
+// from the lambda the closed loop had before it). Time per QP is the iteration time / the QPs
+// counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
 #include <qmpc/core/controller.hpp>
@@ -76,17 +78,24 @@ void step(benchmark::State& state, const char* name, std::size_t which) {
   state.SetLabel(c.name + ", " + std::to_string(sweeps) + " sweeps");
 }
 
-/// One recorded step: the controller's state before it.
+/// One recorded step: the controller's state before it (lambda: what a warm start starts from).
 template <class T>
 struct recorded_step {
-  std::vector<T> xm, xm_prev, u_prev;
+  std::vector<T> xm, xm_prev, u_prev, lambda;
+};
+
+/// A setting of the loop benchmark: the solver's, and the controller's options (warm start).
+struct loop_setting {
+  solver_settings solver;
+  controller_options options;
 };
 
 template <class T>
-void loop(benchmark::State& state, solver_settings settings) {
+void loop(benchmark::State& state, loop_setting setting) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   controller_offline off = prepare_controller(sc.problem);
-  off.settings = settings;
+  off.settings = setting.solver;
+  off.options = setting.options;
   const controller_data<T> data = make_controller_data<T>(off);
   // the loop once, recording the constrained steps' states
   const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
@@ -104,6 +113,8 @@ void loop(benchmark::State& state, solver_settings settings) {
           const vector<T> pt = matrix_cast<T>(xm_prev);
           rec.xm_prev.assign(pt.data(), pt.data() + pt.size());
           rec.u_prev.assign(up.data(), up.data() + up.size());
+          const vector<T>& lam = ctrl.workspace().lambda;
+          rec.lambda.assign(lam.data(), lam.data() + lam.size());
           const controller_outcome<T> o = ctrl.step(xt, r);
           up = ctrl.applied_input();
           if (o.status != hildreth_status::unconstrained_optimal) steps.push_back(std::move(rec));
@@ -119,7 +130,10 @@ void loop(benchmark::State& state, solver_settings settings) {
     for (const recorded_step<T>& s : steps) {
       xm_prev = s.xm_prev;
       u_prev = s.u_prev;
-      for (Eigen::Index i = 0; i < ws.lambda.size(); ++i) ws.lambda(i) = T(0);
+      // cold (the seed), or the lambda the closed loop had before this step (a warm start; the
+      // step shifts it when the setting says so)
+      for (Eigen::Index i = 0; i < ws.lambda.size(); ++i)
+        ws.lambda(i) = data.options.warm_start ? s.lambda[static_cast<std::size_t>(i)] : T(0);
       const controller_buffers<T> b{ws.buffers(),  x.data(), xm_prev.data(),
                                     u_prev.data(), u.data(), du.data()};
       const controller_outcome<T> o = controller_step(data.view(), b, s.xm.data(), rv.data());
@@ -142,27 +156,44 @@ void register_for(const char* name) {
     benchmark::RegisterBenchmark(("step/" + std::string(name) + "/" + std::to_string(i)).c_str(),
                                  step<T>, name, i);
   // the seed's procedure with each update, then remedies (with the incremental update)
-  std::vector<std::pair<std::string, solver_settings>> settings;
+  std::vector<std::pair<std::string, loop_setting>> settings;
   for (const dual_update u : {dual_update::full, dual_update::incremental}) {
-    solver_settings s;
-    s.update = u;
+    loop_setting s;
+    s.solver.update = u;
     settings.emplace_back(to_string(u), s);
   }
-  solver_settings sor;
-  sor.relaxation = 1.5;
+  loop_setting sor;
+  sor.solver.relaxation = 1.5;
   settings.emplace_back("relaxation_1.5", sor);
-  solver_settings kkt;
-  kkt.stop = stop_rule::kkt;
+  loop_setting kkt;
+  kkt.solver.stop = stop_rule::kkt;
   settings.emplace_back("stop_kkt_1e-4", kkt);
-  solver_settings two;
-  two.two_sided = true;
+  loop_setting two;
+  two.solver.two_sided = true;
   settings.emplace_back("two_sided", two);
   for (const int sweeps : {40, 5}) {
-    solver_settings polish;
-    polish.max_sweeps = sweeps;
-    polish.polish_rounds = 50;
-    polish.kkt_tolerance = 1e-2;
+    loop_setting polish;
+    polish.solver.max_sweeps = sweeps;
+    polish.solver.polish_rounds = 50;
+    polish.solver.kkt_tolerance = 1e-2;
     settings.emplace_back(sweeps == 40 ? "polish" : "5_sweeps_polish", polish);
+  }
+  // fewer sweeps and the polish's acceptance test at 1e-3 (with 1e-2 it takes points that break
+  // the yaw rate limit, 0.03, by a third; 1e-3 makes it add that row first), cold and from the
+  // shifted warm start
+  for (const int sweeps : {1, 2}) {
+    for (const bool warm : {false, true}) {
+      if (warm && sweeps != 1) continue;
+      loop_setting p;
+      p.solver.max_sweeps = sweeps;
+      p.solver.polish_rounds = 50;
+      p.solver.kkt_tolerance = 1e-3;
+      p.options.warm_start = warm;
+      p.options.shift_warm_start = warm;
+      settings.emplace_back((warm ? "shifted_warm_" : "") + std::to_string(sweeps) +
+                                "_sweeps_polish_1e-3",
+                            p);
+    }
   }
   for (const auto& [label, s] : settings)
     benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s);

@@ -379,6 +379,42 @@ TEST(Remedies, PolishBringsEveryStepWithinOnePercentInFiveSweeps) {
   EXPECT_LT(polished.representations[0].worst_kkt.primal_violation, 1e-9);
 }
 
+// One sweep from the shifted warm start and the polish at 1e-3: every step within 1% in f64, f32
+// and q7.24; in q15.16 the polish's acceptance test fails on its own rounding and the answer is
+// the one sweep's, far from the optimum (shown, not hidden).
+TEST(Remedies, OneSweepAndAFinerPolishFromTheShiftedWarmStart) {
+  const scenario sc = quadcopter();
+  verify::check_settings settings;
+  settings.scalars = {"f64", "f32", "q7.24", "q15.16"};
+  settings.sweep_cap = 200;
+  const std::vector<verify::remedy> all = verify::default_remedies(sc);
+  const auto it = std::find_if(all.begin(), all.end(), [](const verify::remedy& r) {
+    return r.name == "1 sweep, polish 1e-3, shifted warm";
+  });
+  ASSERT_NE(it, all.end());
+  EXPECT_EQ(it->solver.max_sweeps, 1);
+  EXPECT_EQ(it->solver.kkt_tolerance, 1e-3);
+  EXPECT_TRUE(it->options.warm_start && it->options.shift_warm_start);
+  const auto results = verify::compare_remedies(sc, settings, {*it}, 2);
+  ASSERT_EQ(results.size(), 1U);
+  const verify::check_report& r = results[0].report;
+  ASSERT_GT(r.constrained_steps, 20);
+  for (const verify::representation_check& c : r.representations) {
+    const auto constrained = std::count_if(c.per_step.begin(), c.per_step.end(), [](const auto& m) {
+      return m.status != hildreth_status::unconstrained_optimal;
+    });
+    EXPECT_LE(c.sweeps.max, 1) << c.scalar;
+    if (c.scalar == "q15.16") {
+      EXPECT_LT(c.polished_steps, constrained) << c.scalar;
+      EXPECT_GT(c.worst_move_error, 1.0) << c.scalar << ": one sweep misses by more than the limit";
+      continue;
+    }
+    EXPECT_EQ(c.polished_steps, constrained) << c.scalar << ": every constrained step polished";
+    EXPECT_LE(c.worst_move_error, 0.01) << c.scalar;
+  }
+  EXPECT_LT(r.representations[0].worst_move_error, 1e-9) << "f64: the exact optimum";
+}
+
 TEST(Remedies, PolishIsNamedAndItsRoundsAreChecked) {
   const std::string base = one_state_scenario();
   const scenario sc = parse_scenario(base + R"({"polish_rounds": 7}})", "polish.json");
