@@ -190,9 +190,8 @@ void register_for(const char* name) {
       p.solver.kkt_tolerance = 1e-3;
       p.options.warm_start = warm;
       p.options.shift_warm_start = warm;
-      settings.emplace_back((warm ? "shifted_warm_" : "") + std::to_string(sweeps) +
-                                "_sweeps_polish_1e-3",
-                            p);
+      settings.emplace_back(
+          (warm ? "shifted_warm_" : "") + std::to_string(sweeps) + "_sweeps_polish_1e-3", p);
     }
   }
   for (const auto& [label, s] : settings)
