@@ -8,8 +8,9 @@ add_library(qmpc_verify STATIC
   src/runners.cpp src/runner_float.cpp src/runner_narrow.cpp src/runner_qformat.cpp
   src/runner_reference.cpp src/remedies.cpp)
 add_library(qmpc::verify ALIAS qmpc_verify)
-# one unity source for the whole library (the presets turn unity builds on): the headers parsed once
-set_target_properties(qmpc_verify PROPERTIES EXPORT_NAME verify UNITY_BUILD_BATCH_SIZE 0)
+# (unity sources of the default size: as one source for the whole library, a rebuild after touching
+# verdict.cpp took 33.7 s, against 25.8 s)
+set_target_properties(qmpc_verify PROPERTIES EXPORT_NAME verify)
 target_include_directories(qmpc_verify PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(qmpc_verify PUBLIC qmpc::scenario nlohmann_json::nlohmann_json
