@@ -380,8 +380,9 @@ TEST(Remedies, PolishBringsEveryStepWithinOnePercentInFiveSweeps) {
 }
 
 // One sweep from the shifted warm start and the polish at 1e-3: every step within 1% in f64, f32
-// and q7.24; in q15.16 the polish's acceptance test fails on its own rounding and the answer is
-// the one sweep's, far from the optimum (shown, not hidden).
+// and q7.24; in q15.16 the polish is not accepted on some constrained steps (its own rounding, and
+// rounds spent on two parallel rows) and the answer is the one sweep's, far from the optimum
+// (shown, not hidden).
 TEST(Remedies, OneSweepAndAFinerPolishFromTheShiftedWarmStart) {
   const scenario sc = quadcopter();
   verify::check_settings settings;
