@@ -114,7 +114,7 @@ struct hildreth_buffers {
   typename step_accumulator<T>::type* g; // m: T lambda (dual_update::incremental)
   T* dU;                                 // nu: the move sequence
   T* polish_work;   // polish: polish_work_size (L, D, y, lambda_A, slack); unused without it
-  int* polish_rows; // polish: polish_rows_size (the guess, the active set, the next guess)
+  int* polish_rows; // polish: polish_rows_size (the guess, the active set, the next guess, marks)
 };
 
 template <class T>
@@ -135,7 +135,7 @@ struct no_trace {
 
 /// The polish's buffers (hildreth_buffers::polish_work, polish_rows), in elements.
 constexpr int polish_work_size(const step_dims& d) { return d.nu * d.nu + 3 * d.nu + d.m; }
-constexpr int polish_rows_size(const step_dims& d) { return 2 * d.m + 3 * d.nu; }
+constexpr int polish_rows_size(const step_dims& d) { return 3 * d.m + 3 * d.nu; }
 
 /// Whether T divides (the polish does; the rest of the step never divides).
 template <class T>
@@ -169,7 +169,9 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
   T* const s = lA + nu;
   int* const guess = b.polish_rows; // m (the first guess), later at most nu + 1
   int* const A = guess + m + nu;
-  int* const next = A + nu; // m + nu
+  int* const next = A + nu;        // m + nu
+  int* const in_A = next + m + nu; // m: 1 for the rows of A while the slacks are computed
+  for (int i = 0; i < m; ++i) in_A[i] = 0;
   // the first guess: rows with lambda > 0, largest first (insertion sort)
   int ng = 0;
   for (int i = 0; i < m; ++i) {
@@ -224,19 +226,19 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
       if (lA[j] < zero && (worst_a < 0 || lA[j] < lA[worst_a])) worst_a = j;
     bool tight = true;
     int worst_row = -1;
+    for (int j = 0; j < a; ++j) in_A[A[j]] = 1;
     for (int i = 0; i < m; ++i) {
       acc_t acc = traits::zero_accumulator();
       for (int j = 0; j < a; ++j) traits::mac(acc, Tm[i * m + A[j]], lA[j]);
       s[i] = traits::round(acc) + b.K[i];
       trace.value(quantity::polish, s[i]);
-      bool in_A = false;
-      for (int j = 0; j < a && !in_A; ++j) in_A = A[j] == i;
-      if (in_A) {
+      if (in_A[i] != 0) {
         if (!(-tol < s[i] && s[i] < tol)) tight = false; // the solve did not make it tight
       } else if (!(-tol < s[i]) && (worst_row < 0 || s[i] < s[worst_row])) {
         worst_row = i;
       }
     }
+    for (int j = 0; j < a; ++j) in_A[A[j]] = 0;
     // (a multiplier that is not a number leaves its own row's slack not a number: not tight)
     if (worst_a < 0 && worst_row < 0 && tight) { // a KKT point
       for (int i = 0; i < m; ++i) b.lambda[i] = zero;
@@ -328,10 +330,12 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
       g[k] = traits::zero_accumulator();
       if (warm_start && beyond_guard(lambda[k])) incremental = false;
     }
+    // (column by column, skipping the zero multipliers: each g_k still sums its terms in the
+    // order of j, so the bits are those of the row-by-row sum)
     if (incremental && warm_start)
-      for (int k = 0; k < m; ++k)
-        for (int j = 0; j < m; ++j)
-          if (nonzero(lambda[j])) traits::mac(g[k], Tdual[k * m + j], lambda[j]);
+      for (int j = 0; j < m; ++j)
+        if (nonzero(lambda[j]))
+          for (int k = 0; k < m; ++k) traits::mac(g[k], Tdual[k * m + j], lambda[j]);
   }
 
   // T(i,:) lambda: g_i, kept up to date (incremental), or summed afresh (full)
