@@ -38,7 +38,7 @@ loop_run<T> run(const mpc_problem& pb, int steps) {
   for (auto& v : lambda) v = T(0);
   for (auto& v : r) v = scalar_traits<T>::from_double(1.0);
   const controller_buffers<T> b{
-      {x_unc.data(), K.data(), lambda.data(), g.data(), dU.data(), nullptr, nullptr},
+      {x_unc.data(), K.data(), lambda.data(), g.data(), dU.data(), nullptr, nullptr, nullptr},
       x.data(),
       xm_prev.data(),
       u_prev.data(),

@@ -311,8 +311,9 @@ void polish_hand_derived() {
   std::vector<T> K = {T(-1), T(-1), T(-1)}, lambda(3);
   std::vector<T> work(static_cast<std::size_t>(polish_work_size(v.dims)));
   std::vector<int> rows(static_cast<std::size_t>(polish_rows_size(v.dims)));
+  std::vector<typename scalar_traits<T>::accumulator> sums(3);
   const hildreth_buffers<T> b{nullptr, K.data(),    lambda.data(), nullptr,
-                              nullptr, work.data(), rows.data()};
+                              nullptr, work.data(), rows.data(),   sums.data()};
   no_trace none;
   const auto start = [&] {
     lambda = {scalar_traits<T>::from_double(0.2), scalar_traits<T>::from_double(0.1),

@@ -206,6 +206,7 @@ struct controller {
   // the polish's factor, solves and slacks, and its rows (used with solver.polish_rounds > 0)
   scalar polish_work[polish ? qmpc::polish_work_size({n, q, p, nu, m}) : 1]{};
   int polish_rows[polish ? qmpc::polish_rows_size({n, q, p, nu, m}) : 1]{};
+  qmpc::scalar_traits<scalar>::accumulator polish_sums[polish ? at_least_one(m) : 1]{};
 
   /// Starts from plant state xm(-1) and input u(-1); the multipliers start at zero.
   void reset(const scalar* xm_prev0, const scalar* u_prev0) {
@@ -216,7 +217,7 @@ struct controller {
 
   /// One sample: the measured plant state xm(k) and the reference r(k) in; u(k) in `u`.
   qmpc::controller_outcome<scalar> step(const scalar* xm, const scalar* r) {
-    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, g, dU, polish_work, polish_rows},
+    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, g, dU, polish_work, polish_rows, polish_sums},
                                              x, xm_prev, u_prev, u, du};
     return qmpc::controller_step(view, b, xm, r);
   }

@@ -138,6 +138,7 @@ public:
       lambda_.resize(m);
       work_.resize(static_cast<std::size_t>(polish_work_size(v.dims)));
       rows_.resize(static_cast<std::size_t>(polish_rows_size(v.dims)));
+      sums_.resize(m);
     }
   }
   void value(quantity q, const R& value) {
@@ -151,7 +152,7 @@ public:
     if (v_.polish_rounds > 0 && sweep <= polish_watch_sweeps) {
       std::copy(lambda, lambda + m, lambda_.begin());
       const hildreth_buffers<R> b{nullptr, K_.data(),    lambda_.data(), nullptr,
-                                  nullptr, work_.data(), rows_.data()};
+                                  nullptr, work_.data(), rows_.data(),   sums_.data()};
       no_trace none;
       if (hildreth_polish(v_, b, none)) lambda = lambda_.data();
     }
@@ -173,6 +174,7 @@ private:
   std::size_t seen_ = 0;
   std::vector<R> K_, lambda_, work_; // polish: K as the step computed it, and the polish's own
   std::vector<int> rows_;
+  std::vector<scalar_traits<R>::accumulator> sums_;
   std::size_t seen_K_ = 0;
   int reached_ = 0;
 };

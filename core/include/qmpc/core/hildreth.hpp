@@ -274,16 +274,18 @@ struct hildreth_workspace {
   std::vector<typename scalar_traits<T>::accumulator> g; ///< T lambda (dual_update::incremental)
   std::vector<T> polish_work;                            ///< the polish's factor, solves and slacks
   std::vector<int> polish_rows;
+  std::vector<typename scalar_traits<T>::accumulator> polish_sums; ///< the polish's slack sums
 
   explicit hildreth_workspace(const step_dims& d)
       : x_unc(vector<T>::Constant(d.nu, T{})), K(vector<T>::Constant(d.m, T{})),
         lambda(vector<T>::Constant(d.m, T{})), dU(vector<T>::Constant(d.nu, T{})),
         g(static_cast<std::size_t>(d.m), scalar_traits<T>::zero_accumulator()),
         polish_work(static_cast<std::size_t>(polish_work_size(d)), T{}),
-        polish_rows(static_cast<std::size_t>(polish_rows_size(d)), 0) {}
+        polish_rows(static_cast<std::size_t>(polish_rows_size(d)), 0),
+        polish_sums(static_cast<std::size_t>(d.m), scalar_traits<T>::zero_accumulator()) {}
   [[nodiscard]] hildreth_buffers<T> buffers() {
-    return {x_unc.data(), K.data(),           lambda.data(),     g.data(),
-            dU.data(),    polish_work.data(), polish_rows.data()};
+    return {x_unc.data(), K.data(),           lambda.data(),      g.data(),
+            dU.data(),    polish_work.data(), polish_rows.data(), polish_sums.data()};
   }
 };
 

@@ -115,6 +115,7 @@ struct hildreth_buffers {
   T* dU;                                 // nu: the move sequence
   T* polish_work;   // polish: polish_work_size (L, D, y, lambda_A, slack); unused without it
   int* polish_rows; // polish: polish_rows_size (the guess, the active set, the next guess, marks)
+  typename step_accumulator<T>::type* polish_sums; // polish: m, the slacks' sums T(:, A) lambda_A
 };
 
 template <class T>
@@ -227,10 +228,16 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
     bool tight = true;
     int worst_row = -1;
     for (int j = 0; j < a; ++j) in_A[A[j]] = 1;
+    // T(:, A) lambda_A column by column (each slack still sums its terms in the order of j)
+    acc_t* const sum = b.polish_sums;
+    for (int i = 0; i < m; ++i) sum[i] = traits::zero_accumulator();
+    for (int j = 0; j < a; ++j) {
+      const T* const column = Tm + A[j];
+      const T l = lA[j];
+      for (int i = 0; i < m; ++i) traits::mac(sum[i], column[i * m], l);
+    }
     for (int i = 0; i < m; ++i) {
-      acc_t acc = traits::zero_accumulator();
-      for (int j = 0; j < a; ++j) traits::mac(acc, Tm[i * m + A[j]], lA[j]);
-      s[i] = traits::round(acc) + b.K[i];
+      s[i] = traits::round(sum[i]) + b.K[i];
       trace.value(quantity::polish, s[i]);
       if (in_A[i] != 0) {
         if (!(-tol < s[i] && s[i] < tol)) tight = false; // the solve did not make it tight
