@@ -31,8 +31,7 @@ if(QMPC_SANITIZE)
   string(APPEND qmpc_flags " -fsanitize=${QMPC_SANITIZE}")
 endif()
 # (for the whole library, not per file: report_run.cpp, gate.cpp and report_files.cpp then join its
-# unity source; one source for the whole library parses the headers once)
-set_target_properties(qmpc_reports PROPERTIES UNITY_BUILD_BATCH_SIZE 0)
+# unity sources)
 target_compile_definitions(qmpc_reports PRIVATE "QMPC_VERSION=\"${PROJECT_VERSION}\""
   "QMPC_PLOT_LIBRARY_DIR=\"${QMPC_PLOT_LIBRARY_DIR}\""
   "QMPC_BUILD_FLAGS=\"${qmpc_flags}\"" "QMPC_FP_CONTRACT_MODE=\"${QMPC_FP_CONTRACT}\"")

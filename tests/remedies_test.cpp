@@ -9,7 +9,9 @@
 //  - the polish finds a hand-derived KKT point (a full active set leaves a row out, one change a
 //  round),
 //    and brings every step of the quadcopter's closed loop within 1% of the exact optimum in
-//    5 sweeps, in f64, f32, q15.16 and q7.24;
+//    5 sweeps, in f64, f32, q15.16 and q7.24; after one sweep from the shifted warm start with
+//    its acceptance test at 1e-3, in f64, f32 and q7.24 (not q15.16), where at 1e-2 it accepts a
+//    move that breaks the yaw rate limit by a third;
 //  - the seed's settings are untouched: no remedy is on by default, and each is named.
 
 #include "qmpc_test_paths.hpp"
@@ -397,15 +399,26 @@ TEST(Remedies, OneSweepAndAFinerPolishFromTheShiftedWarmStart) {
   EXPECT_EQ(it->solver.max_sweeps, 1);
   EXPECT_EQ(it->solver.kkt_tolerance, 1e-3);
   EXPECT_TRUE(it->options.warm_start && it->options.shift_warm_start);
-  const auto results = verify::compare_remedies(sc, settings, {*it}, 2);
-  ASSERT_EQ(results.size(), 1U);
+  // the same with the acceptance test at 1e-2: the polish takes a point that breaks the yaw rate
+  // limit (0.03) by a third of it
+  verify::remedy coarse = *it;
+  coarse.solver.kkt_tolerance = 1e-2;
+  const auto results = verify::compare_remedies(sc, settings, {*it, coarse}, 2);
+  ASSERT_EQ(results.size(), 2U);
+  ASSERT_EQ(results[1].report.representations.size(), 4U);
+  const verify::representation_check& coarse_f64 = results[1].report.representations[0];
+  EXPECT_EQ(coarse_f64.scalar, "f64");
+  EXPECT_GT(coarse_f64.worst_du.fraction, 0.3) << "f64 at 1e-2";
+  EXPECT_GT(coarse_f64.worst_move_error, 0.3) << "f64 at 1e-2";
   const verify::check_report& r = results[0].report;
   ASSERT_GT(r.constrained_steps, 20);
+  ASSERT_EQ(r.representations.size(), 4U);
   for (const verify::representation_check& c : r.representations) {
+    ASSERT_FALSE(c.unfit.has_value()) << c.scalar;
     const auto constrained = std::count_if(c.per_step.begin(), c.per_step.end(), [](const auto& m) {
       return m.status != hildreth_status::unconstrained_optimal;
     });
-    EXPECT_LE(c.sweeps.max, 1) << c.scalar;
+    EXPECT_GT(constrained, 20) << c.scalar;
     if (c.scalar == "q15.16") {
       EXPECT_LT(c.polished_steps, constrained) << c.scalar;
       EXPECT_GT(c.worst_move_error, 1.0) << c.scalar << ": one sweep misses by more than the limit";

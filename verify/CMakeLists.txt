@@ -9,7 +9,7 @@ add_library(qmpc_verify STATIC
   src/runner_reference.cpp src/remedies.cpp)
 add_library(qmpc::verify ALIAS qmpc_verify)
 # (unity sources of the default size: as one source for the whole library, a rebuild after touching
-# verdict.cpp took 33.7 s, against 25.8 s)
+# verdict.cpp took 33.7 s, against 27.9 s)
 set_target_properties(qmpc_verify PROPERTIES EXPORT_NAME verify)
 target_include_directories(qmpc_verify PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

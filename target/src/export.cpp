@@ -203,7 +203,9 @@ struct controller {
   scalar lambda[at_least_one(m)]{};     // the multipliers (kept for a warm start)
   qmpc::scalar_traits<scalar>::accumulator g[at_least_one(m)]{}; // T lambda, kept by the sweeps
   scalar dU[at_least_one(nu)]{};        // the whole move sequence
-  // the polish's factor, solves and slacks, and its rows (used with solver.polish_rounds > 0)
+  // the polish's factor, solves and slacks, its rows (guess, active set, next guess, marks) and its
+  // slack sums: polish_work_size + 4 * polish_rows_size + m * sizeof(accumulator) bytes, used with
+  // solver.polish_rounds > 0
   scalar polish_work[polish ? qmpc::polish_work_size({n, q, p, nu, m}) : 1]{};
   int polish_rows[polish ? qmpc::polish_rows_size({n, q, p, nu, m}) : 1]{};
   qmpc::scalar_traits<scalar>::accumulator polish_sums[polish ? at_least_one(m) : 1]{};
@@ -217,8 +219,9 @@ struct controller {
 
   /// One sample: the measured plant state xm(k) and the reference r(k) in; u(k) in `u`.
   qmpc::controller_outcome<scalar> step(const scalar* xm, const scalar* r) {
-    const qmpc::controller_buffers<scalar> b{{x_unc, K, lambda, g, dU, polish_work, polish_rows, polish_sums},
-                                             x, xm_prev, u_prev, u, du};
+    const qmpc::hildreth_buffers<scalar> solver{x_unc, K,           lambda,      g,
+                                                dU,    polish_work, polish_rows, polish_sums};
+    const qmpc::controller_buffers<scalar> b{solver, x, xm_prev, u_prev, u, du};
     return qmpc::controller_step(view, b, xm, r);
   }
 };
