@@ -7,23 +7,24 @@
 // loop/<scalar>/<update>: the whole closed loop of the same scenario (150 QPs), recorded once in
 // the representation; each iteration solves every constrained QP of it again from its recorded
 // state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
-// date; full: every w from scratch), then two remedies with the incremental update
-// (relaxation_1.5: projected SOR; stop_kkt_1e-4: the stop test on optimality; two_sided: each
-// pair of opposite rows updated together; polish and 5_sweeps_polish: 40 or 5 sweeps, then the
-// KKT system solved on the guessed active set, 50 rounds, tolerance 1e-2; N_sweeps_polish_1e-3:
-// N sweeps and the polish at 1e-3, cold or from the shifted warm start, which starts each QP
-// from the lambda the closed loop had before it). Time per QP is the iteration time / the QPs
-// counted.
+// date; full: every w from scratch), then remedies with the incremental update, set as `qmpc
+// check --remedies` sets them (verify::default_remedies): relaxation_1.5, stop_kkt_1e-4,
+// two_sided, polish and 5_sweeps_polish (40 or 5 sweeps, then the KKT system solved on the
+// guessed active set), shifted_warm_1_sweeps_polish_1e-3 (each QP from the lambda the closed loop
+// had before it), and N_sweeps_polish_1e-3, the last one cold after N sweeps. Time per QP is the
+// iteration time / the QPs counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
 #include <qmpc/core/controller.hpp>
 #include <qmpc/numerics/fixed.hpp>
 #include <qmpc/target/measure.hpp>
+#include <qmpc/verify/remedies.hpp>
 
 #include <benchmark/benchmark.h>
 
 #include <bit>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -84,14 +85,8 @@ struct recorded_step {
   std::vector<T> xm, xm_prev, u_prev, lambda;
 };
 
-/// A setting of the loop benchmark: the solver's, and the controller's options (warm start).
-struct loop_setting {
-  solver_settings solver;
-  controller_options options;
-};
-
 template <class T>
-void loop(benchmark::State& state, loop_setting setting) {
+void loop(benchmark::State& state, verify::remedy setting) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   controller_offline off = prepare_controller(sc.problem);
   off.settings = setting.solver;
@@ -156,43 +151,33 @@ void register_for(const char* name) {
     benchmark::RegisterBenchmark(("step/" + std::string(name) + "/" + std::to_string(i)).c_str(),
                                  step<T>, name, i);
   // the seed's procedure with each update, then remedies (with the incremental update)
-  std::vector<std::pair<std::string, loop_setting>> settings;
+  std::vector<std::pair<std::string, verify::remedy>> settings;
   for (const dual_update u : {dual_update::full, dual_update::incremental}) {
-    loop_setting s;
+    verify::remedy s{"seed", {}, {}};
     s.solver.update = u;
     settings.emplace_back(to_string(u), s);
   }
-  loop_setting sor;
-  sor.solver.relaxation = 1.5;
-  settings.emplace_back("relaxation_1.5", sor);
-  loop_setting kkt;
-  kkt.solver.stop = stop_rule::kkt;
-  settings.emplace_back("stop_kkt_1e-4", kkt);
-  loop_setting two;
-  two.solver.two_sided = true;
-  settings.emplace_back("two_sided", two);
-  for (const int sweeps : {40, 5}) {
-    loop_setting polish;
-    polish.solver.max_sweeps = sweeps;
-    polish.solver.polish_rounds = 50;
-    polish.solver.kkt_tolerance = 1e-2;
-    settings.emplace_back(sweeps == 40 ? "polish" : "5_sweeps_polish", polish);
-  }
-  // fewer sweeps and the polish's acceptance test at 1e-3 (with 1e-2 it takes points that break
-  // the yaw rate limit, 0.03, by a third; 1e-3 makes it add that row first), cold and from the
-  // shifted warm start
+  // the remedies as `qmpc check --remedies` names and sets them (verify/src/remedies.cpp)
+  const std::vector<verify::remedy> remedies = verify::default_remedies(sc);
+  const auto named = [&](const std::string& remedy_name) {
+    for (const verify::remedy& r : remedies)
+      if (r.name == remedy_name) return r;
+    throw std::runtime_error("bench_step: no remedy named " + remedy_name);
+  };
+  for (const auto& [label, remedy_name] : std::vector<std::pair<std::string, std::string>>{
+           {"relaxation_1.5", "relaxation 1.5"},
+           {"stop_kkt_1e-4", "stop kkt 1e-4"},
+           {"two_sided", "two-sided rows"},
+           {"polish", "polish"},
+           {"5_sweeps_polish", "5 sweeps, polish"},
+           {"shifted_warm_1_sweeps_polish_1e-3", "1 sweep, polish 1e-3, shifted warm"}})
+    settings.emplace_back(label, named(remedy_name));
+  // the last one cold, after 1 and 2 sweeps: what the shifted warm start buys
   for (const int sweeps : {1, 2}) {
-    for (const bool warm : {false, true}) {
-      if (warm && sweeps != 1) continue;
-      loop_setting p;
-      p.solver.max_sweeps = sweeps;
-      p.solver.polish_rounds = 50;
-      p.solver.kkt_tolerance = 1e-3;
-      p.options.warm_start = warm;
-      p.options.shift_warm_start = warm;
-      settings.emplace_back(
-          (warm ? "shifted_warm_" : "") + std::to_string(sweeps) + "_sweeps_polish_1e-3", p);
-    }
+    verify::remedy cold = named("1 sweep, polish 1e-3, shifted warm");
+    cold.solver.max_sweeps = sweeps;
+    cold.options = {};
+    settings.emplace_back(std::to_string(sweeps) + "_sweeps_polish_1e-3", cold);
   }
   for (const auto& [label, s] : settings)
     benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s);

@@ -28,12 +28,9 @@ std::vector<remedy> remedies_from(const solver_settings& seed, const controller_
     if (sweeps != 40) polish.solver.max_sweeps = sweeps;
     out.push_back(polish);
   }
-  // One sweep from the shifted warm start, then the polish with its acceptance test at 1e-3. With
-  // 1e-2 and 1 to 4 sweeps the polish accepted points that break the yaw rate limit (0.03) by a
-  // third of it on the built-in quadcopter: it kept the rows the sweeps had found. At 1e-3 it
-  // adds the missing rows itself (in f64, f32 and q7.24 every step there is within 1%). In q15.16
-  // the polish gives up (its solve leaves an active row's slack at 1.25e-3) or runs all its
-  // rounds (two parallel rows taking turns), and the one sweep's answer is far from the optimum.
+  // One sweep from the shifted warm start, then the polish with its acceptance test at 1e-3 (at
+  // 1e-2 it keeps the rows the sweeps found; what each gives on the built-in quadcopter, and why
+  // q15.16 fails it: README, Remedies; tests/remedies_test.cpp)
   remedy quick{"1 sweep, polish 1e-3, shifted warm", seed, opts};
   quick.solver.max_sweeps = 1;
   quick.solver.polish_rounds = 50;
