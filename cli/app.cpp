@@ -279,15 +279,18 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
 
   certify_request certify_req;
   CLI::App* certify = app.add_subcommand(
-      "certify", "Prove (or fail to prove) that the controller step in a Q format never "
-                 "overflows anywhere in the scenario's envelope: sound bounds on every stored "
-                 "quantity of one step at every sweep of the budget, the integer bits each "
-                 "needs, the smallest format of the word that is proven, the worst values a "
-                 "sampled run observes next to each bound, and each closed-loop step's distance "
-                 "to the optimum a posteriori; exit 0 proven, 1 not proven. With --check FILE: "
-                 "re-derive every bound of a certificate independently; exit 0 pass, 1 fail");
+      "certify",
+      "Prove (or fail to prove) that the controller step in a Q format (or f32 or "
+      "f64) never overflows anywhere in the scenario's envelope: sound bounds on "
+      "every stored quantity of one step at every sweep of the budget, the integer "
+      "bits each needs, the smallest Q format of the word that is proven, the worst values a "
+      "sampled run observes next to each bound, and each closed-loop step's distance "
+      "to the optimum a posteriori; exit 0 proven, 1 not proven. With --check FILE: "
+      "re-derive every bound of a certificate independently; exit 0 pass, 1 fail");
   certify->add_option("scenario", certify_req.scenario, "scenario file with an envelope");
-  certify->add_option("--scalar", certify_req.scalar, "the Q format (default q15.16)");
+  certify->add_option("--scalar", certify_req.scalar,
+                      "the Q format, f32 or f64 (default q15.16; floating point with every "
+                      "operation rounded to nearest)");
   certify->add_option("--out", certify_req.out,
                       "write the certificate (JSON: the rounded data as integers, the envelope, "
                       "each bound with its argument and constants) to this file");

@@ -42,18 +42,23 @@ int run_certify(const certify_request& r, std::ostream& out) {
   if (r.scenario.empty())
     throw certify_input_error("scenario: expected a scenario file (or --check FILE)");
   const scalar_spec spec = parse_scalar_name(r.scalar);
-  if (spec.kind != scalar_spec::family::fixed)
-    throw certify_input_error("--scalar: expected a Q format (qI.F[:rounding][:overflow]); the "
-                              "certificate is written in a format's exact integer arithmetic, "
-                              "found '" +
+  const bool fixed = spec.kind == scalar_spec::family::fixed;
+  if (!proofs::exact_format(spec))
+    throw certify_input_error("--scalar: expected a Q format (qI.F[:rounding][:overflow]), f32 "
+                              "or f64; the certificate is written in the format's exact "
+                              "arithmetic, found '" +
+                              r.scalar + "'");
+  if (!fixed && r.word > 0)
+    throw certify_input_error("--word: the splits of a word are Q formats; expected no --word "
+                              "with '" +
                               r.scalar + "'");
   const scenario sc = load_scenario(r.scenario);
   proofs::certify_options o;
   o.samples = r.samples;
   o.corners = !r.no_corners;
   o.seed = r.seed;
-  if (!r.no_word) o.word = r.word > 0 ? r.word : spec.format.storage_bits();
-  const proofs::certify_result res = proofs::certify(sc, spec.format, o);
+  if (fixed && !r.no_word) o.word = r.word > 0 ? r.word : spec.format.storage_bits();
+  const proofs::certify_result res = proofs::certify(sc, spec, o);
   const nlohmann::json cert = proofs::certificate_json(res);
   const std::string file = cert.dump(1) + "\n";
   // the certificate is checked before anything is written

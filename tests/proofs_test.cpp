@@ -25,10 +25,14 @@
 #include <rapidcheck/gtest.h>
 
 #include <array>
+#include <bit>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
+#include <type_traits>
 
 namespace qmpc::test {
 namespace {
@@ -338,6 +342,140 @@ TEST(Certificate, ExactRoundingIsTheFormatsOwn) {
   }
 }
 
+// Binary floating point in the checker's exact arithmetic against the hardware: a product, a
+// sum and a quotient of two floats (normal, subnormal and near overflow) rounded by the
+// certificate's rounding is what float and double arithmetic computes, and the bit patterns are
+// the IEEE ones.
+template <class T>
+void binary_against_hardware(const proofs::qformat_exact& e, std::mt19937_64& rng) {
+  using bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+  const auto draw = [&] {
+    T v;
+    do {
+      const int kind = static_cast<int>(rng() % 4);
+      if (kind == 0) { // any finite pattern
+        v = std::bit_cast<T>(static_cast<bits>(rng()));
+      } else { // near 1, near the subnormals, or near overflow
+        const int exp = kind == 1   ? 0
+                        : kind == 2 ? std::numeric_limits<T>::min_exponent - 2
+                                    : std::numeric_limits<T>::max_exponent / 2 - 1;
+        v = std::ldexp(static_cast<T>(1) + static_cast<T>(rng() % 1000) / 1000,
+                       exp - static_cast<int>(rng() % 8));
+        if (rng() % 2 != 0) v = -v;
+      }
+    } while (!std::isfinite(v));
+    return v;
+  };
+  for (int k = 0; k < 3000; ++k) {
+    const T a = draw(), b = draw();
+    const rational ra(static_cast<double>(a)), rb(static_cast<double>(b));
+    ASSERT_EQ(e.raw(ra), proofs::integer(std::bit_cast<bits>(a))) << a;
+    ASSERT_EQ(e.value(proofs::integer(std::bit_cast<bits>(a))), ra) << a;
+    const auto expect = [&](T hw, const rational& exact, const char* op) {
+      if (!std::isfinite(hw)) return; // overflow: the certificate's range check
+      ASSERT_EQ(e.round(exact), rational(static_cast<double>(hw))) << a << " " << op << " " << b;
+      ASSERT_LE(proofs::abs_of(e.round(exact) - exact),
+                e.unit_roundoff() * proofs::abs_of(exact) + e.rounding_error());
+    };
+    expect(a * b, ra * rb, "*");
+    expect(a + b, ra + rb, "+");
+    if (b != 0) expect(a / b, ra / rb, "/");
+  }
+}
+
+TEST(Certificate, BinaryRoundingIsTheHardwares) {
+  std::mt19937_64 rng(20261217);
+  std::cout << "seed 20261217\n";
+  const std::optional<proofs::qformat_exact> f32 = proofs::exact_format(parse_scalar_name("f32"));
+  const std::optional<proofs::qformat_exact> f64 = proofs::exact_format(parse_scalar_name("f64"));
+  ASSERT_TRUE(f32 && f64);
+  binary_against_hardware<float>(*f32, rng);
+  binary_against_hardware<double>(*f64, rng);
+  // hand-derived: ties to even, the smallest subnormal, the largest value, a pattern of inf
+  EXPECT_EQ(f32->round(1 + proofs::pow2(-24)), rational(1));
+  EXPECT_EQ(f32->round(1 + 3 * proofs::pow2(-24)), 1 + proofs::pow2(-22));
+  EXPECT_EQ(f32->lsb(), proofs::pow2(-149));
+  EXPECT_EQ(f32->round(proofs::pow2(-150)), rational(0));
+  EXPECT_EQ(f32->round(3 * proofs::pow2(-151)), proofs::pow2(-149));
+  EXPECT_EQ(proofs::to_double(f32->highest()),
+            static_cast<double>(std::numeric_limits<float>::max()));
+  EXPECT_EQ(f32->raw(rational(-2)), proofs::integer(0xc0000000U));
+  EXPECT_THROW((void)f32->value(proofs::integer(0x7f800000U)), std::invalid_argument);
+  EXPECT_THROW((void)f32->raw(rational(1, 3)), std::invalid_argument);
+  EXPECT_EQ(f32->name(), "f32");
+  EXPECT_EQ(f64->name(), "f64");
+  EXPECT_EQ(f32->integer_bits_needed(-1, 1), -1);
+  EXPECT_FALSE(proofs::exact_format(parse_scalar_name("f16")).has_value());
+}
+
+// f32 and f64 over the quadcopter's envelope: the certificate closes, every value the step
+// stores at RapidCheck's points (corners included) lies inside its bound.
+std::vector<double> draw_fractions(std::size_t n) {
+  std::vector<double> t;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int pick = *rc::gen::inRange(0, 4);
+    t.push_back(pick == 0   ? 0.0
+                : pick == 1 ? 1.0
+                            : *rc::gen::inRange(0, 1 << 20) / double(1 << 20));
+  }
+  return t;
+}
+
+RC_GTEST_PROP(Certificate, QuadcopterStepInF32StaysInsideItsBounds, ()) {
+  static certified_float_step<float> c(quadcopter(), "f32");
+  RC_ASSERT(c.bounds().dual.closes);
+  RC_ASSERT(c.bounds().overflow_free);
+  RC_ASSERT(c.run(draw_fractions(c.inputs())) == std::string());
+}
+
+RC_GTEST_PROP(Certificate, QuadcopterStepInF64StaysInsideItsBounds, ()) {
+  static certified_float_step<double> c(quadcopter(), "f64");
+  RC_ASSERT(c.bounds().dual.closes);
+  RC_ASSERT(c.bounds().overflow_free);
+  RC_ASSERT(c.run(draw_fractions(c.inputs())) == std::string());
+}
+
+// f32's certificate through the checker: it passes, a narrowed bound and a datum one bit off
+// each fail by name, and f32's bounds are far tighter than q15.16's where both are derived.
+TEST(Certificate, TheCheckerPassesAndRefusesFloatCertificates) {
+  proofs::certify_options o;
+  o.samples = 16;
+  o.corners = false;
+  const proofs::certify_result r = proofs::certify(quadcopter(), parse_scalar_name("f32"), o);
+  EXPECT_TRUE(r.bounds.overflow_free) << r.bounds.first_failure;
+  EXPECT_EQ(r.outside, 0U) << r.first_outside;
+  EXPECT_TRUE(r.data.incremental);
+  const nlohmann::json cert = proofs::certificate_json(r);
+  EXPECT_EQ(cert["format"]["name"], "f32");
+  EXPECT_EQ(cert["step"]["dual_update"], "incremental");
+  ASSERT_EQ(failures_of(cert), "");
+  nlohmann::json j = cert;
+  for (auto& b : j["bounds"])
+    if (b["quantity"] == "w" && b["index"] == 2) {
+      const rational lo = proofs::parse_rational(b["min"].get<std::string>());
+      b["min"] = proofs::to_string(rational(lo / 2));
+    }
+  EXPECT_NE(failures_of(j).find("bound w[3]: the stated min"), std::string::npos) << failures_of(j);
+  nlohmann::json k = cert;
+  // (a diagonal entry: nonzero, and T~ stays symmetric; the next float up)
+  k["rounded"]["Tdual"][2][2] = k["rounded"]["Tdual"][2][2].get<std::uint64_t>() + 1;
+  EXPECT_NE(failures_of(k).find("rounded.Tdual(3, 3)"), std::string::npos) << failures_of(k);
+  nlohmann::json u = cert;
+  u["step"]["dual_update"] = "full"; // a full sum has less error: the stated bounds still hold
+  EXPECT_EQ(failures_of(u), "");
+  nlohmann::json m = cert;
+  m["step"].erase("dual_update");
+  EXPECT_NE(failures_of(m).find("step.dual_update: missing"), std::string::npos);
+  // the tightness ratios are reported for every traced class
+  int traced = 0;
+  for (const proofs::tightness& t : r.tight)
+    if (t.observed > 0) {
+      ++traced;
+      EXPECT_GE(t.ratio(), 1.0) << t.quantity;
+    }
+  EXPECT_GE(traced, 8);
+}
+
 TEST(Certificate, ExactArithmeticHandDerived) {
   EXPECT_EQ(proofs::parse_rational("-1.25e-1"), rational(-1, 8));
   EXPECT_EQ(proofs::parse_rational("6/8"), rational(3, 4));
@@ -377,7 +515,8 @@ TEST(Certificate, CommandLine) {
   EXPECT_NE(refuted.out.find("verdict: refuted"), std::string::npos) << refuted.out;
   // bad input: one line, exit 2
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"certify", sc, "--scalar", "f32"},
+       {std::vector<std::string>{"certify", sc, "--scalar", "f16"},
+        std::vector<std::string>{"certify", sc, "--scalar", "f32", "--word", "32"},
         std::vector<std::string>{"certify",
                                  std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2.json"},
         std::vector<std::string>{"certify", "--check", file + ".missing"}}) {
@@ -385,6 +524,16 @@ TEST(Certificate, CommandLine) {
     EXPECT_EQ(bad.code, 2) << args[1];
     EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
   }
+  // f32: every operation rounded to nearest; no word to search
+  const std::string f32_file = std::string(QMPC_TEST_TMP) + "/cert_f32.json";
+  const outcome f32 = run_qmpc(
+      {"certify", sc, "--scalar", "f32", "--no-corners", "--samples", "8", "--out", f32_file});
+  EXPECT_EQ(f32.code, 0) << f32.err;
+  EXPECT_NE(f32.out.find("in f32 over the scenario's envelope"), std::string::npos) << f32.out;
+  EXPECT_NE(f32.out.find("(f32 overflows beyond 3.40282e+38)"), std::string::npos) << f32.out;
+  EXPECT_EQ(f32.out.find("splits of the"), std::string::npos) << f32.out;
+  const outcome f32_checked = run_qmpc({"certify", "--check", f32_file});
+  EXPECT_EQ(f32_checked.code, 0) << f32_checked.out << f32_checked.err;
   std::ofstream(file + ".tampered") << "{\"qmpc_certificate\": 1}";
   const outcome broken = run_qmpc({"certify", "--check", file + ".tampered"});
   EXPECT_EQ(broken.code, 1);

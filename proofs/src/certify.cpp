@@ -16,6 +16,7 @@
 #include <map>
 #include <random>
 #include <sstream>
+#include <type_traits>
 
 namespace qmpc::proofs {
 namespace {
@@ -27,11 +28,42 @@ rmatrix exact_matrix(const matrix<reference>& a) {
   return out;
 }
 
-rmatrix rounded_matrix(const std::vector<qvalue>& v, int rows, int cols, const qformat_exact& f) {
+// A value of the step's type, exactly (qvalue: the format installed by the caller's scope).
+template <class T>
+rational exact_of(const T& x, const qformat_exact& f) {
+  if constexpr (std::is_same_v<T, qvalue>) {
+    return f.value(integer(x.raw()));
+  } else {
+    return rational(scalar_traits<T>::to_double(x)); // f32 and f64 values are doubles
+  }
+}
+
+// A value of the format (a certificate's rational) in the step's type, exactly.
+template <class T>
+T of_exact(const rational& x, const qformat_exact& f) {
+  if constexpr (std::is_same_v<T, qvalue>) {
+    return qvalue::from_raw(f.raw(x).convert_to<std::int64_t>());
+  } else {
+    return scalar_traits<T>::from_double(to_double(x));
+  }
+}
+
+// A double rounded into the step's type, as the closed loop's inputs are.
+template <class T>
+T rounded_in(double v) {
+  if constexpr (std::is_same_v<T, qvalue>) {
+    return qvalue(v);
+  } else {
+    return scalar_traits<T>::from_double(v);
+  }
+}
+
+template <class T>
+rmatrix rounded_matrix(const std::vector<T>& v, int rows, int cols, const qformat_exact& f) {
   rmatrix out(rows, cols);
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
-      out(i, j) = f.value(integer(v[static_cast<std::size_t>(i * cols + j)].raw()));
+      out(i, j) = exact_of(v[static_cast<std::size_t>(i * cols + j)], f);
   return out;
 }
 
@@ -49,8 +81,17 @@ qformat_exact exact_format_of(const qformat& f) {
 }
 
 // The box [lo, hi] of doubles rounded outward onto the format's grid, widened by `widen` LSBs.
-std::vector<interval> outward(const scenario_box& b, const qformat_exact& f, int widen) {
+// Binary floating point: the values the step's rounding of those doubles can take (rounding is
+// monotone), widened by `widen` (a bound on the error of what the step stores).
+std::vector<interval> outward(const scenario_box& b, const qformat_exact& f, int widen,
+                              const rational& binary_widen = 0) {
   std::vector<interval> out;
+  if (f.binary()) {
+    for (Eigen::Index i = 0; i < b.min.size(); ++i)
+      out.push_back(
+          {f.round(rational(b.min(i)) - binary_widen), f.round(rational(b.max(i)) + binary_widen)});
+    return out;
+  }
   const rational s = pow2(f.fraction_bits);
   for (Eigen::Index i = 0; i < b.min.size(); ++i) {
     const integer lo = floor_of(rational(b.min(i)) * s) - widen;
@@ -58,6 +99,17 @@ std::vector<interval> outward(const scenario_box& b, const qformat_exact& f, int
     out.push_back({rational(lo) / s, rational(hi) / s});
   }
   return out;
+}
+
+// Binary: xm(k) - xm(k-1) is stored as fl(fl(s_k) - fl(s_(k-1))) for states s in the state box:
+// the difference of the two rounded states is off the states' increment by at most twice one
+// rounding of the largest state.
+rational increment_widening(const scenario_box& state, const qformat_exact& f) {
+  rational largest = 0;
+  for (Eigen::Index i = 0; i < state.min.size(); ++i)
+    largest =
+        max_of(largest, max_of(abs_of(rational(state.min(i))), abs_of(rational(state.max(i)))));
+  return 2 * (f.unit_roundoff() * largest + f.rounding_error());
 }
 
 // Records every value the step computes, by quantity and entry (the step emits them in a fixed
@@ -79,16 +131,27 @@ public:
     for (std::size_t q = 0; q < size_.size(); ++q)
       range_[q].assign(static_cast<std::size_t>(size_[q]), {HUGE_VAL, -HUGE_VAL});
   }
-  void start() { count_.fill(0); }
-  void value(quantity q, const qvalue& v) {
+  void start() {
+    count_.fill(0);
+    nonfinite_ = 0;
+  }
+  template <class T>
+  void value(quantity q, const T& v) {
     const auto k = static_cast<std::size_t>(q);
     const auto i = static_cast<std::size_t>(count_[k]++ % size_[k]);
-    const double x = scalar_traits<qvalue>::to_double(v);
+    const double x = scalar_traits<T>::to_double(v);
+    if (!std::isfinite(x)) {
+      ++nonfinite_;
+      return;
+    }
     auto& r = range_[k][i];
     r.first = std::min(r.first, x);
     r.second = std::max(r.second, x);
   }
-  void sweep_done(int, const qvalue*, int, const qvalue&) {}
+  template <class T>
+  void sweep_done(int, const T*, int, const T&) {}
+  /// values that were no finite number since start() (binary floating point's overflow)
+  [[nodiscard]] int nonfinite() const { return nonfinite_; }
   [[nodiscard]] const std::pair<double, double>& range(quantity q, int i) const {
     return range_[static_cast<std::size_t>(q)][static_cast<std::size_t>(i)];
   }
@@ -98,51 +161,65 @@ private:
   std::array<int, quantity_count> size_{};
   std::array<int, quantity_count> count_{};
   std::array<std::vector<std::pair<double, double>>, quantity_count> range_;
+  int nonfinite_ = 0;
 };
 
-// The controller step at given inputs (raw values of the format), as the target runs it.
+// The controller step at given inputs (values of the format), as the target runs it.
+template <class T>
 class step_runner {
 public:
-  step_runner(const controller_data<qvalue>& cd) : cd_(cd), ws_(cd.solver.dims) {
+  step_runner(const controller_data<T>& cd) : cd_(cd), ws_(cd.solver.dims) {
     const step_dims& d = cd.solver.dims;
-    x_.assign(static_cast<std::size_t>(d.nx()), qvalue{});
-    xm_prev_.assign(static_cast<std::size_t>(d.n), qvalue{});
-    u_prev_.assign(static_cast<std::size_t>(d.p), qvalue{});
-    u_.assign(static_cast<std::size_t>(d.p), qvalue{});
-    du_.assign(static_cast<std::size_t>(d.p), qvalue{});
+    x_.assign(static_cast<std::size_t>(d.nx()), T{});
+    xm_prev_.assign(static_cast<std::size_t>(d.n), T{});
+    u_prev_.assign(static_cast<std::size_t>(d.p), T{});
+    u_.assign(static_cast<std::size_t>(d.p), T{});
+    du_.assign(static_cast<std::size_t>(d.p), T{});
   }
-  // one step from xm(k) = xm, xm(k-1) = xm - dx, r, u(k-1)
-  void run(const std::vector<qvalue>& xm, const std::vector<qvalue>& dx,
-           const std::vector<qvalue>& r, const std::vector<qvalue>& u_prev, recorder& rec) {
-    for (std::size_t i = 0; i < xm.size(); ++i) xm_prev_[i] = xm[i] - dx[i];
+  // one step from xm(k) = xm, xm(k-1) = xm_prev, r, u(k-1)
+  void run(const std::vector<T>& xm, const std::vector<T>& xm_prev, const std::vector<T>& r,
+           const std::vector<T>& u_prev, recorder& rec) {
+    xm_prev_ = xm_prev;
     u_prev_ = u_prev;
     step(xm, r, rec);
   }
   // one closed-loop step: xm_prev and u_prev carried from the last one
-  void step(const std::vector<qvalue>& xm, const std::vector<qvalue>& r, recorder& rec) {
-    const controller_buffers<qvalue> b{ws_.buffers(),  x_.data(), xm_prev_.data(),
-                                       u_prev_.data(), u_.data(), du_.data()};
+  void step(const std::vector<T>& xm, const std::vector<T>& r, recorder& rec) {
+    const controller_buffers<T> b{ws_.buffers(),  x_.data(), xm_prev_.data(),
+                                  u_prev_.data(), u_.data(), du_.data()};
     rec.start();
-    const fixed_event_scope scope;
-    (void)controller_step(cd_.view(), b, xm.data(), r.data(), rec);
-    events_ = scope.counts();
+    if constexpr (std::is_same_v<T, qvalue>) {
+      const fixed_event_scope scope;
+      (void)controller_step(cd_.view(), b, xm.data(), r.data(), rec);
+      const fixed_event_counts& e = scope.counts();
+      overflow_.clear();
+      if (e.total() > 0)
+        overflow_ = std::to_string(e.saturations) + " saturations, " + std::to_string(e.wraps) +
+                    " wraps, " + std::to_string(e.checked_overflows) + " checked overflows";
+    } else {
+      (void)controller_step(cd_.view(), b, xm.data(), r.data(), rec);
+      overflow_.clear();
+      if (rec.nonfinite() > 0)
+        overflow_ = std::to_string(rec.nonfinite()) + " values that are no finite number";
+    }
   }
-  [[nodiscard]] const fixed_event_counts& events() const { return events_; }
-  void set_state(const std::vector<qvalue>& xm_prev, const std::vector<qvalue>& u_prev) {
+  /// how the last step overflowed (empty: it did not)
+  [[nodiscard]] const std::string& overflow() const { return overflow_; }
+  void set_state(const std::vector<T>& xm_prev, const std::vector<T>& u_prev) {
     xm_prev_ = xm_prev;
     u_prev_ = u_prev;
   }
-  [[nodiscard]] const std::vector<qvalue>& xm_prev() const { return xm_prev_; }
-  [[nodiscard]] const std::vector<qvalue>& x() const { return x_; }
-  [[nodiscard]] const std::vector<qvalue>& u() const { return u_; }
-  [[nodiscard]] const std::vector<qvalue>& u_prev() const { return u_prev_; }
-  [[nodiscard]] const hildreth_workspace<qvalue>& workspace() const { return ws_; }
+  [[nodiscard]] const std::vector<T>& xm_prev() const { return xm_prev_; }
+  [[nodiscard]] const std::vector<T>& x() const { return x_; }
+  [[nodiscard]] const std::vector<T>& u() const { return u_; }
+  [[nodiscard]] const std::vector<T>& u_prev() const { return u_prev_; }
+  [[nodiscard]] const hildreth_workspace<T>& workspace() const { return ws_; }
 
 private:
-  const controller_data<qvalue>& cd_;
-  hildreth_workspace<qvalue> ws_;
-  std::vector<qvalue> x_, xm_prev_, u_prev_, u_, du_;
-  fixed_event_counts events_;
+  const controller_data<T>& cd_;
+  hildreth_workspace<T> ws_;
+  std::vector<T> x_, xm_prev_, u_prev_, u_, du_;
+  std::string overflow_;
 };
 
 std::string describe(const std::vector<rational>& v) {
@@ -152,29 +229,27 @@ std::string describe(const std::vector<rational>& v) {
 }
 
 // The first step input in the envelope at which the step overflows: a refutation.
-void note_overflow(certify_result& res, const step_runner& run, const std::vector<rational>& xm,
+template <class T>
+void note_overflow(certify_result& res, const step_runner<T>& run, const std::vector<rational>& xm,
                    const std::vector<rational>& dx, const std::vector<rational>& r,
                    const std::vector<rational>& u_prev) {
-  const fixed_event_counts& e = run.events();
-  if (e.total() == 0 || res.refutation) return;
+  if (run.overflow().empty() || res.refutation) return;
   res.refutation = "the step overflows at xm = " + describe(xm) +
                    ", xm - xm_prev = " + describe(dx) + ", r = " + describe(r) +
-                   ", u(k-1) = " + describe(u_prev) + ": " + std::to_string(e.saturations) +
-                   " saturations, " + std::to_string(e.wraps) + " wraps, " +
-                   std::to_string(e.checked_overflows) + " checked overflows";
+                   ", u(k-1) = " + describe(u_prev) + ": " + run.overflow();
 }
 
-std::vector<qvalue> grid_values(const std::vector<rational>& v, const qformat_exact& f) {
-  std::vector<qvalue> out;
-  for (const rational& x : v)
-    out.push_back(qvalue::from_raw(floor_of(x * pow2(f.fraction_bits)).convert_to<std::int64_t>()));
+template <class T>
+std::vector<T> grid_values(const std::vector<rational>& v, const qformat_exact& f) {
+  std::vector<T> out;
+  for (const rational& x : v) out.push_back(of_exact<T>(x, f));
   return out;
 }
 
 template <class V>
 std::vector<rational> values_of(const V& v, const qformat_exact& f) {
   std::vector<rational> out;
-  for (const qvalue& x : v) out.push_back(f.value(integer(x.raw())));
+  for (const auto& x : v) out.push_back(exact_of(x, f));
   return out;
 }
 
@@ -194,12 +269,13 @@ quantity quantity_named(const std::string& s, bool& found) {
   return quantity::x;
 }
 
-// The data of the step in f; the caller holds f's qformat_scope.
-step_data collect_from(const controller_offline& off, const scenario& sc, const qformat& f,
-                       const controller_data<qvalue>& cd) {
+// The data of the step in the format e; for qvalue the caller holds the format's qformat_scope.
+template <class T>
+step_data collect_from(const controller_offline& off, const scenario& sc, const qformat_exact& e,
+                       const controller_data<T>& cd) {
   step_data d;
   d.scenario = sc.name;
-  d.format = exact_format_of(f);
+  d.format = e;
   const step_dims& dims = off.solver.dims;
   d.n = dims.n;
   d.q = dims.q;
@@ -207,6 +283,7 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
   d.nu = dims.nu;
   d.m = dims.m;
   d.max_sweeps = off.settings.max_sweeps;
+  d.incremental = cd.solver.update == dual_update::incremental;
   d.C = exact_matrix(off.Cm);
   d.E = exact_matrix(off.qp.E);
   d.Fx = exact_matrix(off.qp.Fx);
@@ -215,8 +292,7 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
   d.g0 = exact_matrix(off.solver.g0);
   d.Gu = exact_matrix(off.solver.Gu);
   d.Gx = exact_matrix(off.solver.Gx);
-  const hildreth_data<qvalue>& h = cd.solver;
-  const qformat_exact& e = d.format;
+  const hildreth_data<T>& h = cd.solver;
   const int nx = dims.nx();
   d.Cm = rounded_matrix(cd.Cm, d.q, d.n, e);
   d.Kx = rounded_matrix(h.Kx, d.nu, nx, e);
@@ -231,11 +307,16 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
   d.EinvMt = rounded_matrix(h.EinvMt, d.nu, d.m, e);
   const scenario_envelope& env = *sc.envelope;
   d.xm = outward(env.state, e, 0);
-  d.dx = outward(env.state_increment, e, 1); // xm(k) - xm(k-1) of two rounded values
+  // xm(k) - xm(k-1) of two rounded values
+  d.dx = outward(env.state_increment, e, 1, increment_widening(env.state, e));
   d.r = outward(env.reference, e, 0);
   d.u_prev = outward(env.u_prev, e, 0);
   return d;
 }
+
+constexpr const char* certifiable_scalars =
+    "a Q format (qI.F[:rounding][:overflow]) or f32 or f64: the certificate is written in the "
+    "format's exact arithmetic (f16, bf16 and mp50 are not covered)";
 
 void require_certifiable(const scenario& sc) {
   if (!sc.envelope)
@@ -306,11 +387,12 @@ struct observed_bounds {
 };
 
 // Every corner of the envelope and `samples` interior points of the grid.
-void sample_envelope(certify_result& res, const controller_data<qvalue>& cd, recorder& rec,
+template <class T>
+void sample_envelope(certify_result& res, const controller_data<T>& cd, recorder& rec,
                      const certify_options& o) {
   const step_data& d = res.data;
   const qformat_exact& f = d.format;
-  step_runner run(cd);
+  step_runner<T> run(cd);
   const std::array<const std::vector<interval>*, 4> boxes = {&d.xm, &d.dx, &d.r, &d.u_prev};
   std::size_t dims = 0;
   for (const auto* b : boxes) dims += b->size();
@@ -320,8 +402,23 @@ void sample_envelope(certify_result& res, const controller_data<qvalue>& cd, rec
     std::array<std::vector<rational>, 4> parts;
     for (std::size_t b = 0; b < boxes.size(); ++b)
       for (std::size_t i = 0; i < boxes[b]->size(); ++i) parts[b].push_back(v[at++]);
-    run.run(grid_values(parts[0], f), grid_values(parts[1], f), grid_values(parts[2], f),
-            grid_values(parts[3], f), rec);
+    const std::vector<T> xm = grid_values<T>(parts[0], f);
+    std::vector<T> xm_prev;
+    if constexpr (std::is_same_v<T, qvalue>) {
+      const std::vector<T> dx = grid_values<T>(parts[1], f);
+      for (std::size_t i = 0; i < xm.size(); ++i) xm_prev.push_back(xm[i] - dx[i]);
+    } else {
+      // xm(k-1) = fl(xm - dx); the step stores fl(xm - xm(k-1)), which may leave the box: such
+      // a point is not in the envelope
+      std::vector<rational> prev;
+      for (std::size_t i = 0; i < parts[0].size(); ++i) {
+        prev.push_back(f.round(parts[0][i] - parts[1][i]));
+        const rational stored = f.round(parts[0][i] - prev.back());
+        if (stored < d.dx[i].lo || d.dx[i].hi < stored) return;
+      }
+      xm_prev = grid_values<T>(prev, f);
+    }
+    run.run(xm, xm_prev, grid_values<T>(parts[2], f), grid_values<T>(parts[3], f), rec);
     note_overflow(res, run, parts[0], parts[1], parts[2], parts[3]);
     ++res.points;
   };
@@ -341,6 +438,12 @@ void sample_envelope(certify_result& res, const controller_data<qvalue>& cd, rec
     std::size_t at = 0;
     for (const auto* b : boxes)
       for (const interval& i : *b) {
+        if (f.binary()) { // a double in [lo, hi] rounded into the format (monotone: inside)
+          const double t = static_cast<double>(rng() >> 11) * 0x1p-53;
+          const double x = to_double(i.lo) + t * (to_double(i.hi) - to_double(i.lo));
+          v[at++] = min_of(max_of(f.round(rational(x)), i.lo), i.hi);
+          continue;
+        }
         const integer lo = floor_of(i.lo * pow2(f.fraction_bits));
         const integer span = floor_of(i.hi * pow2(f.fraction_bits)) - lo;
         const auto k = span == 0 ? 0 : rng() % (span.convert_to<std::uint64_t>() + 1);
@@ -353,7 +456,8 @@ void sample_envelope(certify_result& res, const controller_data<qvalue>& cd, rec
 // The scenario's closed loop with the controller in the format: every step judged a
 // posteriori on the exact QP; the steps whose inputs lie in the envelope also feed the
 // observed ranges.
-void closed_loop(certify_result& res, const controller_data<qvalue>& cd, const scenario& sc,
+template <class T>
+void closed_loop(certify_result& res, const controller_data<T>& cd, const scenario& sc,
                  recorder& rec) {
   const step_data& d = res.data;
   const qformat_exact& f = d.format;
@@ -361,20 +465,20 @@ void closed_loop(certify_result& res, const controller_data<qvalue>& cd, const s
   const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
   const plant_model& plant = setup.plant ? *setup.plant : sc.problem.model;
   recorder scratch(cd.solver.dims);
-  step_runner run(cd);
+  step_runner<T> run(cd);
   const auto round_in = [](const vector<double>& v) {
-    std::vector<qvalue> out;
-    for (Eigen::Index i = 0; i < v.size(); ++i) out.emplace_back(v(i));
+    std::vector<T> out;
+    for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(rounded_in<T>(v(i)));
     return out;
   };
   run.set_state(round_in(setup.xm_prev), round_in(setup.u_prev));
-  const std::vector<qvalue> r = round_in(setup.reference);
+  const std::vector<T> r = round_in(setup.reference);
   vector<double> xm = setup.xm0;
   for (int k = 0; k < setup.steps; ++k) {
-    const std::vector<qvalue> xm_t = round_in(xm);
-    std::vector<qvalue> dx;
+    const std::vector<T> xm_t = round_in(xm);
+    std::vector<T> dx; // what the step stores as xm(k) - xm(k-1)
     for (std::size_t i = 0; i < xm_t.size(); ++i) dx.push_back(xm_t[i] - run.xm_prev()[i]);
-    const std::vector<qvalue> u_prev = run.u_prev();
+    const std::vector<T> u_prev = run.u_prev();
     const bool in = inside(values_of(xm_t, f), d.xm) && inside(values_of(dx, f), d.dx) &&
                     inside(values_of(r, f), d.r) && inside(values_of(u_prev, f), d.u_prev);
     run.step(xm_t, r, in ? rec : scratch);
@@ -397,7 +501,7 @@ void closed_loop(certify_result& res, const controller_data<qvalue>& cd, const s
     res.loop.push_back(std::move(s));
     vector<double> u(static_cast<Eigen::Index>(run.u().size()));
     for (std::size_t j = 0; j < run.u().size(); ++j)
-      u(static_cast<Eigen::Index>(j)) = scalar_traits<qvalue>::to_double(run.u()[j]);
+      u(static_cast<Eigen::Index>(j)) = scalar_traits<T>::to_double(run.u()[j]);
     xm = (plant.Am * xm + plant.Bm * u).eval();
   }
 }
@@ -413,36 +517,82 @@ rational eigen_floor(const rmatrix& E) {
   return mu;
 }
 
+// The certificate in T (qvalue: within the format's scope), with its evidence.
+template <class T>
+void certify_in(certify_result& res, const controller_offline& off, const scenario& sc,
+                const qformat_exact& e, const certify_options& o) {
+  const controller_data<T> cd = make_controller_data<T>(off);
+  res.data = collect_from(off, sc, e, cd);
+  res.bounds = bounds_of(res.data);
+  res.mu = eigen_floor(res.data.E);
+  recorder rec(cd.solver.dims);
+  sample_envelope(res, cd, rec, o);
+  closed_loop(res, cd, sc, rec);
+  observed_bounds{res.bounds}.compare(res, rec);
+}
+
 } // namespace
 
 qformat_exact exact_format(const qformat& f) { return exact_format_of(f); }
 
+std::optional<qformat_exact> exact_format(const scalar_spec& s) {
+  switch (s.kind) {
+  case scalar_spec::family::fixed: return exact_format_of(s.format);
+  case scalar_spec::family::f64: return qformat_exact::binary_format(53, 1023);
+  case scalar_spec::family::f32: return qformat_exact::binary_format(24, 127);
+  case scalar_spec::family::f16:
+  case scalar_spec::family::bf16:
+  case scalar_spec::family::mp50: break;
+  }
+  return std::nullopt;
+}
+
 step_data collect(const scenario& sc, const qformat& f) {
+  scalar_spec s;
+  s.kind = scalar_spec::family::fixed;
+  s.format = f;
+  return collect(sc, s);
+}
+
+step_data collect(const scenario& sc, const scalar_spec& s) {
   require_certifiable(sc);
+  const std::optional<qformat_exact> e = exact_format(s);
+  if (!e) throw setup_error("scalar", certifiable_scalars);
   const controller_offline off = prepare_controller(sc.problem);
-  const qformat_context ctx(f);
+  if (s.kind == scalar_spec::family::f64)
+    return collect_from(off, sc, *e, make_controller_data<double>(off));
+  if (s.kind == scalar_spec::family::f32)
+    return collect_from(off, sc, *e, make_controller_data<float>(off));
+  const qformat_context ctx(s.format);
   const qformat_scope scope(ctx);
   const controller_data<qvalue> cd = make_controller_data<qvalue>(off);
-  return collect_from(off, sc, f, cd);
+  return collect_from(off, sc, *e, cd);
 }
 
 certify_result certify(const scenario& sc, const qformat& f, const certify_options& o) {
+  scalar_spec s;
+  s.kind = scalar_spec::family::fixed;
+  s.format = f;
+  return certify(sc, s, o);
+}
+
+certify_result certify(const scenario& sc, const scalar_spec& s, const certify_options& o) {
   require_certifiable(sc);
+  const std::optional<qformat_exact> e = exact_format(s);
+  if (!e) throw setup_error("scalar", certifiable_scalars);
   const controller_offline off = prepare_controller(sc.problem);
   certify_result res;
-  {
-    const qformat_context ctx(f);
+  if (s.kind == scalar_spec::family::f64) {
+    certify_in<double>(res, off, sc, *e, o);
+  } else if (s.kind == scalar_spec::family::f32) {
+    certify_in<float>(res, off, sc, *e, o);
+  } else {
+    const qformat_context ctx(s.format);
     const qformat_scope scope(ctx);
-    const controller_data<qvalue> cd = make_controller_data<qvalue>(off);
-    res.data = collect_from(off, sc, f, cd);
-    res.bounds = bounds_of(res.data);
-    res.mu = eigen_floor(res.data.E);
-    recorder rec(cd.solver.dims);
-    sample_envelope(res, cd, rec, o);
-    closed_loop(res, cd, sc, rec);
-    observed_bounds{res.bounds}.compare(res, rec);
+    certify_in<qvalue>(res, off, sc, *e, o);
   }
-  if (o.word) {
+  if (o.word && s.kind == scalar_spec::family::fixed) {
+    const qformat& f = s.format;
     for (int i = 0; i <= *o.word - 2; ++i) {
       qformat g = f;
       g.integer_bits = i;
@@ -452,13 +602,13 @@ certify_result certify(const scenario& sc, const qformat& f, const certify_optio
         const qformat_context ctx(g);
         const qformat_scope scope(ctx);
         const controller_data<qvalue> cd = make_controller_data<qvalue>(off);
-        const derivation r = bounds_of(collect_from(off, sc, g, cd));
+        const derivation r = bounds_of(collect_from(off, sc, exact_format_of(g), cd));
         v.proven = r.overflow_free;
         v.why = r.first_failure;
-      } catch (const format_range_error& e) {
-        v.why = std::string("the offline data do not fit: ") + e.what();
-      } catch (const std::invalid_argument& e) {
-        v.why = std::string("the rounded data are no step to certify: ") + e.what();
+      } catch (const format_range_error& err) {
+        v.why = std::string("the offline data do not fit: ") + err.what();
+      } catch (const std::invalid_argument& err) {
+        v.why = std::string("the rounded data are no step to certify: ") + err.what();
       }
       if (v.proven && !res.smallest) res.smallest = v.name;
       res.word.push_back(std::move(v));
@@ -468,10 +618,17 @@ certify_result certify(const scenario& sc, const qformat& f, const certify_optio
 }
 
 range_summary certified_ranges(const scenario& sc, const qformat& f) {
+  scalar_spec s;
+  s.kind = scalar_spec::family::fixed;
+  s.format = f;
+  return certified_ranges(sc, s);
+}
+
+range_summary certified_ranges(const scenario& sc, const scalar_spec& s) {
   certify_options o;
   o.samples = 64;
   o.corners = false;
-  const certify_result r = certify(sc, f, o);
+  const certify_result r = certify(sc, s, o);
   range_summary out;
   out.overflow_free = r.bounds.overflow_free;
   out.verdict = r.verdict();
@@ -485,8 +642,7 @@ nlohmann::json certificate_json(const certify_result& r) {
   const qformat_exact& f = r.data.format;
   const auto raws = [&](const std::vector<rational>& v) {
     nlohmann::json a = nlohmann::json::array();
-    for (const rational& x : v)
-      a.push_back(floor_of(x * pow2(f.fraction_bits)).convert_to<std::int64_t>());
+    for (const rational& x : v) a.push_back(raw_json(f, x));
     return a;
   };
   nlohmann::json steps = nlohmann::json::array();
@@ -558,20 +714,25 @@ std::string certify_text(const certify_result& r) {
       << ")\n";
   else
     o << "dual bound: does not close (" << c.reason << ")\n";
-  o << "\nquantity          bound |v|   observed |v|   bound/observed   integer bits needed ("
-    << f.name() << " has " << f.integer_bits << ")\n";
+  if (f.binary())
+    o << "\nquantity          bound |v|   observed |v|   bound/observed   (" << f.name()
+      << " overflows beyond " << to_double(f.highest()) << ")\n";
+  else
+    o << "\nquantity          bound |v|   observed |v|   bound/observed   integer bits needed ("
+      << f.name() << " has " << f.integer_bits << ")\n";
   for (const tightness& t : r.tight) {
     int bits = 0;
     for (const quantity_bound& b : r.bounds.bounds)
       if (b.quantity == t.quantity)
         bits = std::max(bits, f.integer_bits_needed(b.value.lo, b.value.hi));
     char line[200];
+    const std::string need = f.binary() ? std::string() : std::to_string(bits);
     if (t.observed > 0)
-      std::snprintf(line, sizeof line, "%-16s %12.6g %14.6g %16.3g   %d\n", t.quantity.c_str(),
-                    t.bound, t.observed, t.ratio(), bits);
+      std::snprintf(line, sizeof line, "%-16s %12.6g %14.6g %16.3g   %s\n", t.quantity.c_str(),
+                    t.bound, t.observed, t.ratio(), need.c_str());
     else
-      std::snprintf(line, sizeof line, "%-16s %12.6g %14s %16s   %d\n", t.quantity.c_str(), t.bound,
-                    "(not traced)", "-", bits);
+      std::snprintf(line, sizeof line, "%-16s %12.6g %14s %16s   %s\n", t.quantity.c_str(), t.bound,
+                    "(not traced)", "-", need.c_str());
     o << line;
   }
   o << "\nobserved over " << r.points

@@ -8,7 +8,9 @@
 #include <qmpc/proofs/certificate.hpp>
 #include <qmpc/proofs/certify.hpp>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -131,6 +133,105 @@ private:
   qformat_context ctx_;
   controller_offline off_;
   controller_data<qvalue> cd_;
+  proofs::step_data data_;
+  proofs::derivation bounds_;
+  bound_table table_;
+};
+
+// Records every value of one floating-point step by quantity and entry, exactly.
+class float_entry_trace {
+public:
+  explicit float_entry_trace(const step_dims& d) {
+    size_ = {d.nx(), d.nu, d.m, d.m, d.m, d.m, d.m, 1, d.nu, d.nu, d.p};
+  }
+  void start() { count_.fill(0); }
+  template <class T>
+  void value(quantity q, const T& v) {
+    const auto k = static_cast<std::size_t>(q);
+    seen.push_back({q, count_[k]++ % size_[k], static_cast<double>(v)});
+  }
+  template <class T>
+  void sweep_done(int, const T*, int, const T&) {}
+  struct entry {
+    quantity q;
+    int index;
+    double value;
+  };
+  std::vector<entry> seen;
+
+private:
+  std::array<int, quantity_count> size_{};
+  std::array<int, quantity_count> count_{};
+};
+
+/// The same for f32 or f64 (T = float or double): the step at inputs drawn from the envelope as
+/// fractions of each box, every traced value against its bound.
+template <class T>
+class certified_float_step {
+public:
+  certified_float_step(const scenario& sc, const std::string& scalar)
+      : off_(prepare_controller(sc.problem)), cd_(make_controller_data<T>(off_)),
+        data_(proofs::collect(sc, parse_scalar_name(scalar))),
+        bounds_(proofs::derive(data_, *proofs::propose_dual(data_))), table_(bounds_) {}
+
+  [[nodiscard]] const proofs::step_data& data() const { return data_; }
+  [[nodiscard]] const proofs::derivation& bounds() const { return bounds_; }
+  [[nodiscard]] std::size_t inputs() const {
+    return 2 * data_.xm.size() + data_.r.size() + data_.u_prev.size();
+  }
+
+  // t in [0, 1] per input: xm, xm - xm_prev, r, u(k-1), each lo + t (hi - lo) rounded into T
+  // (t = 0 and 1 are the box's ends). Returns the first value outside its bound, or "" (also
+  // when the stored xm(k) - xm(k-1) falls outside its box: no envelope point).
+  std::string run(const std::vector<double>& t) {
+    const step_dims& d = cd_.solver.dims;
+    std::size_t at = 0;
+    const auto draw = [&](const interval& b) {
+      const double lo = proofs::to_double(b.lo), hi = proofs::to_double(b.hi);
+      const double f = t[at++];
+      const T v = static_cast<T>(f <= 0 ? lo : f >= 1 ? hi : lo + f * (hi - lo));
+      return std::clamp(v, static_cast<T>(lo), static_cast<T>(hi));
+    };
+    std::vector<T> xm, xm_prev, rv, up;
+    for (const interval& b : data_.xm) xm.push_back(draw(b));
+    for (std::size_t i = 0; i < data_.dx.size(); ++i) {
+      const T dx = draw(data_.dx[i]);
+      xm_prev.push_back(xm[i] - dx);
+      const T stored = xm[i] - xm_prev.back();
+      if (rational(static_cast<double>(stored)) < data_.dx[i].lo ||
+          data_.dx[i].hi < rational(static_cast<double>(stored)))
+        return "";
+    }
+    for (const interval& b : data_.r) rv.push_back(draw(b));
+    for (const interval& b : data_.u_prev) up.push_back(draw(b));
+    hildreth_workspace<T> ws(d);
+    std::vector<T> x(static_cast<std::size_t>(d.nx())), u(static_cast<std::size_t>(d.p)),
+        du(static_cast<std::size_t>(d.p));
+    const controller_buffers<T> b{ws.buffers(), x.data(), xm_prev.data(),
+                                  up.data(),    u.data(), du.data()};
+    float_entry_trace trace(d);
+    trace.start();
+    (void)controller_step(cd_.view(), b, xm.data(), rv.data(), trace);
+    for (const auto& e : trace.seen) {
+      const auto it = table_.by_entry.find({to_string(e.q), e.index});
+      if (it == table_.by_entry.end()) return std::string(to_string(e.q)) + ": no bound";
+      if (!std::isfinite(e.value)) return std::string(to_string(e.q)) + ": not finite";
+      const rational v(e.value);
+      if (v < it->second.lo || it->second.hi < v)
+        return std::string(to_string(e.q)) + "[" + std::to_string(e.index + 1) +
+               "] = " + std::to_string(e.value) + " outside [" +
+               std::to_string(proofs::to_double(it->second.lo)) + ", " +
+               std::to_string(proofs::to_double(it->second.hi)) + "]";
+    }
+    ++steps;
+    return "";
+  }
+
+  int steps = 0;
+
+private:
+  controller_offline off_;
+  controller_data<T> cd_;
   proofs::step_data data_;
   proofs::derivation bounds_;
   bound_table table_;

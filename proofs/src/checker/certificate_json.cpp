@@ -2,7 +2,27 @@
 // integers), every bound as an exact rational with its double for reading.
 #include <qmpc/proofs/certificate.hpp>
 
+#include <cstdint>
+#include <limits>
+
 namespace qmpc::proofs {
+
+nlohmann::json raw_json(const qformat_exact& f, const rational& x) {
+  const integer r = f.raw(x);
+  if (r >= 0 && r > integer(std::numeric_limits<std::int64_t>::max()))
+    return r.convert_to<std::uint64_t>(); // a bit pattern with the sign bit set
+  return r.convert_to<std::int64_t>();
+}
+
+rational raw_value(const qformat_exact& f, const nlohmann::json& v, const std::string& where) {
+  if (!v.is_number_integer()) throw certificate_error(where + ": expected a raw integer");
+  try {
+    return f.value(integer(v.dump()));
+  } catch (const std::invalid_argument& e) {
+    throw certificate_error(where + ": " + e.what());
+  }
+}
+
 namespace {
 
 using json = nlohmann::json;
@@ -19,13 +39,9 @@ json rationals(const rmatrix& a) {
 
 json raws(const rmatrix& a, const qformat_exact& f) {
   json rows = json::array();
-  const rational s = pow2(f.fraction_bits);
   for (int i = 0; i < a.rows; ++i) {
     json row = json::array();
-    for (int j = 0; j < a.cols; ++j) {
-      const rational r = a(i, j) * s;
-      row.push_back(floor_of(r).convert_to<std::int64_t>()); // on the grid: an integer
-    }
+    for (int j = 0; j < a.cols; ++j) row.push_back(raw_json(f, a(i, j)));
     rows.push_back(std::move(row));
   }
   return rows;
@@ -33,10 +49,9 @@ json raws(const rmatrix& a, const qformat_exact& f) {
 
 json box_json(const std::vector<interval>& b, const qformat_exact& f) {
   json lo = json::array(), hi = json::array();
-  const rational s = pow2(f.fraction_bits);
   for (const interval& i : b) {
-    lo.push_back(floor_of(i.lo * s).convert_to<std::int64_t>());
-    hi.push_back(floor_of(i.hi * s).convert_to<std::int64_t>());
+    lo.push_back(raw_json(f, i.lo));
+    hi.push_back(raw_json(f, i.hi));
   }
   return {{"min_raw", lo}, {"max_raw", hi}};
 }
@@ -73,7 +88,6 @@ rmatrix matrix_of(const json& j, const std::string& where, bool raw, const qform
   if (!j.is_array() || j.empty() || !j.front().is_array())
     throw certificate_error(where + ": expected an array of rows");
   rmatrix a(static_cast<int>(j.size()), static_cast<int>(j.front().size()));
-  const rational lsb = f.lsb();
   for (int i = 0; i < a.rows; ++i) {
     const json& row = j[static_cast<std::size_t>(i)];
     if (!row.is_array() || static_cast<int>(row.size()) != a.cols)
@@ -83,8 +97,7 @@ rmatrix matrix_of(const json& j, const std::string& where, bool raw, const qform
       const std::string at =
           where + "(" + std::to_string(i + 1) + ", " + std::to_string(k + 1) + ")";
       if (raw) {
-        if (!v.is_number_integer()) throw certificate_error(at + ": expected a raw integer");
-        a(i, k) = rational(integer(v.dump())) * lsb;
+        a(i, k) = raw_value(f, v, at);
       } else {
         a(i, k) = rational_of(v, at);
       }
@@ -100,10 +113,8 @@ std::vector<interval> box_of(const json& j, const std::string& where, const qfor
     throw certificate_error(where + ": expected min_raw and max_raw of one length");
   std::vector<interval> out;
   for (std::size_t i = 0; i < lo.size(); ++i) {
-    if (!lo[i].is_number_integer() || !hi[i].is_number_integer())
-      throw certificate_error(where + ": expected raw integers");
     out.push_back(
-        {rational(integer(lo[i].dump())) * f.lsb(), rational(integer(hi[i].dump())) * f.lsb()});
+        {raw_value(f, lo[i], where + ".min_raw"), raw_value(f, hi[i], where + ".max_raw")});
   }
   return out;
 }
@@ -115,15 +126,29 @@ json to_json(const step_data& d, const derivation& r) {
   json j;
   j["qmpc_certificate"] = 1;
   j["scenario"] = d.scenario;
-  j["format"] = {{"name", f.name()},
-                 {"integer_bits", f.integer_bits},
-                 {"fraction_bits", f.fraction_bits},
-                 {"rounding", to_string(f.rnd)},
-                 {"overflow", to_string(f.ovf)},
-                 {"storage_bits", f.storage_bits()},
-                 {"accumulator_bits", f.accumulator_bits()}};
-  j["step"] = {{"n", d.n},   {"q", d.q}, {"p", d.p},
-               {"nu", d.nu}, {"m", d.m}, {"max_sweeps", d.max_sweeps}};
+  if (f.binary())
+    j["format"] = {{"name", f.name()},
+                   {"kind", "binary floating point"},
+                   {"precision", f.precision},
+                   {"emax", f.emax},
+                   {"rounding", "nearest even, every operation"},
+                   {"storage_bits", f.storage_bits()},
+                   {"accumulator_bits", f.accumulator_bits()}};
+  else
+    j["format"] = {{"name", f.name()},
+                   {"integer_bits", f.integer_bits},
+                   {"fraction_bits", f.fraction_bits},
+                   {"rounding", to_string(f.rnd)},
+                   {"overflow", to_string(f.ovf)},
+                   {"storage_bits", f.storage_bits()},
+                   {"accumulator_bits", f.accumulator_bits()}};
+  j["step"] = {{"n", d.n},
+               {"q", d.q},
+               {"p", d.p},
+               {"nu", d.nu},
+               {"m", d.m},
+               {"max_sweeps", d.max_sweeps},
+               {"dual_update", d.incremental ? "incremental" : "full"}};
   j["exact"] = {{"C", rationals(d.C)},   {"E", rationals(d.E)},  {"Fx", rationals(d.Fx)},
                 {"Fr", rationals(d.Fr)}, {"M", rationals(d.M)},  {"g0", rationals(d.g0)},
                 {"Gu", rationals(d.Gu)}, {"Gx", rationals(d.Gx)}};
@@ -148,6 +173,7 @@ json to_json(const step_data& d, const derivation& r) {
                {"argument", c.split == 0 ? "entrywise" : "semidefinite"},
                {"split", to_string(c.split)},
                {"beta", to_string(c.beta)},
+               {"z_bar", to_string(c.z_bar)},
                {"closes", c.closes},
                {"reason", c.reason},
                {"phi_max", to_string(round_up(c.phi_max, 64))},
@@ -169,10 +195,11 @@ json to_json(const step_data& d, const derivation& r) {
               {"max", to_string(b.value.hi)},
               {"min_value", to_double(b.value.lo)},
               {"max_value", to_double(b.value.hi)},
-              {"integer_bits_needed", f.integer_bits_needed(b.value.lo, b.value.hi)},
+              {"integer_bits_needed",
+               f.binary() ? json() : json(f.integer_bits_needed(b.value.lo, b.value.hi))},
               {"argument", b.argument}};
     if (b.accumulator) {
-      const rational acc = round_up(*b.accumulator, 2 * f.fraction_bits);
+      const rational acc = round_up(*b.accumulator, f.accumulator_file_bits());
       e["accumulator_max"] = to_string(acc);
       e["accumulator_max_value"] = to_double(acc);
     }
@@ -191,31 +218,44 @@ step_data step_from_json(const json& j) {
     d.scenario = j.at("scenario").get<std::string>();
   const json& fj = field(j, "format", "");
   qformat_exact& f = d.format;
-  f.integer_bits = int_field(fj, "integer_bits", "format.");
-  f.fraction_bits = int_field(fj, "fraction_bits", "format.");
-  if (f.integer_bits < 0 || f.fraction_bits < 0 || f.total_bits() > 64)
-    throw certificate_error(
-        "format: expected integer and fraction bits of a Q format of at most 64 bits");
-  const json& rj = field(fj, "rounding", "format.");
-  const std::string rs = rj.is_string() ? rj.get<std::string>() : "";
-  if (rs == "floor")
-    f.rnd = rounding::floor;
-  else if (rs == "nearest")
-    f.rnd = rounding::nearest;
-  else if (rs == "even")
-    f.rnd = rounding::even;
-  else
-    throw certificate_error("format.rounding: expected floor, nearest or even");
-  const json& oj = field(fj, "overflow", "format.");
-  const std::string os = oj.is_string() ? oj.get<std::string>() : "";
-  if (os == "saturate")
-    f.ovf = overflow::saturate;
-  else if (os == "wrap")
-    f.ovf = overflow::wrap;
-  else if (os == "checked")
-    f.ovf = overflow::checked;
-  else
-    throw certificate_error("format.overflow: expected saturate, wrap or checked");
+  if (fj.is_object() && fj.contains("kind") && fj.at("kind") == "binary floating point") {
+    const int p = int_field(fj, "precision", "format.");
+    const int emax = int_field(fj, "emax", "format.");
+    bool ieee = false; // emax = 2^(k - 1) - 1, at most 64 bits in all
+    for (int k = 2; k <= 15; ++k) ieee = ieee || emax == (1 << (k - 1)) - 1;
+    if (p < 2 || p > 62 || !ieee)
+      throw certificate_error("format: expected a binary floating-point format's precision (2 to "
+                              "62 bits) and emax = 2^(k - 1) - 1");
+    f = qformat_exact::binary_format(p, emax);
+    if (f.total_bits() > 64)
+      throw certificate_error("format: expected a binary floating-point format of at most 64 bits");
+  } else {
+    f.integer_bits = int_field(fj, "integer_bits", "format.");
+    f.fraction_bits = int_field(fj, "fraction_bits", "format.");
+    if (f.integer_bits < 0 || f.fraction_bits < 0 || f.total_bits() > 64)
+      throw certificate_error(
+          "format: expected integer and fraction bits of a Q format of at most 64 bits");
+    const json& rj = field(fj, "rounding", "format.");
+    const std::string rs = rj.is_string() ? rj.get<std::string>() : "";
+    if (rs == "floor")
+      f.rnd = rounding::floor;
+    else if (rs == "nearest")
+      f.rnd = rounding::nearest;
+    else if (rs == "even")
+      f.rnd = rounding::even;
+    else
+      throw certificate_error("format.rounding: expected floor, nearest or even");
+    const json& oj = field(fj, "overflow", "format.");
+    const std::string os = oj.is_string() ? oj.get<std::string>() : "";
+    if (os == "saturate")
+      f.ovf = overflow::saturate;
+    else if (os == "wrap")
+      f.ovf = overflow::wrap;
+    else if (os == "checked")
+      f.ovf = overflow::checked;
+    else
+      throw certificate_error("format.overflow: expected saturate, wrap or checked");
+  }
   const json& sj = field(j, "step", "");
   d.n = int_field(sj, "n", "step.");
   d.q = int_field(sj, "q", "step.");
@@ -223,6 +263,15 @@ step_data step_from_json(const json& j) {
   d.nu = int_field(sj, "nu", "step.");
   d.m = int_field(sj, "m", "step.");
   d.max_sweeps = int_field(sj, "max_sweeps", "step.");
+  if (sj.contains("dual_update")) {
+    const json& u = sj.at("dual_update");
+    if (u != "incremental" && u != "full")
+      throw certificate_error("step.dual_update: expected incremental or full");
+    d.incremental = u == "incremental";
+  } else if (f.binary()) {
+    throw certificate_error("step.dual_update: missing (expected incremental or full: it "
+                            "decides the floating-point step's rounding)");
+  }
   const json& ej = field(j, "exact", "");
   const auto exact = [&](const char* k) {
     return matrix_of(field(ej, k, "exact."), std::string("exact.") + k, false, f);

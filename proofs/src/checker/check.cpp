@@ -113,7 +113,7 @@ void check_bounds(const json& j, const derivation& r, const qformat_exact& f,
       failures.push_back("bound " + name + ": the stated max " + show(hi) +
                          " is below the re-derived " + show(d.value.hi));
     if (d.accumulator) {
-      const rational derived = round_up(*d.accumulator, 2 * f.fraction_bits);
+      const rational derived = round_up(*d.accumulator, f.accumulator_file_bits());
       if (!b.contains("accumulator_max") ||
           rational_of_text(b.at("accumulator_max"), "bound " + name + ".accumulator_max") < derived)
         failures.push_back("bound " + name +
@@ -167,11 +167,7 @@ std::vector<rational> raw_vector(const json& s, const char* key, const qformat_e
     throw certificate_error(where + "." + key + ": expected " + std::to_string(size) +
                             " raw integers");
   std::vector<rational> out;
-  for (const json& v : s.at(key)) {
-    if (!v.is_number_integer())
-      throw certificate_error(where + "." + key + ": expected raw integers");
-    out.push_back(rational(integer(v.dump())) * f.lsb());
-  }
+  for (const json& v : s.at(key)) out.push_back(raw_value(f, v, where + "." + key));
   return out;
 }
 
@@ -221,7 +217,8 @@ check_outcome check(const json& certificate) {
     if (!dual.is_object() || !dual.contains("s_bar") || !dual.at("s_bar").is_string())
       throw certificate_error("dual.s_bar: expected a rational \"p/q\"");
     dual_choice choice{rational_of_text(dual.at("s_bar"), "dual.s_bar")};
-    for (const auto& [key, value] : {std::pair{"split", &choice.split}, {"beta", &choice.beta}})
+    for (const auto& [key, value] :
+         {std::pair{"split", &choice.split}, {"beta", &choice.beta}, {"z_bar", &choice.z_bar}})
       if (dual.contains(key)) *value = rational_of_text(dual.at(key), std::string("dual.") + key);
     const derivation r = derive(d, choice);
     if (!certificate.contains("bounds")) throw certificate_error("bounds: missing");

@@ -5,6 +5,16 @@
 // lambda. Every sum of products is exact in the accumulator and rounded once; every addition
 // of two values is exact; every rounding is monotone and off by at most e (half an LSB, or one
 // for floor). Data with a tilde are the rounded values the step runs.
+//
+// In binary floating point every operation rounds: |fl(z) - z| <= u |z| + eta (u = 2^-p, eta
+// half the smallest subnormal), and a sum of N products summed in order is off by at most
+// gamma_N sum |a_j b_j| + N eta (1 + gamma_N), gamma_N = N u / (1 - N u) (the recursive-sum
+// bound; a fused multiply-add rounds less and stays inside it). So each bound below carries that
+// error where the Q format has its one rounding, and the dual bound's rounding terms grow with
+// S = gamma' lambda: they are evaluated at S_bar, which the induction over the updates allows
+// (every earlier iterate has S <= S_bar). With the incremental update the row sums g = T~ lambda
+// are running sums of every change so far, so their error grows with the number of updates
+// (binary_g_error).
 #include <qmpc/proofs/certificate.hpp>
 
 #include <algorithm>
@@ -56,7 +66,10 @@ interval on_grid(const qformat_exact& f, const interval& v) {
 
 class deriver {
 public:
-  deriver(const step_data& d) : d_(d), f_(d.format), e_(f_.rounding_error()) { validate(); }
+  deriver(const step_data& d)
+      : d_(d), f_(d.format), e_(f_.rounding_error()), u_(f_.unit_roundoff()), bin_(f_.binary()) {
+    validate();
+  }
 
   derivation run(const dual_choice& choice) {
     prepare();
@@ -78,6 +91,7 @@ public:
   }
   [[nodiscard]] const dual_constants& constants() const { return out_.dual; }
   [[nodiscard]] bool slater() const { return slater_; }
+  [[nodiscard]] bool binary() const { return bin_; }
 
   // Rows whose rows of M are equal or opposite (a limit pair, or a move's limit that a u limit
   // repeats) enter lambda'T lambda and lambda'T~ lambda only through nu_c = sum over the class
@@ -208,6 +222,34 @@ public:
   }
 
 private:
+  // binary floating point: one rounding of a value of magnitude at most x
+  [[nodiscard]] rational one(const rational& x) const { return u_ * x + e_; }
+  [[nodiscard]] rational gamma_n(int n) const {
+    const rational nu = n * u_;
+    return nu / (1 - nu);
+  }
+  // binary floating point: a sum of `terms` products, summed in order, whose |products| sum to
+  // at most abs_sum
+  [[nodiscard]] rational dot_error(int terms, const rational& abs_sum) const {
+    const rational g = gamma_n(terms);
+    return g * abs_sum + terms * e_ * (1 + g);
+  }
+  static interval widen(const interval& v, const rational& by) { return {v.lo - by, v.hi + by}; }
+  // the stored result of a sum of products whose exact value lies in v: one rounding (Q
+  // format, monotone) or the recursive sum's error (binary)
+  [[nodiscard]] interval summed(const interval& v, int terms, const rational& abs_sum) const {
+    return bin_ ? widen(v, dot_error(terms, abs_sum)) : rounded(f_, v);
+  }
+  // the largest |partial sum| of that sum (its accumulator)
+  [[nodiscard]] rational accumulated(int terms, const rational& abs_sum) const {
+    return bin_ ? rational(abs_sum + dot_error(terms, abs_sum)) : abs_sum;
+  }
+  // the stored result of adding two stored values whose exact sum lies in v: exact in a Q
+  // format, one rounding in binary
+  [[nodiscard]] interval added(const interval& v) const {
+    return bin_ ? widen(v, one(v.max_abs())) : v;
+  }
+
   [[nodiscard]] int var_x(int j) const { return j; }
   [[nodiscard]] int var_r(int j) const { return d_.n + d_.q + j; }
   [[nodiscard]] int var_u(int j) const { return d_.n + 2 * d_.q + j; }
@@ -223,6 +265,9 @@ private:
     const int n = d_.n, q = d_.q, p = d_.p, nu = d_.nu, m = d_.m;
     if (n < 1 || q < 1 || p < 1 || nu < 1 || m < 1 || nu % p != 0 || d_.max_sweeps < 1)
       throw std::invalid_argument("dims: n, q, p, nu, m and max_sweeps must be positive");
+    if (bin_ && rational(d_.max_sweeps) * (m + n + 2 * q + p) * u_ >= rational(1, 2))
+      throw std::invalid_argument("step.max_sweeps: the budget's updates times the unit "
+                                  "roundoff reach 1/2, where the rounding bounds fail");
     shape(d_.C, q, n, "exact.C");
     shape(d_.E, nu, nu, "exact.E");
     shape(d_.Fx, nu, n + q, "exact.Fx");
@@ -280,9 +325,10 @@ private:
     for (int i = 0; i < q; ++i) { // y = round(Cm xm)
       affine y{0, std::vector<rational>(static_cast<std::size_t>(n)), 0};
       for (int j = 0; j < n; ++j) y.c[static_cast<std::size_t>(j)] = d_.Cm(i, j);
-      const interval v = rounded(f_, range_of(y, d_.xm));
+      const rational ps = partial_sums(y.c, d_.xm);
+      const interval v = summed(range_of(y, d_.xm), n, ps);
       vars_[static_cast<std::size_t>(var_x(n + i))] = v;
-      add("x", n + i, false, v, partial_sums(y.c, d_.xm), "affine range over the box");
+      add("x", n + i, false, v, accumulated(n, ps), "affine range over the box");
     }
     for (int j = 0; j < q; ++j)
       vars_[static_cast<std::size_t>(var_r(j))] = d_.r[static_cast<std::size_t>(j)];
@@ -298,10 +344,12 @@ private:
       affine& a = xu_[static_cast<std::size_t>(i)];
       for (int j = 0; j < nx(); ++j) a.c[static_cast<std::size_t>(var_x(j))] = d_.Kx(i, j);
       for (int j = 0; j < q; ++j) a.c[static_cast<std::size_t>(var_r(j))] = d_.Kr(i, j);
-      xu_range_[static_cast<std::size_t>(i)] = rounded(f_, range_of(a, vars_));
-      add("x_unc", i, false, xu_range_[static_cast<std::size_t>(i)], partial_sums(a.c, vars_),
+      const rational ps = partial_sums(a.c, vars_);
+      xu_range_[static_cast<std::size_t>(i)] = summed(range_of(a, vars_), nx() + q, ps);
+      add("x_unc", i, false, xu_range_[static_cast<std::size_t>(i)], accumulated(nx() + q, ps),
           "affine range over the box");
-      a.err = e_; // the stored x_unc is the affine value plus one rounding
+      // the stored x_unc is the affine value plus one rounding (binary: the sum's error)
+      a.err = bin_ ? dot_error(nx() + q, ps) : e_;
     }
     k_.assign(static_cast<std::size_t>(m), blank());
     k_range_.resize(static_cast<std::size_t>(m));
@@ -309,9 +357,10 @@ private:
       affine gs = blank(); // round(Gu u + Gx x), then + g0
       for (int j = 0; j < nx(); ++j) gs.c[static_cast<std::size_t>(var_x(j))] = d_.Gxr(i, j);
       for (int j = 0; j < p; ++j) gs.c[static_cast<std::size_t>(var_u(j))] = d_.Gur(i, j);
-      const interval gsum = rounded(f_, range_of(gs, vars_));
-      add("gamma sum", i, false, gsum, partial_sums(gs.c, vars_), "affine range over the box");
-      const interval gamma{gsum.lo + d_.g0r(i, 0), gsum.hi + d_.g0r(i, 0)};
+      const rational gps = partial_sums(gs.c, vars_);
+      const interval gsum = summed(range_of(gs, vars_), nx() + p, gps);
+      add("gamma sum", i, false, gsum, accumulated(nx() + p, gps), "affine range over the box");
+      const interval gamma = added({gsum.lo + d_.g0r(i, 0), gsum.hi + d_.g0r(i, 0)});
       add("gamma", i, false, gamma, std::nullopt, "affine range over the box");
       affine mx = blank(); // round(M x_unc)
       std::vector<interval> xu_stored = xu_range_;
@@ -322,17 +371,29 @@ private:
         if (mik == 0) continue;
         const affine& a = xu_[static_cast<std::size_t>(k)];
         for (std::size_t j = 0; j < a.c.size(); ++j) mx.c[j] += mik * a.c[j];
-        mx.err += abs_of(mik) * e_;
+        mx.err += abs_of(mik) * a.err;
       }
-      const interval mxr = rounded(f_, range_of(mx, vars_));
-      add("M x_unc", i, false, mxr, partial_sums(mrow, xu_stored), "affine range over the box");
+      const rational mps = partial_sums(mrow, xu_stored);
+      if (bin_) mx.err += dot_error(nu, mps); // the sum's own error (a Q format rounds below)
+      const interval mxr = bin_ ? range_of(mx, vars_) : rounded(f_, range_of(mx, vars_));
+      add("M x_unc", i, false, mxr, accumulated(nu, mps), "affine range over the box");
       affine& K = k_[static_cast<std::size_t>(i)]; // gamma - M x_unc, exact subtraction
       K.c0 = d_.g0r(i, 0);
       for (std::size_t j = 0; j < K.c.size(); ++j) K.c[j] = gs.c[j] - mx.c[j];
-      K.err = e_ + mx.err + e_;
-      interval kr = on_grid(f_, range_of(K, vars_));
-      kr.lo = max_of(kr.lo, gamma.lo - mxr.hi);
-      kr.hi = min_of(kr.hi, gamma.hi - mxr.lo);
+      interval kr;
+      if (bin_) { // gamma's sum, gamma's addition, M x_unc, and K's own subtraction round
+        K.err = dot_error(nx() + p, gps) + one(gamma.max_abs()) + mx.err;
+        const rational own = one(range_of(K, vars_).max_abs());
+        K.err += own;
+        kr = range_of(K, vars_);
+        kr.lo = max_of(kr.lo, rational(gamma.lo - mxr.hi - own));
+        kr.hi = min_of(kr.hi, rational(gamma.hi - mxr.lo + own));
+      } else {
+        K.err = e_ + mx.err + e_;
+        kr = on_grid(f_, range_of(K, vars_));
+        kr.lo = max_of(kr.lo, gamma.lo - mxr.hi);
+        kr.hi = min_of(kr.hi, gamma.hi - mxr.lo);
+      }
       k_range_[static_cast<std::size_t>(i)] = kr;
       add("K", i, false, kr, std::nullopt, "affine range over the box");
     }
@@ -466,19 +527,76 @@ private:
     const rational di = abs_of(tii + d_.neg_diag(i, 0));
     row_terms t;
     t.lambda = s / out_.dual.gamma_lo[u];
-    const rational e1 = e_ + di * t.lambda;
     const rational w_any = k_range_[u].max_abs() + s * row_weight_[u];
+    // e1: the computed w against the exact one; ep: the rounding of w inv~ (binary: both
+    // grow with the magnitudes, so with S)
+    const rational e1 = bin_ ? binary_w_error(i, s) : rational(e_ + di * t.lambda);
+    const rational ep = bin_ ? one((w_any + e1) * inv) : e_;
     const rational w_interior = min_of(w_any, rational(tii * t.lambda));
-    const rational eps_interior = w_interior * e3 + e1 * (curvature + e3) + e_;
+    const rational eps_interior = w_interior * e3 + e1 * (curvature + e3) + ep;
     const rational delta_interior = tii * eps_interior * eps_interior / 2;
     rational w_small = w_any;
-    if (e3 < curvature) w_small = min_of(w_any, rational(e1 + e_ / (curvature - e3)));
-    const rational eps_clamped = w_small * e3 + e1 * (curvature + e3) + e_;
+    if (e3 < curvature) w_small = min_of(w_any, rational(e1 + ep / (curvature - e3)));
+    const rational eps_clamped = w_small * e3 + e1 * (curvature + e3) + ep;
     const rational delta_clamped = w_small * eps_clamped + tii * eps_clamped * eps_clamped / 2;
     t.delta = max_of(delta_interior, delta_clamped);
-    t.candidate = (w_any + e1) * inv + e_; // the largest value an update can store
+    t.candidate = (w_any + e1) * inv + ep; // the largest value an update can store
     t.eps = max_of(eps_interior, eps_clamped);
     return t;
+  }
+
+  // Binary floating point, incremental update: E >= |g_i - (T~ lambda)_i| at any update of the
+  // budget from lambda = 0, at iterates with gamma' lambda <= s. g_i is a running sum: after
+  // update t, g_t = fl(g_(t-1) + p_t), p_t = fl(T~_ij dl_t), dl_t = fl(new - old) the stored
+  // change; the exact (T~ lambda)_i after update t, G_t, is the same sum of the exact changes d_t
+  // (lambda telescopes from 0), and |G_t| <= B = s max_j |T~_ij| / gamma_lo_j (lambda in P). With
+  // pi_t = |p_t - T~_ij d_t| <= u (2 + u) |T~_ij| |d_t| + eta (1 + u) |T~_ij| + eta, the error
+  // E_t = g_t - G_t grows by at most pi_t + u |g_(t-1) + p_t| + eta <= pi_t + u (B + E + pi_t) +
+  // eta, so over the N <= sweeps m updates E <= (sum pi (1 + u) + N u B + N eta) / (1 - N u).
+  // In one sweep each row changes once, from its value in the iterate before the sweep to its
+  // value in the iterate after it, both >= 0: sum_j |T~_ij| |d_j| <= 2 B; the budget's sum of
+  // |T~_ij| |d_t| is at most 2 sweeps B, and its sum of |T~_ij| at most sweeps sum_j |T~_ij|.
+  [[nodiscard]] rational binary_g_error(int i, const rational& s) const {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const int sweeps = d_.max_sweeps;
+    const int N = sweeps * d_.m;
+    const rational B = row_sum_bound(i, s);
+    const rational pi = u_ * (2 + u_) * 2 * sweeps * s * row_all_[u] +
+                        e_ * (1 + u_) * sweeps * row_abs_[u] + N * e_;
+    return (pi * (1 + u_) + N * u_ * B + N * e_) / (1 - N * u_);
+  }
+  // |(T~ lambda)_i| at an iterate with gamma' lambda <= s: at most s max_j |T~_ij| / gamma_lo_j
+  // and, with the claim ||M' lambda + F||_H <= z_bar (dual_choice), at most sqrt(T_ii) z_bar +
+  // |(M H F)_i| + s max_j |T~_ij - T_ij| / gamma_lo_j ((T lambda)_i = M_i H (M' lambda + F) -
+  // (M H F)_i).
+  [[nodiscard]] rational row_sum_bound(int i, const rational& s) const {
+    const std::size_t u = static_cast<std::size_t>(i);
+    rational b = s * row_all_[u];
+    if (zb_ > 0)
+      b = min_of(b,
+                 rational(sqrt_up(T_(i, i)) * zb_ + mhf_range_[u].max_abs() + s * row_defect_[u]));
+    return b;
+  }
+
+  // Binary: the computed acc = fl(g_i + fl(nd_i lambda_i)) (incremental) or the sum of the m + 1
+  // products T~_ij lambda_j, then nd_i lambda_i (full), against (T~ lambda)_i + nd_i lambda_i.
+  [[nodiscard]] rational binary_acc_error(int i, const rational& s) const {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const rational lam = s / out_.dual.gamma_lo[u];
+    const rational nd = abs_of(d_.neg_diag(i, 0));
+    const rational reach = s * row_all_[u]; // sum_j |T~_ij| lambda_j
+    if (!d_.incremental) return dot_error(d_.m + 1, reach + nd * lam);
+    const rational sum = row_sum_bound(i, s); // |(T~ lambda)_i|
+    const rational g = binary_g_error(i, s);
+    return g + one(nd * lam) + one(sum + g + (1 + u_) * nd * lam + e_);
+  }
+  // Binary: the computed w = fl(acc + K~_i) against w = K~_i + sum_(j != i) T~_ij lambda_j.
+  [[nodiscard]] rational binary_w_error(int i, const rational& s) const {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const rational lam = s / out_.dual.gamma_lo[u];
+    const rational di = abs_of(d_.Tdual(i, i) + d_.neg_diag(i, 0)) * lam;
+    const rational acc = binary_acc_error(i, s);
+    return acc + di + one(k_range_[u].max_abs() + s * row_weight_[u] + di + acc);
   }
 
   // The dual bound. For the exact problem at these inputs and any lambda >= 0 (weak duality at
@@ -513,6 +631,9 @@ private:
       }
     reduce_rows();
     row_weight_.assign(static_cast<std::size_t>(m), 0);
+    row_all_.assign(static_cast<std::size_t>(m), 0);
+    row_abs_.assign(static_cast<std::size_t>(m), 0);
+    row_defect_.assign(static_cast<std::size_t>(m), 0);
     c.k_defect = 0;
     c.t_defect = 0;
     for (int i = 0; i < m; ++i) {
@@ -521,6 +642,12 @@ private:
       for (int j = 0; j < m; ++j) {
         const rational& gj = c.gamma_lo[static_cast<std::size_t>(j)];
         c.t_defect = max_of(c.t_defect, abs_of(d_.Tdual(i, j) - T_(i, j)) / (gi * gj));
+        row_all_[static_cast<std::size_t>(i)] =
+            max_of(row_all_[static_cast<std::size_t>(i)], abs_of(d_.Tdual(i, j)) / gj);
+        row_abs_[static_cast<std::size_t>(i)] += abs_of(d_.Tdual(i, j));
+        row_defect_[static_cast<std::size_t>(i)] =
+            max_of(row_defect_[static_cast<std::size_t>(i)],
+                   rational(abs_of(d_.Tdual(i, j) - T_(i, j)) / gj));
         if (j != i)
           row_weight_[static_cast<std::size_t>(i)] =
               max_of(row_weight_[static_cast<std::size_t>(i)], abs_of(d_.Tdual(i, j)) / gj);
@@ -551,10 +678,11 @@ private:
   // gamma_lo_k e_k): the sum at 0 plus the largest rise of one row from 0 to its vertex, twice
   // when o matters (d_i != 0 for some row, and the two vertices may differ). So every partial
   // sum of the budget's rises is at most sweeps times that. Falls back to the per-row bounds of
-  // terms() when rho >= 1 somewhere (inv~ > 0 is validate()'s).
+  // terms() when rho >= 1 somewhere (inv~ > 0 is validate()'s), and in binary floating point,
+  // where a row's rounding depends on every multiplier (through g), not on its own alone.
   [[nodiscard]] rational descent(const rational& s_bar) const {
     const int m = d_.m;
-    bool vertex = true, uses_old = false;
+    bool vertex = !bin_, uses_old = false;
     for (int i = 0; i < m; ++i) {
       const rational& tii = d_.Tdual(i, i);
       const rational& inv = d_.inv_diag(i, 0);
@@ -593,6 +721,8 @@ private:
     c.s_bar = ch.s_bar;
     c.split = ch.split;
     c.beta = ch.split != 0 ? ch.beta : rational(0); // the entrywise argument uses none
+    c.z_bar = bin_ ? ch.z_bar : rational(0);        // a Q format's rounding needs no claim
+    zb_ = c.z_bar;
     c.closes = false;
     if (!slater_) {
       c.reason = slater_reason_;
@@ -637,6 +767,12 @@ private:
         max_of(rational(0), rational((c.k_defect - 1) * s_bar + quad * s_bar * s_bar / 2));
     z_ = sqrt_up(2 * r * (r * c.phi_max + c.descent + tail));
     c.z = z_;
+    if (zb_ > 0 && zb_ < z_) { // the rounding's bounds assumed z_bar
+      c.closes = false;
+      c.reason = "z = " + std::to_string(to_double(z_)) +
+                 " is above the claimed z_bar = " + std::to_string(to_double(zb_));
+      return;
+    }
     lambda_.resize(static_cast<std::size_t>(m));
     step_.clear();
     for (int i = 0; i < m; ++i) {
@@ -725,10 +861,11 @@ private:
       const rational diag = d_.Tdual(i, i) * lam_i; // the row's own term, taken out
       acc.lo = max_of(acc.lo, rational(-mhf.hi - reach - diag + min_of(rational(0), dterm)));
       acc.hi = min_of(acc.hi, rational(-mhf.lo + reach + max_of(rational(0), dterm)));
-      const interval sum = rounded(f_, acc);
-      add("T lambda sum", i, true, sum, acc_max, from_dual);
+      const rational acc_err = bin_ ? binary_acc_error(i, out_.dual.s_bar) : rational(0);
+      const interval sum = bin_ ? widen(acc, acc_err) : rounded(f_, acc);
+      add("T lambda sum", i, true, sum, acc_max + acc_err, from_dual);
       const interval& K = k_range_[static_cast<std::size_t>(i)];
-      const interval w{sum.lo + K.lo, sum.hi + K.hi};
+      const interval w = added({sum.lo + K.lo, sum.hi + K.hi});
       add("w", i, true, w, std::nullopt, from_dual);
       const rational inv = d_.inv_diag(i, 0);
       const interval prod{f_.round(w.lo * inv), f_.round(w.hi * inv)};
@@ -736,14 +873,21 @@ private:
       add("candidate", i, true, {-prod.hi, -prod.lo}, std::nullopt, from_dual);
       add("lambda", i, true, {0, lam_i}, std::nullopt, dual_arg);
       add("change", i, true,
-          {-step_[static_cast<std::size_t>(i)], step_[static_cast<std::size_t>(i)]}, std::nullopt,
-          dual_arg);
+          added({-step_[static_cast<std::size_t>(i)], step_[static_cast<std::size_t>(i)]}),
+          std::nullopt, dual_arg);
     }
-    // ||lambda - lambda_prev||^2: each row changes once a sweep, by at most its step
+    // ||lambda - lambda_prev||^2: each row changes once a sweep, by at most its step (binary:
+    // its stored change, rounded, summed with the sum's error)
     rational norm = 0;
-    for (int i = 0; i < m; ++i)
-      norm += step_[static_cast<std::size_t>(i)] * step_[static_cast<std::size_t>(i)];
-    add("dlambda2", 0, true, {0, f_.round(norm)}, norm, dual_arg);
+    for (int i = 0; i < m; ++i) {
+      const rational& st = step_[static_cast<std::size_t>(i)];
+      const rational c = bin_ ? rational(st * (1 + u_) + e_) : st;
+      norm += c * c;
+    }
+    if (bin_)
+      add("dlambda2", 0, true, {0, norm + dot_error(m, norm)}, accumulated(m, norm), dual_arg);
+    else
+      add("dlambda2", 0, true, {0, f_.round(norm)}, norm, dual_arg);
     std::vector<interval> dU(static_cast<std::size_t>(nu));
     for (int i = 0; i < nu; ++i) {
       std::vector<rational> row(static_cast<std::size_t>(m));
@@ -758,21 +902,25 @@ private:
       const interval& hf = hf_range_[static_cast<std::size_t>(i)];
       const interval sum{max_of(rational(-s.neg), rational(-hf.hi - hz - off)),
                          min_of(s.pos, rational(-hf.lo + hz + off))};
-      const interval corr = rounded(f_, sum);
-      add("E^-1 M' lambda", i, false, corr, s.abs, from_dual);
+      const interval corr = summed(sum, m, s.abs);
+      const rational corr_err = bin_ ? dot_error(m, s.abs) : e_;
+      add("E^-1 M' lambda", i, false, corr, accumulated(m, s.abs), from_dual);
       const interval& xu = xu_range_[static_cast<std::size_t>(i)];
-      // dU = x_unc - correction; exactly -H z plus the two roundings and the data's defect
+      // dU = x_unc - correction; exactly -H z plus the two roundings (binary: the two sums'
+      // errors) and the data's defect
       interval du{xu.lo - corr.hi, xu.hi - corr.lo};
-      const rational direct = hz + off + 2 * e_ + xu_defect_[static_cast<std::size_t>(i)];
+      const rational direct = hz + off + xu_[static_cast<std::size_t>(i)].err + corr_err +
+                              xu_defect_[static_cast<std::size_t>(i)];
       du.lo = max_of(du.lo, rational(-direct));
       du.hi = min_of(du.hi, direct);
-      dU[static_cast<std::size_t>(i)] = on_grid(f_, du);
+      dU[static_cast<std::size_t>(i)] = bin_ ? added(du) : on_grid(f_, du);
       add("dU", i, false, dU[static_cast<std::size_t>(i)], std::nullopt, from_dual);
     }
     for (int j = 0; j < p; ++j) {
       const interval& u = d_.u_prev[static_cast<std::size_t>(j)];
       add("u", j, false,
-          {u.lo + dU[static_cast<std::size_t>(j)].lo, u.hi + dU[static_cast<std::size_t>(j)].hi},
+          added({u.lo + dU[static_cast<std::size_t>(j)].lo,
+                 u.hi + dU[static_cast<std::size_t>(j)].hi}),
           std::nullopt, from_dual);
     }
   }
@@ -783,6 +931,13 @@ private:
       std::string where =
           b.quantity + "[" + std::to_string(b.index + 1) + "]" +
           (b.every_sweep ? " (every sweep up to " + std::to_string(d_.max_sweeps) + ")" : "");
+      if (!f_.holds(b.value.lo, b.value.hi) && bin_) {
+        out_.overflow_free = false;
+        out_.first_failure = where + " may reach " + std::to_string(to_double(b.value.max_abs())) +
+                             ", beyond " + f_.name() + "'s largest finite value " +
+                             std::to_string(to_double(f_.highest())) + ": may overflow";
+        return;
+      }
       if (!f_.holds(b.value.lo, b.value.hi)) {
         out_.overflow_free = false;
         out_.first_failure = where + " needs " +
@@ -805,6 +960,8 @@ private:
   const step_data& d_;
   const qformat_exact& f_;
   rational e_;
+  rational u_; ///< binary: the unit roundoff (0 in a Q format)
+  bool bin_;   ///< binary floating point
   derivation out_;
   std::vector<interval> vars_;
   std::vector<affine> xu_, k_;
@@ -813,8 +970,12 @@ private:
   std::vector<interval> hf_range_, mhf_range_; ///< H F and M H F over the box, exact
   std::vector<rational> xu_defect_;            ///< max |x_unc~ - x_unc| before its rounding
   std::vector<rational> k_defect_, row_weight_, lambda_;
-  rational z_;                 ///< ||M' lambda + F||_H <= z_ at every iterate
-  std::vector<rational> step_; ///< |lambda_i^new - lambda_i^old| of one update
+  std::vector<rational> row_all_;    ///< max_j |T~_ij| / gamma_lo_j
+  std::vector<rational> row_abs_;    ///< sum_j |T~_ij|
+  std::vector<rational> row_defect_; ///< max_j |T~_ij - T_ij| / gamma_lo_j
+  rational zb_;                      ///< binary: the claimed z_bar (0: none)
+  rational z_;                       ///< ||M' lambda + F||_H <= z_ at every iterate
+  std::vector<rational> step_;       ///< |lambda_i^new - lambda_i^old| of one update
   rational phi_max_;
   struct psd_answer {
     rational t, beta;
@@ -835,12 +996,22 @@ namespace {
 
 // The lower fixed point of S = G(S) for one argument, found in doubles from phi / t, then
 // proven exactly; a few margins, each proven or refused by the exact test.
-std::optional<rational> lowest_closing(deriver& dv, const rational& split, const rational& beta) {
+// Binary floating point also needs z_bar: from the z of no rounding up, raised to the z each
+// trial derives until the claim holds.
+std::optional<dual_choice> lowest_closing(deriver& dv, const rational& split,
+                                          const rational& beta) {
   const double t = split == 0 ? 1.0 : to_double(split);
   double s = to_double(dv.constants().phi_max) / t;
+  const double r = (2 - t) / t;
+  double z = dv.binary() ? std::sqrt(2 * r * r * to_double(dv.constants().phi_max)) * 1.01 : 0.0;
+  const auto zr = [&](double v) { return v > 0 ? round_up(rational(v), 40) : rational(0); };
   for (int it = 0; it < 200; ++it) {
-    if (!dv.closes_at({rational(s), split, beta})) {
+    if (!dv.closes_at({rational(s), split, beta, zr(z)})) {
       const dual_constants& c = dv.constants();
+      if (dv.binary() && c.reason.rfind("z = ", 0) == 0) { // G closes; z_bar was too small
+        z = std::max(to_double(c.z), z) * 1.01;
+        continue;
+      }
       const double quad = split == 0 ? to_double(c.t_defect) : to_double(beta);
       const double next = to_double(c.phi_max) / t + to_double(c.descent) +
                           to_double(c.k_defect) * s + quad * s * s / 2;
@@ -849,8 +1020,8 @@ std::optional<rational> lowest_closing(deriver& dv, const rational& split, const
       continue;
     }
     for (const double margin : {1.0, 1.001, 1.01, 1.1}) {
-      const rational trial = round_up(rational(s * margin), 40);
-      if (dv.closes_at({trial, split, beta})) return trial;
+      const dual_choice trial{round_up(rational(s * margin), 40), split, beta, zr(z)};
+      if (dv.closes_at(trial)) return trial;
     }
     return std::nullopt;
   }
@@ -865,8 +1036,8 @@ std::optional<dual_choice> propose_dual(const step_data& d) {
   if (!dv.slater()) return std::nullopt;
   std::optional<dual_choice> best;
   const auto consider = [&](const rational& split, const rational& beta) {
-    const std::optional<rational> s = lowest_closing(dv, split, beta);
-    if (s && (!best || *s < best->s_bar)) best = dual_choice{*s, split, beta};
+    const std::optional<dual_choice> c = lowest_closing(dv, split, beta);
+    if (c && (!best || c->s_bar < best->s_bar)) best = c;
   };
   consider(0, 0);
   for (const int k : {16, 15, 14, 12, 8, 4}) {

@@ -2,6 +2,7 @@
 
 #include <gmp.h>
 
+#include <algorithm>
 #include <cctype>
 #include <stdexcept>
 
@@ -112,52 +113,154 @@ const char* to_string(overflow o) {
   return "?";
 }
 
+namespace {
+
+// floor(log2 a) for a > 0
+int floor_log2(const rational& a) {
+  const long n = static_cast<long>(mpz_sizeinbase(mpq_numref(a.backend().data()), 2));
+  const long d = static_cast<long>(mpz_sizeinbase(mpq_denref(a.backend().data()), 2));
+  int e = static_cast<int>(n - d); // 2^(e - 1) < a < 2^(e + 1)
+  if (a < pow2(e)) --e;
+  return e;
+}
+
+// the nearest integer to x, ties to even
+integer nearest_even(const rational& x) {
+  integer r = floor_of(x);
+  const rational rem = x - rational(r);
+  if (rem > rational(1, 2) || (rem == rational(1, 2) && (r % 2) != 0)) r += 1;
+  return r;
+}
+
+} // namespace
+
+qformat_exact qformat_exact::binary_format(int precision, int emax) {
+  qformat_exact f;
+  f.kind = family::binary;
+  f.precision = precision;
+  f.emax = emax;
+  f.integer_bits = 0;
+  f.fraction_bits = 0;
+  f.rnd = rounding::even;
+  return f;
+}
+
+int qformat_exact::exponent_bits() const {
+  int k = 1;
+  while ((1L << (k - 1)) - 1 < emax && k < 32) ++k;
+  return k;
+}
+
 int qformat_exact::storage_bits() const {
+  if (binary()) return total_bits();
   return total_bits() <= 16 ? 16 : (total_bits() <= 32 ? 32 : 64);
 }
 
 std::string qformat_exact::name() const {
+  if (binary()) {
+    if (precision == 53 && emax == 1023) return "f64";
+    if (precision == 24 && emax == 127) return "f32";
+    if (precision == 11 && emax == 15) return "f16";
+    if (precision == 8 && emax == 127) return "bf16";
+    return "binary(p=" + std::to_string(precision) + ", emax=" + std::to_string(emax) + ")";
+  }
   std::string s = "q" + std::to_string(integer_bits) + "." + std::to_string(fraction_bits);
   if (rnd != rounding::nearest) s += std::string(":") + to_string(rnd);
   if (ovf != overflow::saturate) s += std::string(":") + to_string(ovf);
   return s;
 }
 
-rational qformat_exact::lowest() const { return -pow2(integer_bits); }
-rational qformat_exact::highest() const { return pow2(integer_bits) - lsb(); }
+rational qformat_exact::lsb() const {
+  return binary() ? pow2(emin() + 1 - precision) : pow2(-fraction_bits);
+}
+
+rational qformat_exact::lowest() const {
+  return binary() ? rational(-highest()) : -pow2(integer_bits);
+}
+rational qformat_exact::highest() const {
+  if (binary()) return (2 - pow2(1 - precision)) * pow2(emax);
+  return pow2(integer_bits) - lsb();
+}
 
 rational qformat_exact::accumulator_highest() const {
+  if (binary()) return highest();
   return (pow2(accumulator_bits() - 1) - 1) * pow2(-2 * fraction_bits);
 }
 rational qformat_exact::accumulator_lowest() const {
+  if (binary()) return lowest();
   return -pow2(accumulator_bits() - 1) * pow2(-2 * fraction_bits);
 }
 
 rational qformat_exact::round(const rational& x) const {
+  if (binary()) {
+    if (x == 0) return 0;
+    const rational a = abs_of(x);
+    // the spacing of the format at a: 2^(max(e, emin) + 1 - p)
+    const int q = std::max(floor_log2(a), emin()) + 1 - precision;
+    const rational r = rational(nearest_even(a * pow2(-q))) * pow2(q);
+    return x < 0 ? rational(-r) : r;
+  }
   const rational scaled = x * pow2(fraction_bits);
   integer r;
   switch (rnd) {
   case rounding::floor: r = floor_of(scaled); break;
   case rounding::nearest: r = floor_of(scaled + rational(1, 2)); break;
-  case rounding::even: {
-    r = floor_of(scaled);
-    const rational rem = scaled - rational(r);
-    if (rem > rational(1, 2) || (rem == rational(1, 2) && (r % 2) != 0)) r += 1;
-    break;
-  }
+  case rounding::even: r = nearest_even(scaled); break;
   }
   return value(r);
 }
 
 rational qformat_exact::rounding_error() const {
+  if (binary()) return pow2(emin() - precision);
   return rnd == rounding::floor ? lsb() : rational(lsb() / 2);
 }
 
+rational qformat_exact::unit_roundoff() const { return binary() ? pow2(-precision) : rational(0); }
+
 rational qformat_exact::value(const integer& raw) const {
-  return rational(raw) * pow2(-fraction_bits);
+  if (!binary()) return rational(raw) * pow2(-fraction_bits);
+  const int total = total_bits();
+  const int k = exponent_bits();
+  if (raw < 0 || raw >= (integer(1) << total))
+    throw std::invalid_argument("a " + name() + " bit pattern outside 0 .. 2^" +
+                                std::to_string(total) + " - 1");
+  const integer mant_mask = (integer(1) << (precision - 1)) - 1;
+  const integer mant = raw & mant_mask;
+  const int biased = ((raw >> (precision - 1)) & ((integer(1) << k) - 1)).convert_to<int>();
+  const bool negative = ((raw >> (total - 1)) & 1) != 0;
+  if (biased == (1 << k) - 1)
+    throw std::invalid_argument("a " + name() + " bit pattern of an infinity or NaN");
+  const rational v = biased == 0 ? rational(mant) * lsb()
+                                 : rational(mant + (integer(1) << (precision - 1))) *
+                                       pow2(biased - emax - precision + 1);
+  return negative ? rational(-v) : v;
+}
+
+integer qformat_exact::raw(const rational& x) const {
+  if (!binary()) {
+    const rational s = x * pow2(fraction_bits);
+    const integer r = floor_of(s);
+    if (rational(r) != s) throw std::invalid_argument("not on the grid of " + name());
+    return r;
+  }
+  if (x == 0) return 0;
+  if (round(x) != x || abs_of(x) > highest())
+    throw std::invalid_argument("not a finite value of " + name());
+  const rational a = abs_of(x);
+  const int e = floor_log2(a);
+  integer bits;
+  if (e < emin()) {
+    bits = floor_of(a / lsb()); // subnormal: exponent field 0
+  } else {
+    const integer mant = floor_of(a * pow2(precision - 1 - e)) - (integer(1) << (precision - 1));
+    bits = (integer(e + emax) << (precision - 1)) | mant;
+  }
+  if (x < 0) bits |= integer(1) << (total_bits() - 1);
+  return bits;
 }
 
 int qformat_exact::integer_bits_needed(const rational& lo, const rational& hi) const {
+  if (binary()) return -1;
   for (int i = 0; i < 4096; ++i)
     if (-pow2(i) <= lo && hi <= pow2(i) - lsb()) return i;
   return 4096;

@@ -37,6 +37,9 @@ struct step_data {
   qformat_exact format;
   int n = 0, q = 0, p = 0, nu = 0, m = 0; ///< plant states, outputs, inputs, moves, rows
   int max_sweeps = 40;
+  /// how the step gets T(i,:) lambda: kept up to date by each change (incremental) or summed
+  /// afresh for each row (full); the same bits in a Q format, not in floating point
+  bool incremental = true;
   // the exact QP: E nu x nu, F = Fx x + Fr r, rows M dU <= gamma = g0 + Gu u(k-1) + Gx x; C q x n
   rmatrix C, E, Fx, Fr, M, g0, Gu, Gx;
   // the rounded data the step runs, values of the format (the file holds their raw integers)
@@ -67,6 +70,7 @@ struct dual_constants {
   rational split;   ///< t of the semidefinite argument (0: the entrywise argument)
   rational beta;    ///< its beta
   rational z;       ///< ||M' lambda + F||_H <= z at every iterate (from the dual bound)
+  rational z_bar;   ///< binary floating point: the claim z <= z_bar the rounding rests on
   bool closes = false;
   std::string reason; ///< why it does not close
 };
@@ -87,10 +91,15 @@ struct derivation {
 ///    >= -(1 - t) lambda' T lambda - beta S^2 for lambda >= 0. It keeps the part of 1/2 ||M' lambda
 ///    + F||_H^2 that the entrywise argument drops, which is what the defect on the rows of small
 ///    slack needs.
+/// Binary floating point also claims z_bar >= ||M' lambda + F||_H at every iterate (0: no
+/// claim): it bounds each row sum |(T~ lambda)_i| by sqrt(T_ii) z_bar + |(M H F)_i| + the
+/// defect's share, far below S_bar max_j |T~_ij| / gamma_lo_j, and so the rounding of the sums;
+/// the bound closes only when the z it derives is at most z_bar.
 struct dual_choice {
   rational s_bar;
   rational split = 0;
   rational beta = 0;
+  rational z_bar = 0;
 };
 
 /// The bounds of every stored quantity of the step over its envelope, with the dual bound as
@@ -118,6 +127,11 @@ struct posteriori {
 posteriori evaluate(const step_data& d, const rmatrix& H, const step_point& s);
 /// Whether E - mu I is positive definite (mu a proven lower bound of E's eigenvalues).
 bool eigen_lower_bound(const rmatrix& E, const rational& mu);
+
+/// A value of the format as the file's raw integer (Q format: raw; binary: its bit pattern).
+nlohmann::json raw_json(const qformat_exact& f, const rational& x);
+/// The value of a file's raw integer; throws certificate_error naming `where`.
+rational raw_value(const qformat_exact& f, const nlohmann::json& v, const std::string& where);
 
 /// The certificate as a file.
 nlohmann::json to_json(const step_data& d, const derivation& r);

@@ -1,5 +1,6 @@
 #pragma once
-// qmpc certify: the range certificate of the scenario's controller step in a Q format over
+// qmpc certify: the range certificate of the scenario's controller step in a Q format (or in
+// f32 or f64, every operation rounded to nearest) over
 // the scenario's envelope, the worst values a sampled run observes next to each bound, and the
 // smallest format of the word that is proven overflow-free. The certificate itself is checked
 // by proofs/checker alone (certificate.hpp), which links none of this.
@@ -17,12 +18,16 @@ namespace qmpc::proofs {
 
 /// The certificate's description of a Q format (its integer/fraction split and policies).
 qformat_exact exact_format(const qformat& f);
+/// ... and of a scalar: a Q format, f32 or f64; nullopt for the others (f16, bf16, mp50).
+std::optional<qformat_exact> exact_format(const scalar_spec& s);
 
 /// The step's data in the format: the exact QP and the rounded data the controller really
 /// runs (the core's own rounding), the envelope rounded outward. Throws setup_error (a value
 /// of the offline data the format cannot hold, a remedy the certificate does not cover) or
 /// scenario_error (no envelope).
 step_data collect(const scenario& sc, const qformat& f);
+/// The same for a scalar (a Q format, f32 or f64; setup_error "scalar" for the others).
+step_data collect(const scenario& sc, const scalar_spec& s);
 
 /// The worst value a run observed for one quantity class, next to its bound.
 struct tightness {
@@ -80,6 +85,8 @@ struct certify_result {
 };
 
 certify_result certify(const scenario& sc, const qformat& f, const certify_options& o);
+/// The same for a scalar: a Q format, f32 or f64 (the word's splits only for a Q format).
+certify_result certify(const scenario& sc, const scalar_spec& s, const certify_options& o);
 
 /// What reports show next to the measured ranges: the verdict, and by quantity class the
 /// largest |value| the certificate allows and the worst a sampled run inside the envelope saw
@@ -91,6 +98,7 @@ struct range_summary {
   std::vector<tightness> classes;
 };
 range_summary certified_ranges(const scenario& sc, const qformat& f);
+range_summary certified_ranges(const scenario& sc, const scalar_spec& s);
 
 /// The certificate file: to_json(data, bounds) with the a-posteriori steps and the tightness.
 nlohmann::json certificate_json(const certify_result& r);

@@ -40,32 +40,62 @@ enum class overflow { saturate, wrap, checked };
 const char* to_string(rounding r);
 const char* to_string(overflow o);
 
-/// A signed Q format qI.F: raw integers from -2^(I+F) to 2^(I+F) - 1, value raw * 2^-F, in the
-/// smallest of 16-, 32- and 64-bit storage; sums of products in an accumulator of 64 bits (128
-/// for 64-bit storage) holding raw products at scale 2^-2F.
+/// The number format a certificate is written in. A signed Q format qI.F: raw integers from
+/// -2^(I+F) to 2^(I+F) - 1, value raw * 2^-F, in the smallest of 16-, 32- and 64-bit storage;
+/// sums of products in an accumulator of 64 bits (128 for 64-bit storage) holding raw products
+/// at scale 2^-2F. Or a binary floating-point format (f64, f32, f16, bf16): p significand bits
+/// (the implicit one included), exponents from emin = 1 - emax to emax, subnormals, every
+/// operation rounded to nearest even; its raw integers are the IEEE bit patterns, and its
+/// accumulator is the format itself.
 struct qformat_exact {
+  enum class family { fixed, binary };
   int integer_bits = 15;
   int fraction_bits = 16;
   rounding rnd = rounding::nearest;
   overflow ovf = overflow::saturate;
+  family kind = family::fixed;
+  int precision = 0; ///< binary: significand bits p
+  int emax = 0;      ///< binary: the largest exponent (emin = 1 - emax)
 
-  [[nodiscard]] int total_bits() const { return 1 + integer_bits + fraction_bits; }
+  /// A binary floating-point format: f64 (53, 1023), f32 (24, 127), f16 (11, 15), bf16 (8, 127).
+  static qformat_exact binary_format(int precision, int emax);
+
+  [[nodiscard]] bool binary() const { return kind == family::binary; }
+  [[nodiscard]] int emin() const { return 1 - emax; }
+  /// binary: the exponent field's width
+  [[nodiscard]] int exponent_bits() const;
+  [[nodiscard]] int total_bits() const {
+    return binary() ? 1 + exponent_bits() + precision - 1 : 1 + integer_bits + fraction_bits;
+  }
   [[nodiscard]] int storage_bits() const;
-  [[nodiscard]] int accumulator_bits() const { return storage_bits() == 64 ? 128 : 64; }
+  [[nodiscard]] int accumulator_bits() const {
+    return binary() ? total_bits() : (storage_bits() == 64 ? 128 : 64);
+  }
   [[nodiscard]] std::string name() const;
-  [[nodiscard]] rational lsb() const { return pow2(-fraction_bits); }
+  /// Q format: 2^-F; binary: the smallest subnormal, 2^(emin + 1 - p)
+  [[nodiscard]] rational lsb() const;
   [[nodiscard]] rational lowest() const;
   [[nodiscard]] rational highest() const;
   [[nodiscard]] rational accumulator_lowest() const;
   [[nodiscard]] rational accumulator_highest() const;
-  /// x rounded into the format's grid by its rounding mode (monotone), range not applied.
+  /// x rounded into the format by its rounding mode (monotone), range not applied.
   [[nodiscard]] rational round(const rational& x) const;
-  /// A bound on |round(x) - x| over all x.
+  /// A bound on |round(x) - x| over all x: the absolute part (binary: half the smallest
+  /// subnormal, 2^(emin - p)).
   [[nodiscard]] rational rounding_error() const;
-  /// raw * 2^-F
+  /// The relative part: |round(x) - x| <= unit_roundoff() |x| + rounding_error() for every x
+  /// (0 for a Q format; 2^-p for binary floating point).
+  [[nodiscard]] rational unit_roundoff() const;
+  /// The value of a raw integer (binary: an IEEE bit pattern); throws std::invalid_argument for
+  /// a pattern that is no finite value of the format.
   [[nodiscard]] rational value(const integer& raw) const;
-  /// The smallest I' >= 0 with [lo, hi] inside the range of qI'.F (fraction bits as here).
+  /// The raw integer of a value of the format; throws std::invalid_argument when x is none.
+  [[nodiscard]] integer raw(const rational& x) const;
+  /// The smallest I' >= 0 with [lo, hi] inside the range of qI'.F (fraction bits as here); -1
+  /// for binary floating point, which has no integer bits.
   [[nodiscard]] int integer_bits_needed(const rational& lo, const rational& hi) const;
+  /// The fraction bits at which the file states accumulator bounds (rounded up).
+  [[nodiscard]] int accumulator_file_bits() const { return binary() ? 64 : 2 * fraction_bits; }
   [[nodiscard]] bool holds(const rational& lo, const rational& hi) const {
     return lowest() <= lo && hi <= highest();
   }
