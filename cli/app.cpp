@@ -116,9 +116,9 @@ std::vector<CLI::App*> add_target_commands(CLI::App& app, target_request& r) {
   recommend->add_option("--threads", r.threads, "worker threads (default: one per core)")
       ->check(CLI::Range(1, 256));
   recommend->add_flag("--require-proven", r.require_proven,
-                      "a fixed-point candidate fits only when qmpc certify proves its step "
-                      "overflow-free over the scenario's envelope (cold start; floating point is "
-                      "not held to it)");
+                      "a candidate fits only when qmpc certify proves its step overflow-free "
+                      "over the scenario's envelope (cold start; Q formats, f32 and f64: f16 "
+                      "and bf16 have no certificate and are not held to it)");
   recommend->add_flag("--json", r.json, "print every number as JSON");
   recommend->add_option("--output", r.output, "write the output to this file instead of stdout");
   return {export_cmd, cost, recommend};

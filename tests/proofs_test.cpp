@@ -435,6 +435,27 @@ RC_GTEST_PROP(Certificate, QuadcopterStepInF64StaysInsideItsBounds, ()) {
   RC_ASSERT(c.run(draw_fractions(c.inputs())) == std::string());
 }
 
+// The envelope's corners are step inputs too in floating point: an xm(k-1) is found for each
+// at which the stored increment is the corner's (or inside the box), and every value there lies
+// inside its bound.
+template <class T>
+void corners_inside(const char* name) {
+  certified_float_step<T> c(quadcopter(), name);
+  std::mt19937_64 rng(20261218);
+  for (int k = 0; k < 200; ++k) {
+    std::vector<double> t;
+    for (std::size_t i = 0; i < c.inputs(); ++i) t.push_back(static_cast<double>(rng() % 2));
+    ASSERT_EQ(c.run(t), "") << name;
+  }
+  EXPECT_GE(c.steps, 190) << name << ": " << c.skipped << " corners skipped";
+}
+
+TEST(Certificate, FloatCornersAreStepInputsInsideTheirBounds) {
+  std::cout << "seed 20261218\n";
+  corners_inside<float>("f32");
+  corners_inside<double>("f64");
+}
+
 // f32's certificate through the checker: it passes, a narrowed bound and a datum one bit off
 // each fail by name, and f32's bounds are far tighter than q15.16's where both are derived.
 TEST(Certificate, TheCheckerPassesAndRefusesFloatCertificates) {
@@ -540,8 +561,8 @@ TEST(Certificate, CommandLine) {
   EXPECT_NE(broken.out.find("fail: format: missing"), std::string::npos) << broken.out;
 }
 
-// The report puts each Q format's certified bound next to its measured range: never below it,
-// null for floating point, and the verdict in words.
+// The report puts each certified bound (a Q format's, f64's) next to its measured range: never
+// below it, and the verdict in words.
 TEST(Certificate, TheReportShowsTheBoundNextToTheMeasuredRange) {
   const std::string dir = std::string(QMPC_TEST_TMP) + "/certified-report";
   const outcome o = run_qmpc({"report", std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json",
@@ -552,22 +573,26 @@ TEST(Certificate, TheReportShowsTheBoundNextToTheMeasuredRange) {
   const nlohmann::json j = nlohmann::json::parse(in);
   const nlohmann::json& reps = j.at("scenarios").at(0).at("nominal").at("representations");
   ASSERT_EQ(reps.size(), 2U);
-  EXPECT_TRUE(reps[0].at("certificate").is_null());
+  EXPECT_EQ(reps[0].at("certificate").at("status"), "proven");
   EXPECT_EQ(reps[1].at("certificate").at("status"), "proven");
   // (the closed loop itself leaves the envelope: its x reaches 1.93 where the envelope's state
   // box ends at 1, so the bound is compared with what was seen inside the envelope)
-  int bounded = 0;
-  for (const auto& q : reps[1].at("ranges")) {
-    if (q.at("certified_max_abs").is_null() || q.at("observed_in_envelope_max_abs").is_null())
-      continue;
-    ++bounded;
-    EXPECT_GE(q.at("certified_max_abs").get<double>(),
-              q.at("observed_in_envelope_max_abs").get<double>())
-        << q.dump();
+  for (const nlohmann::json& rep : reps) {
+    int bounded = 0;
+    for (const auto& q : rep.at("ranges")) {
+      if (q.at("certified_max_abs").is_null() || q.at("observed_in_envelope_max_abs").is_null())
+        continue;
+      ++bounded;
+      EXPECT_GE(q.at("certified_max_abs").get<double>(),
+                q.at("observed_in_envelope_max_abs").get<double>())
+          << q.dump();
+    }
+    EXPECT_GE(bounded, 8) << rep.at("scalar");
   }
-  EXPECT_GE(bounded, 8);
   std::ifstream md(dir + "/report.md");
   const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Range certificate of f64 over the envelope: proven overflow-free"),
+            std::string::npos);
   EXPECT_NE(text.find("Range certificate of q31.32 over the envelope: proven overflow-free"),
             std::string::npos);
   EXPECT_NE(text.find("x the worst seen in the envelope)"), std::string::npos);
@@ -582,7 +607,8 @@ TEST(Certificate, RecommendHoldsFixedPointCandidatesToTheCertificate) {
   EXPECT_EQ(
       target::overflow_certificate(sc, "q7.24", false).rfind("refuted: the step overflows", 0), 0U);
   EXPECT_EQ(target::overflow_certificate(sc, "q31.32", true).rfind("not certified", 0), 0U);
-  EXPECT_EQ(target::overflow_certificate(sc, "f32", false), "");
+  EXPECT_EQ(target::overflow_certificate(sc, "f32", false), "proven");
+  EXPECT_EQ(target::overflow_certificate(sc, "f16", false), "");
   scenario bare = sc;
   bare.envelope.reset();
   EXPECT_EQ(target::overflow_certificate(bare, "q31.32", false), "no envelope to certify over");

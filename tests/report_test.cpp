@@ -87,7 +87,7 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   const json& s = rep.at("scenarios").at(0);
 
   // the nominal section is exactly what the check engine says for the same settings, plus each
-  // Q format's range certificate (proofs_test.cpp checks those fields)
+  // range certificate of a Q format, f32 or f64 (proofs_test.cpp checks those fields)
   verify::check_settings cs;
   cs.scalars = {"f64", "f32", "q15.16"};
   const json direct = json::parse(verify::to_json(verify::run_check(load_scenario(sc), cs)).dump());

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -408,15 +409,23 @@ void sample_envelope(certify_result& res, const controller_data<T>& cd, recorder
       const std::vector<T> dx = grid_values<T>(parts[1], f);
       for (std::size_t i = 0; i < xm.size(); ++i) xm_prev.push_back(xm[i] - dx[i]);
     } else {
-      // xm(k-1) = fl(xm - dx); the step stores fl(xm - xm(k-1)), which may leave the box: such
-      // a point is not in the envelope
-      std::vector<rational> prev;
-      for (std::size_t i = 0; i < parts[0].size(); ++i) {
-        prev.push_back(f.round(parts[0][i] - parts[1][i]));
-        const rational stored = f.round(parts[0][i] - prev.back());
+      // xm(k-1) near xm - dx, so that the step's stored fl(xm - xm(k-1)) lies in the box (the
+      // neighbouring values of the format are tried); a point where none does is not counted
+      for (std::size_t i = 0; i < xm.size(); ++i) {
+        T prev = xm[i] - of_exact<T>(parts[1][i], f);
+        for (int k = 0; k < 8; ++k) {
+          const rational stored = exact_of(static_cast<T>(xm[i] - prev), f);
+          if (stored < d.dx[i].lo)
+            prev = std::nextafter(prev, -std::numeric_limits<T>::infinity());
+          else if (d.dx[i].hi < stored)
+            prev = std::nextafter(prev, std::numeric_limits<T>::infinity());
+          else
+            break;
+        }
+        const rational stored = exact_of(static_cast<T>(xm[i] - prev), f);
         if (stored < d.dx[i].lo || d.dx[i].hi < stored) return;
+        xm_prev.push_back(prev);
       }
-      xm_prev = grid_values<T>(prev, f);
     }
     run.run(xm, xm_prev, grid_values<T>(parts[2], f), grid_values<T>(parts[3], f), rec);
     note_overflow(res, run, parts[0], parts[1], parts[2], parts[3]);

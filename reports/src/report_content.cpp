@@ -196,7 +196,8 @@ doc::table ranges_table(const json& nom) {
        "certified bound"},
       {},
       "Measured: the smallest and largest value each quantity took in the closed loop. "
-      "Certified: the largest |value| the range certificate of the Q format allows anywhere in "
+      "Certified: the largest |value| the range certificate (Q formats, f32, f64) allows anywhere "
+      "in "
       "the scenario's envelope (qmpc certify, which names each argument), and its ratio to the "
       "worst value a sampled run inside the envelope saw (the closed loop here may leave the "
       "envelope); 'none' where the certificate does not reach the quantity."};

@@ -107,15 +107,16 @@ double least_headroom(const representation_check& r) {
 
 /// One row of the precision sweep; a format that cannot hold the controller's offline data is
 /// a row that says so.
-// A Q format's certified ranges over the scenario's envelope (qmpc certify with a short
-// sampled run), next to each measured range; null for other types and without an envelope.
+// A Q format's, f32's or f64's certified ranges over the scenario's envelope (qmpc certify with
+// a short sampled run), next to each measured range; null for other types and without an
+// envelope.
 void attach_certificate(json& representation, const scenario& sc) {
   json certificate = nullptr;
   const scalar_spec spec = parse_scalar_name(representation.at("scalar").get<std::string>());
   std::map<std::string, proofs::tightness> bounds;
-  if (spec.kind == scalar_spec::family::fixed && sc.envelope) {
+  if (proofs::exact_format(spec) && sc.envelope) {
     try {
-      const proofs::range_summary c = proofs::certified_ranges(sc, spec.format);
+      const proofs::range_summary c = proofs::certified_ranges(sc, spec);
       json classes = json::array();
       for (const proofs::tightness& t : c.classes) {
         bounds[t.quantity] = t;

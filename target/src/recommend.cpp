@@ -93,7 +93,8 @@ std::string why_not(const candidate& k, double accuracy) {
   return {};
 }
 
-// With require_proven a Q-format candidate fits only when its certificate says proven.
+// With require_proven a candidate in a Q format, f32 or f64 fits only when its certificate says
+// proven.
 void certify_candidate(candidate& k, const scenario& v) {
   k.certificate = overflow_certificate(v, k.scalar, k.warm_start);
   if (!k.certificate.empty() && k.certificate != "proven") k.fits = false;
@@ -118,7 +119,7 @@ std::string summary(const recommendation& r) {
       break;
     }
   if (r.require_proven)
-    s = "Required: a fixed-point step proven overflow-free over the envelope (qmpc certify). ";
+    s = "Required: a step proven overflow-free over the envelope (qmpc certify). ";
   if (best == nullptr) {
     s += fmt::format("Nothing meets the requirement on {} at {:g} MHz and {:g} Hz.", r.target,
                      r.clock_mhz, r.rate_hz);
@@ -188,11 +189,11 @@ std::string summary(const recommendation& r) {
 
 std::string overflow_certificate(const scenario& sc, const std::string& scalar, bool warm_start) {
   const scalar_spec spec = parse_scalar_name(scalar);
-  if (spec.kind != scalar_spec::family::fixed) return {};
+  if (!proofs::exact_format(spec)) return {};
   if (!sc.envelope) return "no envelope to certify over";
   if (warm_start) return "not certified: the certificate covers the cold-started step";
   try {
-    const proofs::range_summary c = proofs::certified_ranges(sc, spec.format);
+    const proofs::range_summary c = proofs::certified_ranges(sc, spec);
     return c.overflow_free ? "proven" : c.verdict + ": " + c.first_failure;
   } catch (const std::exception& e) {
     return std::string("not certifiable: ") + e.what();

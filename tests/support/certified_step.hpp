@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -195,12 +196,18 @@ public:
     std::vector<T> xm, xm_prev, rv, up;
     for (const interval& b : data_.xm) xm.push_back(draw(b));
     for (std::size_t i = 0; i < data_.dx.size(); ++i) {
-      const T dx = draw(data_.dx[i]);
-      xm_prev.push_back(xm[i] - dx);
-      const T stored = xm[i] - xm_prev.back();
-      if (rational(static_cast<double>(stored)) < data_.dx[i].lo ||
-          data_.dx[i].hi < rational(static_cast<double>(stored)))
+      // xm(k-1) near xm - dx, moved a value at a time until the stored difference is in the box
+      const interval& box = data_.dx[i];
+      T prev = xm[i] - draw(box);
+      const auto stored = [&] { return rational(static_cast<double>(T(xm[i] - prev))); };
+      for (int k = 0; k < 8 && (stored() < box.lo || box.hi < stored()); ++k)
+        prev = std::nextafter(prev, stored() < box.lo ? -std::numeric_limits<T>::infinity()
+                                                      : std::numeric_limits<T>::infinity());
+      if (stored() < box.lo || box.hi < stored()) {
+        ++skipped;
         return "";
+      }
+      xm_prev.push_back(prev);
     }
     for (const interval& b : data_.r) rv.push_back(draw(b));
     for (const interval& b : data_.u_prev) up.push_back(draw(b));
@@ -228,6 +235,7 @@ public:
   }
 
   int steps = 0;
+  int skipped = 0; ///< inputs where no xm(k-1) gives a stored difference inside its box
 
 private:
   controller_offline off_;

@@ -24,8 +24,9 @@ struct recommend_settings {
   int monte_carlo = 8;             ///< with an envelope: samples each candidate is judged on too
   std::uint64_t seed = 1;          ///< their seed
   int threads = 1;
-  /// fixed-point candidates fit only when qmpc certify proves their step overflow-free over
-  /// the scenario's envelope (floating point has no such certificate and is not held to it)
+  /// candidates in a Q format, f32 or f64 fit only when qmpc certify proves their step
+  /// overflow-free over the scenario's envelope (f16 and bf16 have no certificate and are not
+  /// held to it)
   bool require_proven = false;
 };
 
