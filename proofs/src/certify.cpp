@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cfloat>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -28,6 +29,10 @@ rmatrix exact_matrix(const matrix<reference>& a) {
     for (int j = 0; j < out.cols; ++j) out(i, j) = rational(a(i, j)); // an exact binary fraction
   return out;
 }
+
+// The sampled runs on the host are the model's arithmetic: no excess precision.
+static_assert(FLT_EVAL_METHOD == 0, "qmpc certify: the host must evaluate float and double in "
+                                    "their own precision");
 
 // A value of the step's type, exactly (qvalue: the format installed by the caller's scope).
 template <class T>
@@ -317,7 +322,9 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
 
 constexpr const char* certifiable_scalars =
     "a Q format (qI.F[:rounding][:overflow]) or f32 or f64: the certificate is written in the "
-    "format's exact arithmetic (f16, bf16 and mp50 are not covered)";
+    "format's exact arithmetic (not f16 or bf16: the rounding of sums over the budget's updates "
+    "is bounded only while updates x unit roundoff stays well below 1, and 40 x 36 updates "
+    "times 2^-11 or 2^-8 does not; mp50 is the reference itself)";
 
 void require_certifiable(const scenario& sc) {
   if (!sc.envelope)
@@ -723,6 +730,9 @@ std::string certify_text(const certify_result& r) {
       << ")\n";
   else
     o << "dual bound: does not close (" << c.reason << ")\n";
+  if (f.binary())
+    o << "assumes IEEE 754 arithmetic on the target: round to nearest even, gradual underflow (no "
+         "flush-to-zero), no excess precision\n";
   if (f.binary())
     o << "\nquantity          bound |v|   observed |v|   bound/observed   (" << f.name()
       << " overflows beyond " << to_double(f.highest()) << ")\n";

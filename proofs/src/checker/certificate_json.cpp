@@ -132,6 +132,10 @@ json to_json(const step_data& d, const derivation& r) {
                    {"precision", f.precision},
                    {"emax", f.emax},
                    {"rounding", "nearest even, every operation"},
+                   {"assumes", "IEEE 754 binary arithmetic: every operation rounded to nearest "
+                               "even, gradual underflow (no flush-to-zero, no denormals-are-"
+                               "zero), no excess precision (FLT_EVAL_METHOD 0); a fused "
+                               "multiply-add rounds once and stays inside the bounds"},
                    {"storage_bits", f.storage_bits()},
                    {"accumulator_bits", f.accumulator_bits()}};
   else

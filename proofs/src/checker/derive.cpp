@@ -9,7 +9,10 @@
 // In binary floating point every operation rounds: |fl(z) - z| <= u |z| + eta (u = 2^-p, eta
 // half the smallest subnormal), and a sum of N products summed in order is off by at most
 // gamma_N sum |a_j b_j| + N eta (1 + gamma_N), gamma_N = N u / (1 - N u) (the recursive-sum
-// bound; a fused multiply-add rounds less and stays inside it). So each bound below carries that
+// bound; a fused multiply-add rounds less and stays inside it). This is IEEE arithmetic with
+// gradual underflow and no excess precision: flush-to-zero or denormals-are-zero (fast-math
+// settings of some targets) make the absolute error up to 2^emin, which eta does not cover, so
+// the certificate states the assumption. So each bound below carries that
 // error where the Q format has its one rounding, and the dual bound's rounding terms grow with
 // S = gamma' lambda: they are evaluated at S_bar, which the induction over the updates allows
 // (every earlier iterate has S <= S_bar). With the incremental update the row sums g = T~ lambda
@@ -536,7 +539,10 @@ private:
     const rational eps_interior = w_interior * e3 + e1 * (curvature + e3) + ep;
     const rational delta_interior = tii * eps_interior * eps_interior / 2;
     rational w_small = w_any;
-    if (e3 < curvature) w_small = min_of(w_any, rational(e1 + ep / (curvature - e3)));
+    if (bin_) // rounding to nearest keeps the sign: a positive candidate needs a computed w < 0
+      w_small = min_of(w_any, e1);
+    else if (e3 < curvature)
+      w_small = min_of(w_any, rational(e1 + ep / (curvature - e3)));
     const rational eps_clamped = w_small * e3 + e1 * (curvature + e3) + ep;
     const rational delta_clamped = w_small * eps_clamped + tii * eps_clamped * eps_clamped / 2;
     t.delta = max_of(delta_interior, delta_clamped);
@@ -863,7 +869,15 @@ private:
       acc.hi = min_of(acc.hi, rational(-mhf.lo + reach + max_of(rational(0), dterm)));
       const rational acc_err = bin_ ? binary_acc_error(i, out_.dual.s_bar) : rational(0);
       const interval sum = bin_ ? widen(acc, acc_err) : rounded(f_, acc);
-      add("T lambda sum", i, true, sum, acc_max + acc_err, from_dual);
+      // binary, incremental: the running sum g_i also takes the products fl(T~_ij dl_j) of
+      // every change, each at most |T~_ij| (step_j (1 + u) + eta) (1 + u) + eta
+      rational acc_bound = acc_max + acc_err;
+      if (bin_ && d_.incremental)
+        for (int j = 0; j < m; ++j) {
+          const rational dl = step_[static_cast<std::size_t>(j)] * (1 + u_) + e_;
+          acc_bound = max_of(acc_bound, rational(abs_of(d_.Tdual(i, j)) * dl * (1 + u_) + e_));
+        }
+      add("T lambda sum", i, true, sum, acc_bound, from_dual);
       const interval& K = k_range_[static_cast<std::size_t>(i)];
       const interval w = added({sum.lo + K.lo, sum.hi + K.hi});
       add("w", i, true, w, std::nullopt, from_dual);
