@@ -64,7 +64,7 @@ foreach(name IN LISTS harnesses)
         message(FATAL_ERROR "QMPC_FUZZ_SMOKE_RUNS has no entry ${name}=N")
       endif()
       add_test(NAME fuzz_smoke.${name}
-               COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+               COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1:malloc_context_size=2
                        ${CMAKE_CURRENT_SOURCE_DIR}/smoke.sh $<TARGET_FILE:fuzz_${name}>
                        ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
                        ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}

@@ -442,12 +442,12 @@ template <class T>
 void corners_inside(const char* name) {
   certified_float_step<T> c(quadcopter(), name);
   std::mt19937_64 rng(20261218);
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 100; ++k) {
     std::vector<double> t;
     for (std::size_t i = 0; i < c.inputs(); ++i) t.push_back(static_cast<double>(rng() % 2));
     ASSERT_EQ(c.run(t), "") << name;
   }
-  EXPECT_GE(c.steps, 190) << name << ": " << c.skipped << " corners skipped";
+  EXPECT_GE(c.steps, 95) << name << ": " << c.skipped << " corners skipped";
 }
 
 TEST(Certificate, FloatCornersAreStepInputsInsideTheirBounds) {

@@ -227,9 +227,11 @@ public:
 private:
   // binary floating point: one rounding of a value of magnitude at most x
   [[nodiscard]] rational one(const rational& x) const { return u_ * x + e_; }
+  // (the binary error terms are rounded up to dyadic values of 2^-64: upper bounds that keep
+  // the exact arithmetic's denominators short)
   [[nodiscard]] rational gamma_n(int n) const {
     const rational nu = n * u_;
-    return nu / (1 - nu);
+    return round_up(rational(nu / (1 - nu)), 64);
   }
   // binary floating point: a sum of `terms` products, summed in order, whose |products| sum to
   // at most abs_sum
@@ -569,7 +571,7 @@ private:
     const rational B = row_sum_bound(i, s);
     const rational pi = u_ * (2 + u_) * 2 * sweeps * s * row_all_[u] +
                         e_ * (1 + u_) * sweeps * row_abs_[u] + N * e_;
-    return (pi * (1 + u_) + N * u_ * B + N * e_) / (1 - N * u_);
+    return round_up(rational((pi * (1 + u_) + N * u_ * B + N * e_) / (1 - N * u_)), 64);
   }
   // |(T~ lambda)_i| at an iterate with gamma' lambda <= s: at most s max_j |T~_ij| / gamma_lo_j
   // and, with the claim ||M' lambda + F||_H <= z_bar (dual_choice), at most sqrt(T_ii) z_bar +
@@ -591,10 +593,10 @@ private:
     const rational lam = s / out_.dual.gamma_lo[u];
     const rational nd = abs_of(d_.neg_diag(i, 0));
     const rational reach = s * row_all_[u]; // sum_j |T~_ij| lambda_j
-    if (!d_.incremental) return dot_error(d_.m + 1, reach + nd * lam);
+    if (!d_.incremental) return round_up(dot_error(d_.m + 1, reach + nd * lam), 64);
     const rational sum = row_sum_bound(i, s); // |(T~ lambda)_i|
     const rational g = binary_g_error(i, s);
-    return g + one(nd * lam) + one(sum + g + (1 + u_) * nd * lam + e_);
+    return round_up(rational(g + one(nd * lam) + one(sum + g + (1 + u_) * nd * lam + e_)), 64);
   }
   // Binary: the computed w = fl(acc + K~_i) against w = K~_i + sum_(j != i) T~_ij lambda_j.
   [[nodiscard]] rational binary_w_error(int i, const rational& s) const {
@@ -602,7 +604,8 @@ private:
     const rational lam = s / out_.dual.gamma_lo[u];
     const rational di = abs_of(d_.Tdual(i, i) + d_.neg_diag(i, 0)) * lam;
     const rational acc = binary_acc_error(i, s);
-    return acc + di + one(k_range_[u].max_abs() + s * row_weight_[u] + di + acc);
+    return round_up(rational(acc + di + one(k_range_[u].max_abs() + s * row_weight_[u] + di + acc)),
+                    64);
   }
 
   // The dual bound. For the exact problem at these inputs and any lambda >= 0 (weak duality at
@@ -648,12 +651,12 @@ private:
       for (int j = 0; j < m; ++j) {
         const rational& gj = c.gamma_lo[static_cast<std::size_t>(j)];
         c.t_defect = max_of(c.t_defect, abs_of(d_.Tdual(i, j) - T_(i, j)) / (gi * gj));
-        row_all_[static_cast<std::size_t>(i)] =
-            max_of(row_all_[static_cast<std::size_t>(i)], abs_of(d_.Tdual(i, j)) / gj);
+        row_all_[static_cast<std::size_t>(i)] = max_of(row_all_[static_cast<std::size_t>(i)],
+                                                       round_up(abs_of(d_.Tdual(i, j)) / gj, 64));
         row_abs_[static_cast<std::size_t>(i)] += abs_of(d_.Tdual(i, j));
         row_defect_[static_cast<std::size_t>(i)] =
             max_of(row_defect_[static_cast<std::size_t>(i)],
-                   rational(abs_of(d_.Tdual(i, j) - T_(i, j)) / gj));
+                   round_up(rational(abs_of(d_.Tdual(i, j) - T_(i, j)) / gj), 64));
         if (j != i)
           row_weight_[static_cast<std::size_t>(i)] =
               max_of(row_weight_[static_cast<std::size_t>(i)], abs_of(d_.Tdual(i, j)) / gj);
