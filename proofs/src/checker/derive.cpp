@@ -1058,6 +1058,9 @@ std::optional<dual_choice> propose_dual(const step_data& d) {
   };
   consider(0, 0);
   for (const int k : {16, 15, 14, 12, 8, 4}) {
+    // floating point: T~'s defect is relative 2^-p, so a split below 1, which costs phi (1/t -
+    // 1), cannot pay for itself; only t = 1 (with beta) is tried beside the entrywise argument
+    if (dv.binary() && k != 16) continue;
     const rational t(k, 16);
     const std::optional<rational> beta = dv.propose_beta(t);
     if (beta) consider(t, *beta);
