@@ -44,10 +44,8 @@ int run_certify(const certify_request& r, std::ostream& out) {
   const scalar_spec spec = parse_scalar_name(r.scalar);
   const bool fixed = spec.kind == scalar_spec::family::fixed;
   if (!proofs::exact_format(spec))
-    throw certify_input_error("--scalar: expected a Q format (qI.F[:rounding][:overflow]), f32 "
-                              "or f64 (f16 and bf16 round too coarsely for the budget's sums to "
-                              "be bounded), found '" +
-                              r.scalar + "'");
+    throw certify_input_error(std::string("--scalar: expected ") + proofs::certifiable_scalars +
+                              ", found '" + r.scalar + "'");
   if (!fixed && r.word > 0)
     throw certify_input_error("--word: the splits of a word are Q formats; expected no --word "
                               "with '" +

@@ -21,6 +21,12 @@
 #include <type_traits>
 
 namespace qmpc::proofs {
+const char* const certifiable_scalars =
+    "a Q format (qI.F[:rounding][:overflow]) or f32 or f64: the certificate is written in the "
+    "format's exact arithmetic (not f16 or bf16: the rounding of sums over the budget's updates "
+    "is bounded only while updates x unit roundoff stays well below 1, and 40 x 36 updates "
+    "times 2^-11 or 2^-8 does not; mp50 is the reference itself)";
+
 namespace {
 
 rmatrix exact_matrix(const matrix<reference>& a) {
@@ -319,12 +325,6 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
   d.u_prev = outward(env.u_prev, e, 0);
   return d;
 }
-
-constexpr const char* certifiable_scalars =
-    "a Q format (qI.F[:rounding][:overflow]) or f32 or f64: the certificate is written in the "
-    "format's exact arithmetic (not f16 or bf16: the rounding of sums over the budget's updates "
-    "is bounded only while updates x unit roundoff stays well below 1, and 40 x 36 updates "
-    "times 2^-11 or 2^-8 does not; mp50 is the reference itself)";
 
 void require_certifiable(const scenario& sc) {
   if (!sc.envelope)

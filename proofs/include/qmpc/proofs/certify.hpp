@@ -18,6 +18,8 @@ namespace qmpc::proofs {
 
 /// The certificate's description of a Q format (its integer/fraction split and policies).
 qformat_exact exact_format(const qformat& f);
+/// What a certificate can be written in, and why not the others (one sentence, for messages).
+extern const char* const certifiable_scalars;
 /// ... and of a scalar: a Q format, f32 or f64; nullopt for the others (f16, bf16, mp50).
 std::optional<qformat_exact> exact_format(const scalar_spec& s);
 
