@@ -27,6 +27,12 @@ include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
+# The 50-digit reference calls MPFR for every operation. Linked statically, MPFR reaches its
+# thread-local state directly rather than through __tls_get_addr: the controller fuzz harness
+# replayed its corpus in 7.0 and 7.2 s against 10.1 and 8.4 s with the shared library (sanitizer
+# build, where the sanitize preset turns this on). Off by default: the installed program and
+# package link the system's shared MPFR and GMP (LGPL), as Debian expects.
+option(MPFR_STATIC "Link MPFR and GMP statically (libmpfr.a, libgmp.a)" OFF)
 find_package(MPFR REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 

@@ -283,14 +283,14 @@ public:
     const Fl frac = scaled - fl;
     wide v = 0;
     if constexpr (total_bits <= 32) {
-      v = static_cast<wide>(static_cast<std::int64_t>(fl)); // |fl| <= 2^32: exact
+      v = static_cast<wide>(detail::small_integer_to_int64(fl)); // |fl| <= 2^32: exact
     } else {
       // |fl| <= 2^64: split it so that each half converts exactly to int64
       const Fl hi = floor(ldexp(fl, -32));
       const Fl lo = fl - ldexp(hi, 32);
-      v = static_cast<wide>(static_cast<wide>(static_cast<std::int64_t>(hi)) *
+      v = static_cast<wide>(static_cast<wide>(detail::small_integer_to_int64(hi)) *
                                 (static_cast<wide>(1) << 32) +
-                            static_cast<wide>(static_cast<std::int64_t>(lo)));
+                            static_cast<wide>(detail::small_integer_to_int64(lo)));
     }
     if constexpr (std::same_as<R, round_nearest>) {
       if (frac >= Fl(0.5)) ++v;

@@ -25,6 +25,14 @@ struct round_nearest_even;
 
 namespace detail {
 
+/// An integral floating value v with |v| <= 2^33, as int64, exactly. It goes through double,
+/// which holds such a value exactly, so that a multiprecision value converts without the
+/// temporary that its own integer conversion allocates (MPFR's mpfr_get_si does).
+template <class Fl>
+constexpr std::int64_t small_integer_to_int64(const Fl& v) {
+  return static_cast<std::int64_t>(static_cast<double>(v));
+}
+
 /// The integer type twice as wide as a storage type (exact products, shifted dividends).
 template <class S>
 struct wider;

@@ -212,8 +212,9 @@ public:
     const Fl frac = scaled - fl;
     const Fl hi = floor(ldexp(fl, -32));
     const Fl lo = fl - ldexp(hi, 32);
-    int128 v = static_cast<int128>(static_cast<std::int64_t>(hi)) * (static_cast<int128>(1) << 32) +
-               static_cast<int128>(static_cast<std::int64_t>(lo));
+    int128 v =
+        static_cast<int128>(detail::small_integer_to_int64(hi)) * (static_cast<int128>(1) << 32) +
+        static_cast<int128>(detail::small_integer_to_int64(lo));
     if (f.rounding == rounding_mode::nearest) {
       if (frac >= Fl(0.5)) ++v;
     } else if (f.rounding == rounding_mode::even) {
