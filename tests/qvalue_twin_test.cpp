@@ -250,6 +250,7 @@ TYPED_TEST(TwinBuiltin, MultiplyAccumulateIsBitIdentical) {
   EXPECT_EQ(qtr::highest(), tr::highest());
   EXPECT_EQ(qtr::resolution(), tr::resolution());
   EXPECT_EQ(qtr::default_tolerance(), tr::default_tolerance());
+  EXPECT_EQ(qtr::products_keep_sign(), tr::products_keep_sign());
   EXPECT_EQ(std::string(qtr::name()), std::string(tr::name()));
 }
 

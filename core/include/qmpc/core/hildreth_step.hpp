@@ -353,6 +353,14 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     return acc;
   };
 
+  // Where w_i >= 0, -(w_i / T_ii) <= 0 and (2.5.58) gives lambda_i = 0: the step sets it without
+  // the multiply where that is exact, in a type that states that its product of two values >= 0
+  // cannot come out negative (products_keep_sign), with every 1 / T_ii >= 0. Over-relaxation
+  // needs the candidate itself.
+  bool zero_where_w_nonnegative = !d.relaxed && products_keep_sign<T>();
+  for (int i = 0; i < m && zero_where_w_nonnegative; ++i)
+    if (inv_diag[i] < zero) zero_where_w_nonnegative = false;
+
   const int* const partner = d.partner;
   hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero, false};
   for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
@@ -382,6 +390,10 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
       traits::mac(acc, neg_diag[i], lambda[i]);
       const T w = traits::round(acc) + Kv[i];
       trace.value(quantity::w, w);
+      if (zero_where_w_nonnegative && !(w < zero)) {
+        update(i, zero); // (2.5.58), as -(w * inv_diag[i]) <= 0 here
+        return;
+      }
       const T candidate = -(w * inv_diag[i]);
       T next = zero < candidate ? candidate : zero; // (2.5.58)
       if (d.relaxed) {

@@ -388,6 +388,10 @@ struct scalar_traits<qvalue> {
                        "mac", 0.0, 0.0, 0, 0));
   }
   static bool is_finite(qvalue) { return true; }
+  /// As the typed format: saturation keeps a product's sign, wrapping can turn it.
+  static bool products_keep_sign() {
+    return detail::qcontext().format().overflow != overflow_mode::wrap;
+  }
 };
 
 } // namespace qmpc

@@ -184,6 +184,8 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
     return T::from_raw(T::finish(detail::round_shift<R>(acc.value, F), "mac", 0.0, 0.0, 0, 0));
   }
   static constexpr bool is_finite(T) { return true; }
+  /// Saturation keeps a product's sign; wrapping can turn it (products_keep_sign below).
+  static constexpr bool products_keep_sign() { return !std::same_as<O, wrap>; }
 
 private:
   static constexpr acc_rep max_acc() {
@@ -208,6 +210,22 @@ inline constexpr bool accumulator_width_known = requires {
   scalar_traits<T>::accumulator_bits();
   scalar_traits<T>::from_raw_clamped(std::int64_t{});
 };
+
+/// Whether T states that the rounded product of two values >= 0 is never negative (a Q format
+/// unless it wraps on overflow). The step then sets lambda_i = 0 where w_i >= 0 without forming
+/// -(w_i / T_ii), which cannot be positive there: in a Q format that skips a wide multiply, a
+/// rounding shift and a range check (Cortex-M4F, the built-in scenario's constrained step:
+/// q15.16 3.9% fewer instructions). Floating point keeps the seed's expression: its product is
+/// one instruction on an FPU, and the branch cost more than it saved (f32: 1.9% more). A type
+/// that does not say gets the multiply every time.
+template <class T>
+bool products_keep_sign() {
+  if constexpr (requires { scalar_traits<T>::products_keep_sign(); }) {
+    return scalar_traits<T>::products_keep_sign();
+  } else {
+    return false;
+  }
+}
 
 /// A type qmpc can run on: what the online step computes with, what the host needs to round
 /// data into it and judge it.
