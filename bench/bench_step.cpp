@@ -7,12 +7,13 @@
 // loop/<scalar>/<update>: the whole closed loop of the same scenario (150 QPs), recorded once in
 // the representation; each iteration solves every constrained QP of it again from its recorded
 // state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
-// date; full: every w from scratch), then remedies with the incremental update, set as `qmpc
-// check --remedies` sets them (verify::default_remedies): relaxation_1.5, stop_kkt_1e-4,
-// two_sided, polish and 5_sweeps_polish (40 or 5 sweeps, then the KKT system solved on the
-// guessed active set), shifted_warm_1_sweeps_polish_1e-3 (each QP from the lambda the closed loop
-// had before it), and N_sweeps_polish_1e-3, the last one cold after N sweeps. Time per QP is the
-// iteration time / the QPs counted.
+// date; full: every w from scratch; whole_budget: incremental with the stop test off, so that
+// every representation does the same 40 sweeps a QP), then remedies with the incremental update,
+// set as `qmpc check --remedies` sets them (verify::default_remedies): relaxation_1.5,
+// stop_kkt_1e-4, two_sided, polish and 5_sweeps_polish (40 or 5 sweeps, then the KKT system solved
+// on the guessed active set), shifted_warm_1_sweeps_polish_1e-3 (each QP from the lambda the closed
+// loop had before it), and N_sweeps_polish_1e-3, the last one cold after N sweeps. Time per QP is
+// the iteration time / the QPs counted.
 //   build/release/bench/bench_step --benchmark_min_time=0.2
 
 #include <qmpc/core/controller.hpp>
@@ -156,6 +157,14 @@ void register_for(const char* name) {
     verify::remedy s{"seed", {}, {}};
     s.solver.update = u;
     settings.emplace_back(to_string(u), s);
+  }
+  // the seed's procedure with the stop test off (tolerance 0): every constrained QP runs the
+  // whole budget of 40 sweeps, the same work in every representation (q15.16 and q7.8 already do
+  // on the built-in scenario's loop; f64 and f32 stop earlier on some QPs)
+  {
+    verify::remedy s{"seed, whole budget", {}, {}};
+    s.solver.tolerance = 0;
+    settings.emplace_back("whole_budget", s);
   }
   // the remedies as `qmpc check --remedies` names and sets them (verify/src/remedies.cpp)
   const std::vector<verify::remedy> remedies = verify::default_remedies(sc);
