@@ -107,6 +107,48 @@ std::vector<std::vector<std::int64_t>> raw_loop(const scenario& sc, controller_d
   return out;
 }
 
+// Where nothing overflows, a saturating format and the same format wrapping compute the same
+// bits. The saturating one sets lambda_i = 0 where w_i >= 0 without forming -(w_i / T_ii)
+// (products_keep_sign); the wrapping one forms it every time. The same records over whole
+// closed loops show the shortcut exact; each loop must report no event for the comparison to
+// hold, and must be constrained for it to matter.
+template <int I, int F, class Rounding>
+void expect_shortcut_is_the_multiply(const char* file) {
+  using S = fixed<I, F, Rounding, saturate, counted_events>;
+  using W = fixed<I, F, Rounding, wrap, counted_events>;
+  ASSERT_TRUE(products_keep_sign<S>());
+  ASSERT_FALSE(products_keep_sign<W>());
+  const scenario sc = load(file);
+  const controller_offline off = prepare_controller(sc.problem);
+  controller_data<S> ds;
+  controller_data<W> dw;
+  try {
+    ds = make_controller_data<S>(off);
+    dw = make_controller_data<W>(off);
+  } catch (const format_range_error&) {
+    return; // the data do not fit this format
+  }
+  const auto skipping = raw_loop<S>(sc, ds);
+  const auto multiplying = raw_loop<W>(sc, dw);
+  std::int64_t sweeps = 0, events = 0;
+  for (const auto& rec : multiplying) {
+    sweeps += rec[0];
+    events += rec[2];
+  }
+  const std::string what = std::string(file) + " in " + S::format_name();
+  ASSERT_EQ(events, 0) << what << ": an event makes the two formats differ";
+  EXPECT_GT(sweeps, 0) << what;
+  EXPECT_EQ(skipping, multiplying) << what;
+}
+
+TEST(ZeroWhereWNonnegative, ClosedLoopsAreThoseOfTheMultiply) {
+  for (const char* file : loop_scenarios) {
+    expect_shortcut_is_the_multiply<15, 16, round_nearest>(file);
+    expect_shortcut_is_the_multiply<7, 24, round_floor>(file);
+    expect_shortcut_is_the_multiply<31, 32, round_nearest_even>(file);
+  }
+}
+
 // With the guard lowered below the multipliers the loop reaches, the step leaves the incremental
 // update half-way through a sweep and must still compute the full update's bits.
 TEST(DualUpdateGuard, FallingBackHalfWayChangesNoBit) {

@@ -118,9 +118,11 @@ TYPED_TEST(ScalarTraits, DotProductAccuracy) {
 // -(w_i / T_ii) (core/hildreth_step.hpp): max(0, -(w v)) is 0 for every w >= 0 and v >= 0 tried
 // (every w of a 16-bit format against edge and random v; edges, specials and random values
 // otherwise), in every type that states it and in floating point (which does not, for speed);
-// in a wrapping format, which must not state it, some such pair gives a positive candidate.
-TYPED_TEST(ScalarTraits, ProductsKeepSignAsStated) {
-  using T = TypeParam;
+// a wrapping format must not state it, and with an integer bit some such pair gives a positive
+// candidate (with none, q0.F, products of values in [0, 1) cannot wrap: the trait is merely
+// conservative there).
+template <class T>
+void check_products_keep_sign() {
   const T zero(0);
   std::mt19937_64 rng(
       test_seed(std::string("ScalarTraits.ProductsKeepSign.") + std::string(tr<T>::name())));
@@ -166,16 +168,30 @@ TYPED_TEST(ScalarTraits, ProductsKeepSignAsStated) {
     }
   if constexpr (tr<T>::kind == scalar_kind::fixed_point) {
     constexpr bool wraps = std::same_as<typename T::overflow, wrap>;
-    EXPECT_EQ(products_keep_sign<T>(), !wraps);
-    if (wraps) {
-      EXPECT_GT(positive, 0) << "no pair shows why the step must multiply in this type";
+    EXPECT_EQ(products_keep_sign<T>(), !wraps) << tr<T>::name();
+    if (wraps && T::integer_bits > 0) {
+      EXPECT_GT(positive, 0) << "no pair shows why the step must multiply in " << tr<T>::name();
     } else {
-      EXPECT_EQ(positive, 0) << "a product of two values >= 0 came out negative";
+      EXPECT_EQ(positive, 0) << "a product of two values >= 0 came out negative in "
+                             << tr<T>::name();
     }
   } else {
     EXPECT_FALSE(products_keep_sign<T>()); // the seed's expression: one multiply on an FPU
     EXPECT_EQ(positive, 0) << "a product of two values >= 0 came out negative";
   }
+}
+
+TYPED_TEST(ScalarTraits, ProductsKeepSignAsStated) { check_products_keep_sign<TypeParam>(); }
+
+// the rounding and overflow policies, and the 64-bit storage, that the list above leaves out
+TEST(ScalarTraits, ProductsKeepSignInEveryPolicy) {
+  check_products_keep_sign<fixed<7, 8, round_floor>>();
+  check_products_keep_sign<fixed<7, 8, round_nearest_even>>();
+  check_products_keep_sign<fixed<7, 8, round_floor, wrap>>();
+  check_products_keep_sign<fixed<0, 15, round_floor, wrap>>();
+  check_products_keep_sign<fixed<15, 48, round_floor>>();
+  check_products_keep_sign<fixed<15, 48, round_nearest_even>>();
+  check_products_keep_sign<fixed<15, 48, round_nearest, wrap>>();
 }
 
 // Eigen works on the type: products, reductions, and isApprox with the type's own precision

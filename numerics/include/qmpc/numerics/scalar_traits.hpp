@@ -215,9 +215,11 @@ inline constexpr bool accumulator_width_known = requires {
 /// unless it wraps on overflow). The step then sets lambda_i = 0 where w_i >= 0 without forming
 /// -(w_i / T_ii), which cannot be positive there: in a Q format that skips a wide multiply, a
 /// rounding shift and a range check (Cortex-M4F, the built-in scenario's constrained step:
-/// q15.16 3.9% fewer instructions). Floating point keeps the seed's expression: its product is
-/// one instruction on an FPU, and the branch cost more than it saved (f32: 1.9% more). A type
-/// that does not say gets the multiply every time.
+/// q15.16 3.9% fewer instructions). Floating point keeps the seed's expression: f32 on the
+/// Cortex-M4F, whose FPU multiplies in one instruction, ran 1.9% more instructions with it. A
+/// type that does not say gets the multiply every time. The product left out is one whose result
+/// the step discards: where it would have saturated, no saturation is counted any more, as the
+/// target's step does not form it either.
 template <class T>
 bool products_keep_sign() {
   if constexpr (requires { scalar_traits<T>::products_keep_sign(); }) {
