@@ -176,7 +176,7 @@ void check_products_keep_sign() {
                              << tr<T>::name();
     }
   } else {
-    EXPECT_FALSE(products_keep_sign<T>()); // the seed's expression: one multiply on an FPU
+    EXPECT_FALSE(products_keep_sign<T>()); // floating point keeps the seed's expression
     EXPECT_EQ(positive, 0) << "a product of two values >= 0 came out negative";
   }
 }
