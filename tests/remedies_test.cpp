@@ -308,14 +308,19 @@ void polish_hand_derived() {
   v.dims = {1, 1, 1, 2, 3};
   const std::vector<T> Tm = {T(1), T(0), T(1), T(0), T(1), T(1), T(1), T(1), T(2)};
   v.Tdual = Tm.data();
+  // M (3 x 2) and E^-1 M' = M' (2 x 3), row-major: what the check of the roundings reads
+  const std::vector<T> M = {T(1), T(0), T(0), T(1), T(1), T(1)};
+  const std::vector<T> EinvMt = {T(1), T(0), T(1), T(0), T(1), T(1)};
+  v.M = M.data();
+  v.EinvMt = EinvMt.data();
   v.kkt_tolerance = scalar_traits<T>::from_double(1e-3);
   v.polish_pivot = scalar_traits<T>::from_double(1e-3);
-  std::vector<T> K = {T(-1), T(-1), T(-1)}, lambda(3);
+  std::vector<T> K = {T(-1), T(-1), T(-1)}, lambda(3), x_unc = {T(2), T(2)};
   std::vector<T> work(static_cast<std::size_t>(polish_work_size(v.dims)));
   std::vector<int> rows(static_cast<std::size_t>(polish_rows_size(v.dims)));
   std::vector<typename scalar_traits<T>::accumulator> sums(3);
-  const hildreth_buffers<T> b{nullptr, K.data(),    lambda.data(), nullptr,
-                              nullptr, work.data(), rows.data(),   sums.data()};
+  const hildreth_buffers<T> b{x_unc.data(), K.data(),    lambda.data(), nullptr,
+                              nullptr,      work.data(), rows.data(),   sums.data()};
   no_trace none;
   const auto start = [&] {
     lambda = {scalar_traits<T>::from_double(0.2), scalar_traits<T>::from_double(0.1),
@@ -337,6 +342,43 @@ TEST(Remedies, PolishFindsTheHandDerivedKktPoint) {
   polish_hand_derived<double>();
   polish_hand_derived<float>();
   polish_hand_derived<fixed<15, 16>>();
+}
+
+// The check of the roundings, by hand: one row, lambda_A = (L), T = (1), K = (-L), so that the
+// computed slack is exactly 0; M = E^-1 M' = (1), x_unc = (L). Then S = 2L, D = 2L and the bound
+// e = (a + 2) epsilon (S + |M| D) = 12 epsilon L: the point is clear when 12 epsilon L is below
+// the tolerance (2^-10 here), as an active row and as any other.
+template <class T>
+bool clear_of_rounding_at(double L, bool active) {
+  hildreth_view<T> v{};
+  v.dims = {1, 0, 1, 1, 1};
+  const T one = T(1);
+  const T lambda = scalar_traits<T>::from_double(L);
+  const std::vector<T> Tm = {one}, M = {one}, EinvMt = {one};
+  std::vector<T> K = {-lambda}, x_unc = {lambda};
+  v.Tdual = Tm.data();
+  v.M = M.data();
+  v.EinvMt = EinvMt.data();
+  v.kkt_tolerance = scalar_traits<T>::from_double(std::ldexp(1.0, -10));
+  const hildreth_buffers<T> b{x_unc.data(), K.data(), nullptr, nullptr,
+                              nullptr,      nullptr,  nullptr, nullptr};
+  const std::vector<int> A = {active ? 0 : -1};
+  const std::vector<T> lA = {lambda}, s = {T(0)};
+  std::vector<T> D(1);
+  return polish_clear_of_rounding(v, b, A.data(), lA.data(), active ? 1 : 0, s.data(), D.data());
+}
+
+TEST(Remedies, PolishKeepsOnlyAKktPointClearOfItsRoundings) {
+  // float, epsilon 2^-23: 12 epsilon L < 2^-10 exactly when L < 2^13 / 12 = 682.7
+  EXPECT_TRUE(clear_of_rounding_at<float>(512, true));
+  EXPECT_FALSE(clear_of_rounding_at<float>(1024, true));
+  // double, epsilon 2^-52: L < 2^42 / 12 = 3.67e11
+  EXPECT_TRUE(clear_of_rounding_at<double>(std::ldexp(1.0, 38), true));
+  EXPECT_FALSE(clear_of_rounding_at<double>(std::ldexp(1.0, 39), true));
+  // a row outside A needs s - e > -tolerance: with a = 0 the bound is 2 epsilon (|K| + |M| |x_unc|)
+  // = 4 epsilon L (float: clear below L = 2^13 / 4 = 2048)
+  EXPECT_TRUE(clear_of_rounding_at<float>(1024, false));
+  EXPECT_FALSE(clear_of_rounding_at<float>(4096, false));
 }
 
 // The goal of the remedies: the applied move within 1% of the exact optimum (the engine's

@@ -131,7 +131,7 @@ public:
   static constexpr int polish_watch_sweeps = 2000;
   move_watch(const hildreth_view<R>& v, const vector<R>& du_star, double tolerance)
       : v_(v), du_star_(du_star), tolerance_(tolerance),
-        x_unc_(static_cast<std::size_t>(du_star.size())) {
+        x_unc_(static_cast<std::size_t>(v.dims.nu)) {
     if (v.polish_rounds > 0) {
       const auto m = static_cast<std::size_t>(v.dims.m);
       K_.resize(m);
@@ -151,13 +151,13 @@ public:
     if (sweep % 256 == 0) throw_if_cancelled();
     if (v_.polish_rounds > 0 && sweep <= polish_watch_sweeps) {
       std::copy(lambda, lambda + m, lambda_.begin());
-      const hildreth_buffers<R> b{nullptr, K_.data(),    lambda_.data(), nullptr,
-                                  nullptr, work_.data(), rows_.data(),   sums_.data()};
+      const hildreth_buffers<R> b{x_unc_.data(), K_.data(),    lambda_.data(), nullptr,
+                                  nullptr,       work_.data(), rows_.data(),   sums_.data()};
       no_trace none;
       if (hildreth_polish(v_, b, none)) lambda = lambda_.data();
     }
     R worst = 0;
-    for (std::size_t j = 0; j < x_unc_.size(); ++j) {
+    for (std::size_t j = 0; j < static_cast<std::size_t>(du_star_.size()); ++j) {
       const R du = x_unc_[j] - dot(v_.EinvMt + static_cast<std::ptrdiff_t>(j) * m, lambda, m);
       worst = std::max(worst, R(abs(du - du_star_(static_cast<Eigen::Index>(j)))));
     }

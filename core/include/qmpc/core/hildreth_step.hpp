@@ -144,15 +144,61 @@ inline constexpr bool divides = requires(T a, T b) {
   { a / b } -> std::convertible_to<T>;
 };
 
+/// polish, in a type that rounds relative to a value's size (rounds_relative): whether the KKT
+/// point it found stays one whatever its roundings did. With u the unit roundoff, a terms in A and
+/// lambda_A >= 0:
+///  - the computed slack s_i = T(i, A) lambda_A + K_i is within (a + 1) u S_i of its exact value,
+///    S_i = sum_j |T_ij| lambda_j + |K_i|;
+///  - the applied move dU = x_unc - E^-1 M' lambda is computed to (a + 1) u D_k in each entry,
+///    D_k = sum_j |(E^-1 M')_kj| lambda_j + |x_unc_k|, which moves row i's slack gamma_i - M_i dU
+///    by up to sum_k |M_ik| (a + 1) u D_k.
+/// The bound taken is e_i = (a + 2) epsilon (S_i + sum_k |M_ik| D_k), epsilon = 2u: twice the
+/// sum of those two, which also covers the data's own rounding into T (u, relative, per entry)
+/// and the bound's own roundings. The point is kept when every active row has |s_i| + e_i below
+/// the tolerance and every other row s_i - e_i above -tolerance. Huge multipliers (nearly
+/// dependent rows that pass the pivot test) give huge bounds: where the slacks computed in T could
+/// be off by more than the tolerance, the polish keeps the sweeps' lambda. Writes D into D_work
+/// (nu entries).
+template <class T>
+bool polish_clear_of_rounding(const hildreth_view<T>& d, const hildreth_buffers<T>& b, const int* A,
+                              const T* lA, int a, const T* s, T* D_work) {
+  const int m = d.dims.m;
+  const int nu = d.dims.nu;
+  const T zero = T(0);
+  const auto magnitude = [&](const T& v) { return v < zero ? -v : v; };
+  for (int k = 0; k < nu; ++k) {
+    T sum = magnitude(b.x_unc[k]);
+    for (int j = 0; j < a; ++j) sum = sum + magnitude(d.EinvMt[k * m + A[j]]) * lA[j];
+    D_work[k] = sum;
+  }
+  T factor = zero;
+  const T eps = relative_epsilon<T>();
+  for (int j = 0; j < a + 2; ++j) factor = factor + eps;
+  const T tol = d.kkt_tolerance;
+  for (int i = 0; i < m; ++i) {
+    T sum = magnitude(b.K[i]);
+    for (int j = 0; j < a; ++j) sum = sum + magnitude(d.Tdual[i * m + A[j]]) * lA[j];
+    for (int k = 0; k < nu; ++k) sum = sum + magnitude(d.M[i * nu + k]) * D_work[k];
+    const T e = factor * sum;
+    bool active = false;
+    for (int j = 0; j < a && !active; ++j) active = A[j] == i;
+    const bool clear = active ? magnitude(s[i]) + e < tol : -tol < s[i] - e;
+    if (!clear) return false; // (a bound that is not a number is not clear either)
+  }
+  return true;
+}
+
 /// A remedy beyond the seed, polish (hildreth_view::polish_rounds > 0), after the sweeps: the
 /// rows with lambda_i > 0 are a guess of the active set. An independent subset A of them (an LDL'
 /// of T_AA, largest lambda first; a row whose pivot is at most polish_pivot T_ii depends on the
 /// earlier ones and is left out) gives lambda_A from T_AA lambda_A = -K_A. The answer is kept when
 /// it is a KKT point of the dual within kkt_tolerance, as computed in T: lambda_A >= 0, the
 /// slack T(i,A) lambda_A + K_i of every row of A within the tolerance of 0, and of every other
-/// row above -kkt_tolerance (the slack is gamma_i - M_i dU: the primal rows). Otherwise one change
-/// makes the next round's guess: the most negative multiplier leaves A, or else the most
-/// violated row joins it (when neither exists, a row of A is not tight: the polish gives up).
+/// row above -kkt_tolerance (the slack is gamma_i - M_i dU: the primal rows), and, in a type that
+/// rounds relative to a value's size, clear of the roundings (polish_clear_of_rounding; where it
+/// is not, the polish gives up). Otherwise one change makes the next round's guess: the most
+/// negative multiplier leaves A, or else the most violated row joins it (when neither exists, a
+/// row of A is not tight: the polish gives up).
 /// After polish_rounds rounds without a KKT point the sweeps' lambda stays. Divides: once an entry
 /// of L (for every candidate row, kept or left out) and once a row of A in each solve, each round.
 template <class T, class Trace>
@@ -247,7 +293,10 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
     }
     for (int j = 0; j < a; ++j) in_A[A[j]] = 0;
     // (a multiplier that is not a number leaves its own row's slack not a number: not tight)
-    if (worst_a < 0 && worst_row < 0 && tight) { // a KKT point
+    if (worst_a < 0 && worst_row < 0 && tight) { // a KKT point, as computed in T
+      if constexpr (rounds_relative<T>) {
+        if (!polish_clear_of_rounding(d, b, A, lA, a, s, y)) return false;
+      }
       for (int i = 0; i < m; ++i) b.lambda[i] = zero;
       for (int j = 0; j < a; ++j) {
         b.lambda[A[j]] = lA[j];

@@ -229,6 +229,21 @@ bool products_keep_sign() {
   }
 }
 
+/// Whether T rounds relative to a value's size (floating point, the reference), so that a
+/// computed sum's error grows with its terms: the polish then checks that its KKT point is clear
+/// of that error (core/hildreth_step.hpp). A Q format's sums are exact in the accumulator and
+/// rounded once: their error is an LSB whatever the terms.
+template <class T>
+inline constexpr bool rounds_relative = scalar_traits<T>::kind != scalar_kind::fixed_point;
+
+/// Where rounds_relative<T>: epsilon, the spacing of T's values at 1 (twice the unit roundoff u),
+/// in T.
+template <class T>
+T relative_epsilon() {
+  static_assert(rounds_relative<T>);
+  return std::numeric_limits<T>::epsilon();
+}
+
 /// A type qmpc can run on: what the online step computes with, what the host needs to round
 /// data into it and judge it.
 template <class T>
