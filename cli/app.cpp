@@ -23,8 +23,11 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -41,6 +44,25 @@ std::string output_help() {
 std::string max_work_help() {
   return "refuse to start when the run may take more than this many multiply-accumulates (the "
          "bound is printed on a terminal; default: no cap)";
+}
+
+/// A number option's check: finite and within [lo, hi] (or above lo, with lo_open). CLI11's own
+/// PositiveNumber and Range let "nan" through, as every comparison with NaN is false.
+CLI::Validator finite_number(double lo, double hi, bool lo_open, const std::string& expected) {
+  return CLI::Validator(
+      [=](std::string& input) {
+        char* end = nullptr;
+        const double v = std::strtod(input.c_str(), &end);
+        const bool number = end != input.c_str() && *end == '\0' && std::isfinite(v);
+        if (!number || (lo_open ? !(v > lo) : !(v >= lo)) || !(v <= hi))
+          return "expected " + expected + ", found '" + printable(input) + "'";
+        return std::string();
+      },
+      "NUMBER");
+}
+
+CLI::Validator positive_number() {
+  return finite_number(0, std::numeric_limits<double>::max(), true, "a positive number");
 }
 
 int default_threads() {
@@ -100,14 +122,14 @@ std::vector<CLI::App*> add_target_commands(CLI::App& app, target_request& r) {
   recommend
       ->add_option("--clock-mhz", r.clock_mhz,
                    "the part's clock (default: " + target::typical_clocks() + ")")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   recommend->add_option("--rate-hz", r.rate_hz, "control rate (default 250)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   recommend
       ->add_option("--accuracy", r.accuracy,
                    "applied move within this fraction of the smallest rate limit of the exact "
                    "optimum (default 0.01)")
-      ->check(CLI::Range(1e-12, 1e6));
+      ->check(finite_number(1e-12, 1e6, false, "a number from 1e-12 to 1e6"));
   recommend
       ->add_option("--monte-carlo", r.monte_carlo,
                    "with an envelope: judge each candidate on this many samples too (default 8)")
@@ -175,7 +197,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                    "does not depend on it)")
       ->check(CLI::Range(1, 256));
   double max_work = 0;
-  check->add_option("--max-work", max_work, max_work_help())->check(CLI::PositiveNumber);
+  check->add_option("--max-work", max_work, max_work_help())->check(positive_number());
   bool check_remedies = false;
   check->add_flag("--remedies", check_remedies,
                   "run the check with the seed's settings and with each named remedy (" +
@@ -226,8 +248,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   report->add_option("--out", report_req.out,
                      "report directory (default qmpc-report), or with --shard the part's file "
                      "(default qmpc-part-K-of-N.json)");
-  report->add_option("--max-work", report_req.max_work, max_work_help())
-      ->check(CLI::PositiveNumber);
+  report->add_option("--max-work", report_req.max_work, max_work_help())->check(positive_number());
   report->add_flag("--remedies", report_req.remedies,
                    "also compare the named remedies with the seed's settings, each scenario's "
                    "closed loop checked once per setting (" +
@@ -238,9 +259,9 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                      "also measure on this Cortex-M and recommend a representation (qmpc "
                      "recommend), as each scenario's first section");
   report->add_option("--clock-mhz", report_req.clock_mhz, "with --target: the part's clock")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   report->add_option("--rate-hz", report_req.rate_hz, "with --target: the control rate (250)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
 
   std::vector<std::string> merge_parts;
   std::string merge_out;
@@ -272,7 +293,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                  "write the baseline from this run (and show what it changes) instead of gating");
   gate->add_option("--threads", gate_req.threads, "worker threads (default: one per core)")
       ->check(CLI::Range(1, 256));
-  gate->add_option("--max-work", gate_req.max_work, max_work_help())->check(CLI::PositiveNumber);
+  gate->add_option("--max-work", gate_req.max_work, max_work_help())->check(positive_number());
 
   target_request target_req;
   const std::vector<CLI::App*> target_subcommands = add_target_commands(app, target_req);
@@ -344,6 +365,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       for (const auto& s : scalars) (void)parse_scalar_name(s); // refuse before any work
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
+      if (!output_path.empty()) check_output(output_path); // refused before any work
       const verify::solve_report rep = verify::run_solve(sc, scalars);
       text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     } else if (check->parsed()) {
@@ -353,6 +375,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       check_settings.steps = check_steps;
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
+      if (!output_path.empty()) check_output(output_path); // refused before any work
       const verify::work_estimate work =
           verify::estimate_check(sc, check_settings,
                                  check_settings.scalars.size() *
@@ -430,7 +453,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
     }
     if (merge->parsed()) {
       scenario_path = "merge";
-      out << "qmpc: wrote " << run_merge(merge_parts, merge_out) << '\n';
+      const std::string written = run_merge(merge_parts, merge_out); // (before any output)
+      out << "qmpc: wrote " << written << '\n';
       return exit_ok;
     }
     write_output(output_path.empty() ? "-" : output_path, text, out);

@@ -6,24 +6,19 @@
 #include <qmpc/proofs/certificate.hpp>
 #include <qmpc/proofs/certify.hpp>
 
-#include <cerrno>
-#include <cstring>
-#include <fstream>
-#include <sstream>
-
 namespace qmpc::cli {
 namespace {
 
 int check_file(const std::string& path, std::ostream& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw certify_input_error(path + ": (certificate): expected a readable file (" +
-                              std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::string text;
+  try {
+    text = read_input_file(path);
+  } catch (const input_refusal& r) {
+    throw certify_input_error(path + ": (certificate): expected " + r.what());
+  }
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw certify_input_error(path + ": (certificate): expected JSON, " + e.what());
   }

@@ -3,13 +3,11 @@
 #include "output.hpp"
 #include "progress.hpp"
 
+#include <qmpc/core/scenario.hpp>
 #include <qmpc/reports/gate.hpp>
 #include <qmpc/reports/report.hpp>
 
 #include <cerrno>
-#include <cstring>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 namespace qmpc::cli {
@@ -19,15 +17,12 @@ namespace gate = reports::gate;
 
 /// The whole file, or nullopt when it does not exist; gate_error when it cannot be read.
 std::optional<std::string> read_if_present(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (errno == ENOENT) return std::nullopt;
-    throw gate::gate_error(path + ": (" + what + "): expected a readable file (" +
-                           std::strerror(errno) + ")");
+  try {
+    return read_input_file(path);
+  } catch (const input_refusal& r) {
+    if (r.error() == ENOENT) return std::nullopt;
+    throw gate::gate_error(path + ": (" + what + "): expected " + r.what());
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 } // namespace
@@ -45,13 +40,15 @@ int run_gate(const gate_request& request, std::ostream& out, std::ostream& err, 
   for (const auto& s : cfg.scalars) (void)gate::parse_representation(s);
   // the baseline is read before any work: a missing or broken one is an input error
   std::optional<gate::measurement> baseline;
+  std::string replaced_warning;
   if (const auto text = read_if_present(request.baseline, "baseline")) {
     try {
       baseline = gate::parse_baseline(*text, request.baseline);
     } catch (const gate::gate_error& e) {
       if (!request.update_baseline) throw;
-      // an unreadable or older baseline is what --update-baseline replaces
-      err << "qmpc: warning: " << e.what() << "; it is replaced\n";
+      // an unreadable or older baseline is what --update-baseline replaces (said once the
+      // other input is known to be good)
+      replaced_warning = std::string("qmpc: warning: ") + e.what() + "; it is replaced\n";
     }
   } else if (!request.update_baseline) {
     throw gate::gate_error(request.baseline +
@@ -59,7 +56,15 @@ int run_gate(const gate_request& request, std::ostream& out, std::ostream& err, 
                            "--update-baseline and commit it");
   }
   for (const auto& f : request.scenarios) (void)load_scenario(f); // bad input before any work
+  // and every output that would be refused: none is written unless all can be
+  if (request.update_baseline) {
+    check_output(request.baseline);
+  } else {
+    for (const std::string* path : {&request.junit, &request.markdown, &request.json})
+      if (!path->empty()) check_output(*path);
+  }
 
+  err << replaced_warning;
   const verify::work_estimate work = gate::estimate(request.scenarios, cfg);
   verify::require_within(work, request.max_work, "--max-work");
   std::function<void(std::size_t, std::size_t)> bar;

@@ -166,6 +166,34 @@ bool is_standard_output(const std::string& path) {
 
 } // namespace
 
+namespace {
+/// write_output's refusals, before anything is written: what `path` names, once resolved.
+resolved output_target(const std::string& path) {
+  if (path.empty()) fail(path, "expected a file path");
+  const resolved r = resolve(path);
+  if (r.exists) {
+    const mode_t m = r.st.st_mode;
+    if (S_ISDIR(m)) fail(path, "expected a file, found a directory (nothing was changed)");
+    if (S_ISSOCK(m)) fail(path, "expected a file, found a socket (nothing was changed)");
+    if (!S_ISREG(m) && !S_ISCHR(m) && !S_ISBLK(m) && !S_ISFIFO(m))
+      fail(path, "expected a regular file (nothing was changed)");
+  }
+  return r;
+}
+
+/// That a new file (or a temporary one) can be made in `dir`.
+void require_writable_directory(const std::string& shown, const fs::path& dir) {
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    fail(shown, "expected a writable location (" + why(errno) + ")");
+}
+} // namespace
+
+void check_output(const std::string& path) {
+  if (is_standard_output(path)) return;
+  const resolved r = output_target(path);
+  if (!r.exists || S_ISREG(r.st.st_mode)) require_writable_directory(path, directory_of(r.path));
+}
+
 void write_output(const std::string& path, std::string_view text, std::ostream& standard_output) {
   if (path.empty()) fail(path, "expected a file path");
   if (is_standard_output(path)) {
@@ -180,20 +208,15 @@ void write_output(const std::string& path, std::string_view text, std::ostream& 
     }
     return;
   }
-  const resolved r = resolve(path);
-  if (r.exists) {
-    const mode_t m = r.st.st_mode;
-    if (S_ISDIR(m)) fail(path, "expected a file, found a directory (nothing was changed)");
-    if (S_ISSOCK(m)) fail(path, "expected a file, found a socket (nothing was changed)");
-    if (S_ISCHR(m) || S_ISBLK(m) || S_ISFIFO(m)) return write_directly(path, r.path, text);
-    if (!S_ISREG(m)) fail(path, "expected a regular file (nothing was changed)");
-  }
+  const resolved r = output_target(path);
+  if (r.exists && !S_ISREG(r.st.st_mode)) return write_directly(path, r.path, text);
   write_atomically(path, r, text);
 }
 
-void write_directory(const std::string& dir,
-                     const std::vector<std::pair<std::string, std::string>>& files,
-                     const std::string& kind, const std::string& marker) {
+namespace {
+/// write_directory's refusals, before anything is written: what `dir` names, once resolved.
+resolved directory_target(const std::string& dir, const std::string& kind,
+                          const std::string& marker) {
   fs::path given(dir);
   while (!given.empty() && given.filename().empty()) given = given.parent_path(); // "a/b/"
   if (given.empty()) fail(dir, "expected a directory path");
@@ -205,6 +228,20 @@ void write_directory(const std::string& dir,
       fail(dir, "expected an empty directory or an earlier " + kind + " (no " + marker +
                     " in it; nothing was changed)");
   }
+  return r;
+}
+} // namespace
+
+void check_output_directory(const std::string& dir, const std::string& kind,
+                            const std::string& marker) {
+  const resolved r = directory_target(dir, kind, marker);
+  require_writable_directory(dir, directory_of(r.path));
+}
+
+void write_directory(const std::string& dir,
+                     const std::vector<std::pair<std::string, std::string>>& files,
+                     const std::string& kind, const std::string& marker) {
+  const resolved r = directory_target(dir, kind, marker);
   const fs::path tmp = temporary_beside(r.path, ".tmp");
   struct remove_unless_committed {
     const fs::path& p;

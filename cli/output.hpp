@@ -30,8 +30,17 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+/// The refusals of write_output(path, ...), before any work: output_error when `path` names a
+/// directory, a socket or another file that would be refused, or lies in a directory where no
+/// file can be made. Writes nothing.
+void check_output(const std::string& path);
+
 /// Writes `text` to `path` as the header says; "-" and /dev/stdout go to `standard_output`.
 void write_output(const std::string& path, std::string_view text, std::ostream& standard_output);
+
+/// The refusals of write_directory(dir, ..., kind, marker), before any work (see check_output).
+void check_output_directory(const std::string& dir, const std::string& kind,
+                            const std::string& marker);
 
 /// Writes the files (name -> content) as directory `dir`: all of them go into a temporary
 /// directory beside it, each flushed to disk, which then takes the place of `dir` in one step

@@ -3,6 +3,7 @@
 #include "output.hpp"
 #include "progress.hpp"
 
+#include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/target/measure.hpp>
 #include <qmpc/target/recommend.hpp>
@@ -11,8 +12,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -46,6 +45,13 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
                                   request.target + "'");
     }
     tools = target::find_toolchain(); // before any work
+  }
+  // where the output goes is refused before any work, not after it
+  if (!request.shard.empty()) {
+    if (!request.out.empty()) check_output(request.out);
+  } else {
+    check_output_directory(request.out.empty() ? "qmpc-report" : request.out, "report",
+                           "report.json");
   }
   const verify::work_estimate work = reports::estimate_report(scenarios, s);
   verify::require_within(work, request.max_work, "--max-work");
@@ -106,11 +112,13 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
 std::string run_merge(const std::vector<std::string>& parts, const std::string& out_dir) {
   std::vector<std::pair<std::string, nlohmann::json>> parsed;
   for (const std::string& path : parts) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw reports::report_error(path + ": (file): expected a readable file");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, false);
+    std::string text;
+    try {
+      text = read_input_file(path);
+    } catch (const input_refusal& r) {
+      throw reports::report_error(path + ": (file): expected " + r.what());
+    }
+    nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
     if (j.is_discarded())
       throw reports::report_error(path + ": (document): expected a qmpc report part (JSON)");
     parsed.emplace_back(path, std::move(j));

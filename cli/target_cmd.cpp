@@ -90,6 +90,7 @@ int run_target_command(const target_request& r, std::ostream& out, std::ostream&
   const target::target_spec& t = target_named(r.target);
   const scenario sc = load_scenario(r.scenario);
   for (const auto& w : sc.warnings) err << "qmpc: warning: " << w << '\n';
+  if (!r.output.empty()) check_output(r.output); // refused before any work, not after it
   const target::toolchain tools = target::find_toolchain();
   std::string text;
   if (r.what == target_request::command::cost) {

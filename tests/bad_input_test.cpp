@@ -187,6 +187,12 @@ TEST_P(BadInput, EnormousDimensionRefusedBeforeAllocating) {
 TEST_P(BadInput, MissingFile) {
   expect_refused((dir_ / "none.json").string(), "(file): a readable file");
 }
+TEST_P(BadInput, AnEndlessFileIsReadOnlyToTheLimit) {
+  expect_refused("/dev/zero", "/dev/zero: (file): at most 16 MiB of JSON");
+}
+TEST_P(BadInput, ADirectoryIsNotAScenario) {
+  expect_refused(dir_.string(), "(file): a file, found a directory");
+}
 TEST_P(BadInput, UnknownFieldIsAWarningThatNamesIt) {
   std::vector<std::string> extra;
   if (std::string(GetParam()) == "report") extra = {"--out", (dir_ / "report").string()};

@@ -124,6 +124,18 @@ TEST(Cli, ErrorsAreOneLineWithExitCode2) {
     EXPECT_EQ(err.find('\n'), err.size() - 1) << args << ": " << err;
     EXPECT_EQ(err.rfind("qmpc: ", 0), 0U) << err;
   }
+  // a number option takes a finite number in its range: not "nan" (which every comparison
+  // lets through), nor an infinity
+  for (const std::string& option :
+       {"check " + quad + " --max-work nan", "check " + quad + " --max-work inf",
+        "check " + quad + " --max-work 0", "report " + quad + " --max-work nan",
+        "recommend " + quad + " --accuracy nan", "recommend " + quad + " --rate-hz nan",
+        "recommend " + quad + " --clock-mhz inf"}) {
+    const run_result r = run(option, &err);
+    EXPECT_EQ(r.exit_code, 2) << option;
+    EXPECT_EQ(err.find('\n'), err.size() - 1) << option << ": " << err;
+    EXPECT_NE(err.find("expected a"), std::string::npos) << option << ": " << err;
+  }
 }
 
 // A format that cannot hold the offline data is a finding about that format, not an input

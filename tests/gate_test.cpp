@@ -503,6 +503,33 @@ TEST_F(Gate, BadInputIsOneLineAndExit2) {
   refused(ctrl, path("baseline.json") + ": (document): expected a qmpc gate baseline");
   std::ofstream(path("baseline.json")) << R"({"schema": "qmpc-gate-baseline", "x": -1e400})";
   refused(ctrl, path("baseline.json") + ": (document): expected a qmpc gate baseline");
+  // --update-baseline over a broken baseline, with a broken scenario: only the error is said
+  // (the baseline stays as it was)
+  std::ofstream(path("bad.json")) << "{";
+  const outcome update = run_qmpc({"gate", path("bad.json"), "--baseline", path("baseline.json"),
+                                   "--config", path("gate.json"), "--update-baseline"});
+  EXPECT_EQ(update.code, 2);
+  EXPECT_EQ(update.err.find('\n'), update.err.size() - 1) << update.err;
+  EXPECT_EQ(update.err.find("it is replaced"), std::string::npos) << update.err;
+  EXPECT_EQ(read(path("baseline.json")), R"({"schema": "qmpc-gate-baseline", "x": -1e400})");
+}
+
+// Every output is refused before any is written: a later one that cannot be written leaves an
+// earlier one as it was (and no work is done).
+TEST_F(Gate, AnOutputThatCannotBeWrittenLeavesTheOthersAsTheyWere) {
+  make_baseline(ctrl);
+  std::ofstream(path("keep.xml")) << "keep";
+  for (const std::vector<std::string>& later :
+       {std::vector<std::string>{"--markdown", dir_.string()},
+        std::vector<std::string>{"--json", path("missing/result.json")}}) {
+    std::vector<std::string> extra = {"--junit", path("keep.xml")};
+    extra.insert(extra.end(), later.begin(), later.end());
+    const outcome o = gate_run(ctrl, extra);
+    EXPECT_EQ(o.code, 2) << later[0];
+    EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
+    EXPECT_NE(o.err.find("(output): expected"), std::string::npos) << o.err;
+    EXPECT_EQ(read(path("keep.xml")), "keep") << later[0];
+  }
 }
 
 // The metrics come from the engine's check, value for value.

@@ -540,7 +540,8 @@ TEST(Certificate, CommandLine) {
         std::vector<std::string>{"certify", sc, "--scalar", "f32", "--word", "32"},
         std::vector<std::string>{"certify",
                                  std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2.json"},
-        std::vector<std::string>{"certify", "--check", file + ".missing"}}) {
+        std::vector<std::string>{"certify", "--check", file + ".missing"},
+        std::vector<std::string>{"certify", "--check", "/dev/zero"}}) {
     const outcome bad = run_qmpc(args);
     EXPECT_EQ(bad.code, 2) << args[1];
     EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;

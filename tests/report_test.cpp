@@ -260,9 +260,11 @@ TEST_F(Report, MergeRefusesPartsThatDoNotBelongTogether) {
     EXPECT_EQ(o.code, 2) << what;
     EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
     EXPECT_NE(o.err.find(what), std::string::npos) << "expected '" << what << "' in: " << o.err;
+    EXPECT_EQ(o.out, "") << "nothing on standard output when nothing was written";
     EXPECT_FALSE(fs::exists(path("m")));
   };
   refused({path("p1")}, "part 2 of 2 is missing");
+  refused({"/dev/zero"}, "/dev/zero: (file): expected at most 16 MiB of JSON");
   refused({path("p1"), path("p1")}, "part 1 of 2 is given twice");
   refused({path("p1"), path("q2")}, "settings: the same settings as");
   std::ofstream(path("junk.json")) << "{\"schema\": \"something else\"}";

@@ -8,7 +8,11 @@
 #include <Eigen/QR>
 
 #include <algorithm>
+#include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
@@ -505,16 +509,34 @@ closed_loop_setup closed_loop_from(const scenario& sc, int steps) {
   return setup;
 }
 
-std::string read_scenario_text(const std::string& path) {
+std::string read_input_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw input_refusal("a file, found a directory", EISDIR);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw scenario_error(path, "(file)", "a readable file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw scenario_error(path, "(file)", "a readable file");
-  constexpr std::size_t max_bytes = 16U << 20U;
-  std::string text = ss.str();
-  if (text.size() > max_bytes) throw scenario_error(path, "(file)", "at most 16 MiB of JSON");
+  if (!in) {
+    const int e = errno;
+    throw input_refusal(std::string("a readable file (") + std::strerror(e) + ")", e);
+  }
+  std::string text;
+  std::array<char, 1U << 16U> chunk{};
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > max_input_bytes)
+      throw input_refusal("at most " + std::to_string(max_input_bytes >> 20U) + " MiB of JSON",
+                          EFBIG);
+  }
+  if (in.bad()) throw input_refusal("a readable file", EIO);
   return text;
+}
+
+std::string read_scenario_text(const std::string& path) {
+  try {
+    return read_input_file(path);
+  } catch (const input_refusal& r) {
+    throw scenario_error(path, "(file)", r.what());
+  }
 }
 
 scenario load_scenario(const std::string& path) {

@@ -125,6 +125,26 @@ scenario draw_from_envelope(const scenario& sc, std::uint64_t seed, std::uint64_
 /// Parses and validates scenario text; `file` names it in messages.
 scenario parse_scenario(const std::string& text, const std::string& file);
 
+/// The largest input file qmpc reads (scenarios, baselines, configs, certificates, report parts).
+inline constexpr std::size_t max_input_bytes = std::size_t{16} << 20U;
+
+/// Why an input file was not read: what() is the end of an error message ("a readable file (No
+/// such file or directory)", "a file, found a directory", "at most 16 MiB of JSON"), error() the
+/// errno (ENOENT for a file that does not exist).
+class input_refusal : public std::runtime_error {
+public:
+  input_refusal(const std::string& expected, int error)
+      : std::runtime_error(expected), error_(error) {}
+  [[nodiscard]] int error() const noexcept { return error_; }
+
+private:
+  int error_;
+};
+
+/// A whole input file, at most max_input_bytes; a FIFO or a device (/dev/zero) is read up to one
+/// byte past the limit and no further. Throws input_refusal.
+std::string read_input_file(const std::string& path);
+
 /// Reads a scenario file's bytes (at most 16 MiB); throws scenario_error naming the file.
 std::string read_scenario_text(const std::string& path);
 
