@@ -13,6 +13,9 @@
 #include <qmpc/verify/check.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
 
 #include <random>
 
@@ -87,6 +90,59 @@ TEST(ActiveSet, DetectsInfeasibleConstraints) {
   qp.gamma = (vector<R>(2) << R(-1), R(-1)).finished();
   const auto res = solve_active_set(active_set_data<R>(qp.E, qp.M), qp.F, qp.gamma, R(1e-30));
   EXPECT_EQ(res.status, active_set_status::infeasible);
+}
+
+// An answer that is not finite has residuals that are not numbers, never 0 (min x^2 subject to
+// x <= 1: E = 2, F = 0, M = 1, gamma = 1). By hand: dU = inf gives the gradient 2 inf = inf, the
+// slack inf - 1 = inf, and lambda inf times it inf; dU = nan, lambda = 0 gives NaN everywhere
+// the answer enters, and a dual violation of 0.
+TEST(Kkt, AnAnswerThatIsNotFiniteIsNotCalledOptimal) {
+  qp_instance<R> qp;
+  qp.E = matrix<R>::Identity(1, 1) * 2;
+  qp.F = vector<R>::Zero(1);
+  qp.M = matrix<R>::Ones(1, 1);
+  qp.gamma = vector<R>::Ones(1);
+  const R inf = std::numeric_limits<R>::infinity();
+  const R nan = std::numeric_limits<R>::quiet_NaN();
+  const auto inf_answer =
+      kkt(qp, vector<R>(vector<R>::Constant(1, inf)), vector<R>(vector<R>::Constant(1, inf)));
+  EXPECT_EQ(inf_answer.stationarity, inf);
+  EXPECT_EQ(inf_answer.primal_violation, inf);
+  EXPECT_EQ(inf_answer.complementarity, inf);
+  EXPECT_EQ(inf_answer.dual_violation, R(0));
+  const auto nan_answer =
+      kkt(qp, vector<R>(vector<R>::Constant(1, nan)), vector<R>(vector<R>::Zero(1)));
+  EXPECT_TRUE(boost::multiprecision::isnan(nan_answer.stationarity));
+  EXPECT_TRUE(boost::multiprecision::isnan(nan_answer.primal_violation));
+  EXPECT_TRUE(boost::multiprecision::isnan(nan_answer.complementarity)); // 0 times NaN
+  EXPECT_EQ(nan_answer.dual_violation, R(0));
+}
+
+// A QP that no move satisfies has no optimum to certify: the check counts those steps and says
+// so instead of calling the active set's last point a certified optimum (the constrained double
+// integrator with the output held in [2, 3], from y = 0, where the input and its rate limits
+// cannot get it there in one sample).
+TEST(Check, AnInfeasibleQpIsSaidToBeOne) {
+  std::ifstream in(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  j["constraints"]["y_min"] = 2;
+  j["constraints"]["y_max"] = 3;
+  const scenario sc = parse_scenario(j.dump(), "infeasible.json");
+  verify::check_settings settings;
+  settings.scalars = {"f64"};
+  settings.steps = 3;
+  const verify::check_report rep = verify::run_check(sc, settings);
+  EXPECT_GT(rep.infeasible_steps, 0);
+  EXPECT_LE(rep.infeasible_steps, rep.constrained_steps);
+  const std::string text = reports::to_text(rep);
+  EXPECT_NE(text.find("constrained steps infeasible: no move meets every limit"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("certified by KKT"), std::string::npos) << text;
+  // the built-in scenario has none, and its reference is certified
+  const verify::check_report quad = verify::run_check(
+      load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json"), settings);
+  EXPECT_EQ(quad.infeasible_steps, 0);
+  EXPECT_NE(reports::to_text(quad).find("certified by KKT residuals"), std::string::npos);
 }
 
 // A runner computes bit for bit what the bare controller computes (the trace policy changes

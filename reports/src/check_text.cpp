@@ -17,12 +17,20 @@ namespace {
 using namespace qmpc::verify;
 
 std::string reference_line(const check_report& r) {
+  // an infeasible QP has no optimum to certify: its residuals are said, not called a certificate
+  const std::string exact =
+      r.infeasible_steps > 0
+          ? fmt::format("exact optimum by active set, KKT residuals up to {:.1e}; {} of the "
+                        "constrained steps infeasible: no move meets every limit, and the "
+                        "distances there are to the active set's last point",
+                        r.reference_kkt_worst, r.infeasible_steps)
+          : fmt::format("exact optimum by active set, certified by KKT residuals <= {:.1e}",
+                        r.reference_kkt_worst);
   return fmt::format(
-      "reference (50 digits, exact optimum by active set, certified by KKT residuals <= {:.1e}): "
-      "{} of {} steps constrained{}; to bring "
+      "reference (50 digits, {}): {} of {} steps constrained{}; to bring "
       "the applied move within {:g}% of the smallest rate limit Hildreth needs {:.0f} sweeps "
       "(median), {:.0f} (90th percentile), {:.0f} (worst){}\n",
-      r.reference_kkt_worst, r.constrained_steps, r.reference_y.size(),
+      exact, r.constrained_steps, r.reference_y.size(),
       r.degenerate_steps > 0 ? fmt::format(" ({} degenerate)", r.degenerate_steps) : "",
       100 * r.settings.accuracy, r.sweeps_needed.p50, r.sweeps_needed.p90, r.sweeps_needed.max,
       r.sweeps_needed_capped > 0 ? fmt::format("; {} steps did not get there within the cap of {}",

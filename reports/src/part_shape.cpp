@@ -159,6 +159,7 @@ shape check_report(std::size_t representations) {
                  {"rules_in_words", string()},
                  {"reference", object({{"constrained_steps", count()},
                                        {"degenerate_steps", count()},
+                                       {"infeasible_steps", count()},
                                        {"kkt_certificate_worst", number()},
                                        {"sweeps_needed", percentiles()},
                                        {"sweeps_needed_capped", count()},

@@ -117,6 +117,11 @@ std::string reference_sentence(const json& nom) {
   if (ref.at("sweeps_needed_capped").get<int>() > 0)
     s += fmt::format(" On {} steps it did not get there within {} sweeps.",
                      integer(ref.at("sweeps_needed_capped")), integer(ref.at("sweep_cap")));
+  if (ref.at("infeasible_steps").get<int>() > 0)
+    s += fmt::format(" On {} steps the QP is infeasible: no move meets every limit, there is no "
+                     "optimum to certify, and the distances there are to the active set's last "
+                     "point.",
+                     integer(ref.at("infeasible_steps")));
   return s;
 }
 

@@ -288,6 +288,12 @@ private:
   vector<R> lambda_prev_;
 };
 
+/// The larger of two residuals, and not a number when either is (std::max keeps its first
+/// argument against a NaN, which would report 0 for an answer that is not finite).
+double worse(double a, double b) {
+  return std::isnan(a) || std::isnan(b) ? std::numeric_limits<double>::quiet_NaN() : std::max(a, b);
+}
+
 /// Adds one judged step to the representation's summary.
 void accumulate(representation_check& out, step_metrics m, const step_judge& judge,
                 const verdict_thresholds& th, std::vector<double>& sweeps) {
@@ -297,10 +303,10 @@ void accumulate(representation_check& out, step_metrics m, const step_judge& jud
   if (m.status == hildreth_status::budget_exhausted) ++out.budget_hits;
   if (m.polished) ++out.polished_steps;
   sweeps.push_back(m.sweeps);
-  out.worst_kkt.stationarity = std::max(out.worst_kkt.stationarity, m.kkt.stationarity);
-  out.worst_kkt.primal_violation = std::max(out.worst_kkt.primal_violation, m.kkt.primal_violation);
-  out.worst_kkt.dual_violation = std::max(out.worst_kkt.dual_violation, m.kkt.dual_violation);
-  out.worst_kkt.complementarity = std::max(out.worst_kkt.complementarity, m.kkt.complementarity);
+  out.worst_kkt.stationarity = worse(out.worst_kkt.stationarity, m.kkt.stationarity);
+  out.worst_kkt.primal_violation = worse(out.worst_kkt.primal_violation, m.kkt.primal_violation);
+  out.worst_kkt.dual_violation = worse(out.worst_kkt.dual_violation, m.kkt.dual_violation);
+  out.worst_kkt.complementarity = worse(out.worst_kkt.complementarity, m.kkt.complementarity);
   out.worst_distance_to_optimum = std::max(out.worst_distance_to_optimum, m.distance_to_optimum);
   out.worst_move_error = std::max(out.worst_move_error, m.move_error);
   out.worst_objective_gap = std::max(out.worst_objective_gap, m.objective_gap);
@@ -465,10 +471,11 @@ void run_reference_loop(check_report& rep, shared_context& c, int steps) {
           c.refresh(qp, x, rec.u_prev);
           const active_set_result<R> opt = solve_active_set(c.exact, qp.F, qp.gamma, R(1e-30));
           if (opt.degenerate()) ++rep.degenerate_steps;
+          if (opt.status == active_set_status::infeasible) ++rep.infeasible_steps;
           const kkt_residuals<R> cert = kkt(qp, opt.x, opt.lambda);
           for (const R* v : {&cert.stationarity, &cert.primal_violation, &cert.dual_violation,
                              &cert.complementarity})
-            rep.reference_kkt_worst = std::max(rep.reference_kkt_worst, d(*v));
+            rep.reference_kkt_worst = worse(rep.reference_kkt_worst, d(*v));
           const vector<R> du_star = opt.x.head(sc.problem.model.inputs());
           const int n = sweeps_needed(c, x, rec.u_prev, du_star, rep.settings.accuracy * c.du_scale,
                                       rep.settings.sweep_cap);

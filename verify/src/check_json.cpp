@@ -163,6 +163,7 @@ json to_json(const check_report& r) {
           {"reference",
            {{"constrained_steps", r.constrained_steps},
             {"degenerate_steps", r.degenerate_steps},
+            {"infeasible_steps", r.infeasible_steps},
             {"kkt_certificate_worst", r.reference_kkt_worst},
             {"sweeps_needed", to_json(r.sweeps_needed)},
             {"sweeps_needed_capped", r.sweeps_needed_capped},

@@ -19,16 +19,19 @@ kkt_residuals<S> kkt(const qp_instance<S>& qp, const vector<S>& dU, const vector
   const vector<S> grad = qp.E * dU + qp.F + qp.M.transpose() * lambda;
   const vector<S> slack = qp.M * dU - qp.gamma;
   kkt_residuals<S> r{S(0), S(0), S(0), S(0)};
-  for (Eigen::Index i = 0; i < grad.size(); ++i) {
-    const S a = grad(i) < S(0) ? S(-grad(i)) : grad(i);
-    if (r.stationarity < a) r.stationarity = a;
-  }
+  // the larger, and a residual that is not a number (from an answer that is not finite) stays
+  // one: it is reported, never passed over as 0
+  const auto raise = [](S& worst, const S& v) {
+    if (worst != worst) return;
+    if (!(v <= worst)) worst = v;
+  };
+  for (Eigen::Index i = 0; i < grad.size(); ++i)
+    raise(r.stationarity, grad(i) < S(0) ? S(-grad(i)) : grad(i));
   for (Eigen::Index i = 0; i < slack.size(); ++i) {
-    if (r.primal_violation < slack(i)) r.primal_violation = slack(i);
-    if (r.dual_violation < -lambda(i)) r.dual_violation = -lambda(i);
-    S c = lambda(i) * slack(i);
-    if (c < S(0)) c = -c;
-    if (r.complementarity < c) r.complementarity = c;
+    raise(r.primal_violation, slack(i) < S(0) ? S(0) : slack(i));
+    raise(r.dual_violation, lambda(i) > S(0) ? S(0) : S(-lambda(i)));
+    const S c = lambda(i) * slack(i);
+    raise(r.complementarity, c < S(0) ? S(-c) : c);
   }
   return r;
 }

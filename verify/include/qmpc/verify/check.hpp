@@ -153,6 +153,10 @@ struct check_report {
   int sweeps_needed_capped = 0;
   int constrained_steps = 0;
   int degenerate_steps = 0;
+  /// Constrained steps whose exact QP has no feasible point (no move meets every limit): the
+  /// active set's answer there is its last point, not an optimum, and what is judged against it
+  /// is a distance to that point.
+  int infeasible_steps = 0;
   /// The largest KKT residual of the exact solutions, in reference precision: their certificate.
   double reference_kkt_worst = 0;
   std::vector<std::vector<double>> reference_y, reference_u;
