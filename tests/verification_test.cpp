@@ -145,6 +145,22 @@ TEST(Check, AnInfeasibleQpIsSaidToBeOne) {
   EXPECT_NE(reports::to_text(quad).find("certified by KKT residuals"), std::string::npos);
 }
 
+// The events line counts every kind of event, checked overflows too (q4.11:checked overflows on
+// the built-in quadcopter's first 20 steps).
+TEST(Check, TheEventsLineCountsCheckedOverflows) {
+  verify::check_settings settings;
+  settings.scalars = {"q4.11:checked"};
+  settings.steps = 20;
+  const verify::check_report rep = verify::run_check(
+      load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json"), settings);
+  const auto& e = rep.representations.at(0).events;
+  ASSERT_GT(e.checked_overflows, 0U);
+  const std::string text = reports::to_text(rep);
+  EXPECT_NE(text.find("invalid, " + std::to_string(e.checked_overflows) + " checked overflows\n"),
+            std::string::npos)
+      << text;
+}
+
 // A runner computes bit for bit what the bare controller computes (the trace policy changes
 // no value), and records the named quantities of the step: here the q15.16 twin against the
 // typed fixed<15, 16> run without any trace.

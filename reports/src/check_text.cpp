@@ -77,9 +77,9 @@ std::string numbers(const representation_check& c) {
                            c.first_active_set_departure, c.first_departure_step)
              : std::string("; active set never departs\n");
   out += fmt::format("  fixed-point events: {} saturations, {} wraps, {} divisions by zero, {} "
-                     "invalid\n",
+                     "invalid, {} checked overflows\n",
                      c.events.saturations, c.events.wraps, c.events.divisions_by_zero,
-                     c.events.invalid);
+                     c.events.invalid, c.events.checked_overflows);
   double tight = std::numeric_limits<double>::infinity();
   std::string tight_name;
   for (const range_entry& e : c.ranges)

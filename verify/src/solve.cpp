@@ -54,9 +54,10 @@ solve_result solve_in(const std::string& name, const scenario& sc, const control
         fmt::format("dU violates {} by {:.3g}", out.worst_row, out.kkt.primal_violation));
   if (out.events.total() > 0)
     out.warnings.push_back(fmt::format(
-        "fixed-point events: {} saturations, {} wraps, {} divisions by zero, {} invalid",
-        out.events.saturations, out.events.wraps, out.events.divisions_by_zero,
-        out.events.invalid));
+        "fixed-point events: {} saturations, {} wraps, {} divisions by zero, {} invalid, {} "
+        "checked overflows",
+        out.events.saturations, out.events.wraps, out.events.divisions_by_zero, out.events.invalid,
+        out.events.checked_overflows));
   return out;
 }
 
