@@ -241,6 +241,9 @@ inline constexpr bool rounds_relative = scalar_traits<T>::kind != scalar_kind::f
 template <class T>
 T relative_epsilon() {
   static_assert(rounds_relative<T>);
+  static_assert(std::numeric_limits<T>::is_specialized,
+                "qmpc: a floating-point scalar needs std::numeric_limits<T> (its epsilon bounds "
+                "the polish's roundings); without it epsilon() would be T(), zero");
   return std::numeric_limits<T>::epsilon();
 }
 
