@@ -98,6 +98,17 @@ set(QMPC_CHECKER_OPTIMIZATION "${qmpc_checker_default}" CACHE STRING
     "Extra compile options of the certificates' checker (its time is in GMP)")
 
 add_subdirectory(numerics)
+# One precompiled header for the libraries (cmake/library_pch.hpp): Eigen, Boost.Multiprecision
+# and the JSON library cost each library source several seconds of parsing. Built with the
+# libraries' flags and reused by every library compiled with them (not the checker, whose
+# optimisation differs under the sanitizers); qmpc_library_pch(TARGET) in each library.
+add_library(qmpc_library_pch OBJECT cmake/library_pch.cpp)
+target_link_libraries(qmpc_library_pch PRIVATE qmpc::numerics nlohmann_json::nlohmann_json
+                      qmpc_build_flags)
+target_precompile_headers(qmpc_library_pch PRIVATE cmake/library_pch.hpp)
+function(qmpc_library_pch target)
+  target_precompile_headers(${target} REUSE_FROM qmpc_library_pch)
+endfunction()
 add_subdirectory(core)
 add_subdirectory(verify)
 add_subdirectory(reports)

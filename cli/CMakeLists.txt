@@ -7,6 +7,7 @@ add_library(qmpc_cli_lib STATIC app.cpp output.cpp report_cmd.cpp gate_cmd.cpp t
 target_include_directories(qmpc_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qmpc_cli_lib PUBLIC qmpc::scenario qmpc::reports qmpc::target qmpc::proofs nlohmann_json::nlohmann_json
                       fmt::fmt CLI11::CLI11 PRIVATE qmpc_build_flags)
+qmpc_library_pch(qmpc_cli_lib)
 
 add_executable(qmpc main.cpp)
 target_link_libraries(qmpc PRIVATE qmpc_cli_lib qmpc_build_flags)

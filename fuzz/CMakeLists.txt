@@ -30,6 +30,7 @@ function(qmpc_harness_deps target name)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${target} PRIVATE qmpc_build_flags qmpc::reports)
   target_link_libraries(${target} PRIVATE qmpc_shared_host_step)
+  qmpc_library_pch(${target})
   if(name STREQUAL "certificate")
     target_link_libraries(${target} PRIVATE qmpc::proofs)
     target_compile_definitions(${target} PRIVATE

@@ -18,5 +18,6 @@ add_library(qmpc::proofs ALIAS qmpc_proofs)
 set_target_properties(qmpc_proofs PROPERTIES EXPORT_NAME proofs)
 target_link_libraries(qmpc_proofs PUBLIC qmpc::proof_checker qmpc::scenario
                       PRIVATE $<BUILD_INTERFACE:qmpc_build_flags>)
+qmpc_library_pch(qmpc_proofs)
 install(TARGETS qmpc_proof_checker qmpc_proofs EXPORT qmpcTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

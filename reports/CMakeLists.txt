@@ -14,6 +14,7 @@ target_include_directories(qmpc_reports PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(qmpc_reports PUBLIC qmpc::verify qmpc::target qmpc::proofs nlohmann_json::nlohmann_json
                       PRIVATE fmt::fmt pugixml::pugixml $<BUILD_INTERFACE:qmpc_build_flags>)
+qmpc_library_pch(qmpc_reports)
 # The plotting library inlined into index.html: Vega and Vega-Lite from the npm registry, put in
 # node_modules/ by scripts/setup (npm ci); QMPC_PLOT_LIBRARY_DIR overrides it at run time too.
 set(QMPC_PLOT_LIBRARY_DIR "${PROJECT_SOURCE_DIR}/node_modules" CACHE PATH

@@ -11,7 +11,11 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   include(CTest)
   option(QMPC_WERROR "Treat warnings as errors" OFF)
 else()
+  # Enabling C sets the directory's CMAKE_PCH_EXTENSION for the C compiler (.gch for GCC): the
+  # C++ library below reuses a precompiled header that the C++ compiler named (.pch for clang).
+  set(qmpc_pch_extension "${CMAKE_PCH_EXTENSION}")
   enable_language(C)
+  set(CMAKE_PCH_EXTENSION "${qmpc_pch_extension}")
 endif()
 include(GNUInstallDirs)
 include(${CMAKE_CURRENT_SOURCE_DIR}/../cmake/qmpc_targets.cmake)

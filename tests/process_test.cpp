@@ -279,7 +279,11 @@ TEST_F(Program, AnInterruptAtAnyMomentLeavesTheEarlierReportOrTheNewOneWhole) {
   ASSERT_NE(earlier, complete);
 
   int stopped = 0;
+#ifdef QMPC_TEST_SANITIZED
+  constexpr int moments = 6; // a run takes 2 s under the sanitizers: 10 moments took 26 s
+#else
   constexpr int moments = 10;
+#endif
   for (int k = 0; k <= moments; ++k) {
     const int sig = k % 2 == 0 ? SIGINT : SIGTERM;
     const pid_t pid = start(report("2", "r"));

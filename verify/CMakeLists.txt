@@ -15,5 +15,6 @@ target_include_directories(qmpc_verify PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(qmpc_verify PUBLIC qmpc::scenario nlohmann_json::nlohmann_json
                       PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:qmpc_build_flags>)
+qmpc_library_pch(qmpc_verify)
 install(TARGETS qmpc_verify EXPORT qmpcTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -9,6 +9,7 @@ set_target_properties(qmpc_target PROPERTIES EXPORT_NAME target)
 target_include_directories(qmpc_target PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/../include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(qmpc_target PUBLIC qmpc::verify PRIVATE qmpc::proofs fmt::fmt $<BUILD_INTERFACE:qmpc_build_flags>)
+qmpc_library_pch(qmpc_target)
 target_compile_definitions(qmpc_target PRIVATE "QMPC_VERSION=\"${PROJECT_VERSION}\""
                            "QMPC_TARGET_BUILD_DIR=\"${QMPC_TARGET_BUILD_DIR}\"")
 # the embedded sources: rebuilt when one of them changes

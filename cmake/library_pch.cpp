@@ -1,0 +1,1 @@
+// Compiles the libraries' shared precompiled header (cmake/library_pch.hpp).
