@@ -185,13 +185,13 @@ TEST_P(BadInput, EnormousDimensionRefusedBeforeAllocating) {
                  "model.A: expected at most 64 rows");
 }
 TEST_P(BadInput, MissingFile) {
-  expect_refused((dir_ / "none.json").string(), "(file): a readable file");
+  expect_refused((dir_ / "none.json").string(), "(file): expected a readable file");
 }
 TEST_P(BadInput, AnEndlessFileIsReadOnlyToTheLimit) {
-  expect_refused("/dev/zero", "/dev/zero: (file): at most 16 MiB of JSON");
+  expect_refused("/dev/zero", "/dev/zero: (file): expected at most 16 MiB of JSON");
 }
 TEST_P(BadInput, ADirectoryIsNotAScenario) {
-  expect_refused(dir_.string(), "(file): a file, found a directory");
+  expect_refused(dir_.string(), "(file): expected a file, found a directory");
 }
 TEST_P(BadInput, UnknownFieldIsAWarningThatNamesIt) {
   std::vector<std::string> extra;

@@ -362,10 +362,11 @@ bool clear_of_rounding_at(double L, bool active) {
   v.kkt_tolerance = scalar_traits<T>::from_double(std::ldexp(1.0, -10));
   const hildreth_buffers<T> b{x_unc.data(), K.data(), nullptr, nullptr,
                               nullptr,      nullptr,  nullptr, nullptr};
-  const std::vector<int> A = {active ? 0 : -1};
+  const std::vector<int> A = {active ? 0 : -1}, in_A = {active ? 1 : 0};
   const std::vector<T> lA = {lambda}, s = {T(0)};
   std::vector<T> D(1);
-  return polish_clear_of_rounding(v, b, A.data(), lA.data(), active ? 1 : 0, s.data(), D.data());
+  return polish_clear_of_rounding(v, b, A.data(), in_A.data(), lA.data(), active ? 1 : 0, s.data(),
+                                  D.data());
 }
 
 TEST(Remedies, PolishKeepsOnlyAKktPointClearOfItsRoundings) {

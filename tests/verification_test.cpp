@@ -118,6 +118,52 @@ TEST(Kkt, AnAnswerThatIsNotFiniteIsNotCalledOptimal) {
   EXPECT_EQ(nan_answer.dual_violation, R(0));
 }
 
+// An answer that is not finite has no finite error: the worst over the steps keeps what is not a
+// number instead of passing it over (std::max keeps its first argument against a NaN). With
+// the reference at 1e5 the constrained double integrator's f16 step overflows at once (its
+// largest value is 65504), so the applied input is infinite and everything computed from it
+// (the objective, the output one sample later) is not finite either.
+TEST(Check, AnAnswerThatIsNotFiniteHasNoFiniteWorstError) {
+  EXPECT_TRUE(std::isnan(max_keeping_nan(0.0, std::nan(""))));
+  EXPECT_TRUE(std::isnan(max_keeping_nan(std::nan(""), 1.0)));
+  EXPECT_EQ(max_keeping_nan(2.0, 1.0), 2.0);
+  EXPECT_TRUE(
+      std::isnan(max_abs(vector<double>((vector<double>(3) << 1, std::nan(""), -3).finished()))));
+  EXPECT_TRUE(boost::multiprecision::isnan(
+      max_abs(vector<R>((vector<R>(2) << R(-4), std::numeric_limits<R>::quiet_NaN()).finished()))));
+  EXPECT_EQ(max_abs(vector<double>((vector<double>(2) << 1, -3).finished())), 3.0);
+  EXPECT_EQ(max_abs(vector<double>(0)), 0.0);
+  EXPECT_FALSE(std::signbit(max_keeping_nan(0.0, -std::nan("")))) << "printed nan, not -nan";
+  // bits of agreement: -log2 of the relative error, from 0 to 53, and 0 for one not finite
+  EXPECT_EQ(bits_of_agreement(0.25, 1), 2.0);
+  EXPECT_EQ(bits_of_agreement(0, 1), 53.0);
+  EXPECT_EQ(bits_of_agreement(8, 1), 0.0);
+  EXPECT_EQ(bits_of_agreement(std::numeric_limits<double>::infinity(), 1), 0.0);
+  EXPECT_EQ(bits_of_agreement(std::nan(""), 1), 0.0);
+
+  std::ifstream in(std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  j["reference"] = {1e5};
+  const scenario sc = parse_scenario(j.dump(), "far.json");
+  verify::check_settings settings;
+  settings.scalars = {"f16"};
+  settings.steps = 3;
+  const verify::check_report rep = verify::run_check(sc, settings);
+  ASSERT_EQ(rep.representations.size(), 1U);
+  const verify::representation_check& f16 = rep.representations[0];
+  EXPECT_FALSE(std::isfinite(f16.worst_move_error));
+  EXPECT_FALSE(std::isfinite(f16.worst_distance_to_optimum));
+  EXPECT_FALSE(std::isfinite(f16.worst_objective_gap)) << f16.worst_objective_gap;
+  EXPECT_FALSE(std::isfinite(f16.loop_u.absolute));
+  EXPECT_FALSE(std::isfinite(f16.loop_y.absolute)) << f16.loop_y.absolute;
+  EXPECT_EQ(f16.loop_u.bits, 0.0);
+  const std::string text = reports::to_text(rep);
+  EXPECT_EQ(text.find("-nan"), std::string::npos) << text;
+  EXPECT_NE(text.find("closed loop u nan (0.0 bits of the u range), y nan (0.0 bits)"),
+            std::string::npos)
+      << text;
+}
+
 // A QP that no move satisfies has no optimum to certify: the check counts those steps and says
 // so instead of calling the active set's last point a certified optimum (the constrained double
 // integrator with the output held in [2, 3], from y = 0, where the input and its rate limits

@@ -535,7 +535,7 @@ std::string read_scenario_text(const std::string& path) {
   try {
     return read_input_file(path);
   } catch (const input_refusal& r) {
-    throw scenario_error(path, "(file)", r.what());
+    throw scenario_error(path, "(file)", std::string("expected ") + r.what());
   }
 }
 

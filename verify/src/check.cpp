@@ -159,7 +159,7 @@ public:
     R worst = 0;
     for (std::size_t j = 0; j < static_cast<std::size_t>(du_star_.size()); ++j) {
       const R du = x_unc_[j] - dot(v_.EinvMt + static_cast<std::ptrdiff_t>(j) * m, lambda, m);
-      worst = std::max(worst, R(abs(du - du_star_(static_cast<Eigen::Index>(j)))));
+      worst = max_keeping_nan(worst, R(abs(du - du_star_(static_cast<Eigen::Index>(j)))));
     }
     if (d(worst) <= tolerance_) reached_ = sweep;
   }
@@ -288,12 +288,6 @@ private:
   vector<R> lambda_prev_;
 };
 
-/// The larger of two residuals, and not a number when either is (std::max keeps its first
-/// argument against a NaN, which would report 0 for an answer that is not finite).
-double worse(double a, double b) {
-  return std::isnan(a) || std::isnan(b) ? std::numeric_limits<double>::quiet_NaN() : std::max(a, b);
-}
-
 /// Adds one judged step to the representation's summary.
 void accumulate(representation_check& out, step_metrics m, const step_judge& judge,
                 const verdict_thresholds& th, std::vector<double>& sweeps) {
@@ -303,19 +297,23 @@ void accumulate(representation_check& out, step_metrics m, const step_judge& jud
   if (m.status == hildreth_status::budget_exhausted) ++out.budget_hits;
   if (m.polished) ++out.polished_steps;
   sweeps.push_back(m.sweeps);
-  out.worst_kkt.stationarity = worse(out.worst_kkt.stationarity, m.kkt.stationarity);
-  out.worst_kkt.primal_violation = worse(out.worst_kkt.primal_violation, m.kkt.primal_violation);
-  out.worst_kkt.dual_violation = worse(out.worst_kkt.dual_violation, m.kkt.dual_violation);
-  out.worst_kkt.complementarity = worse(out.worst_kkt.complementarity, m.kkt.complementarity);
-  out.worst_distance_to_optimum = std::max(out.worst_distance_to_optimum, m.distance_to_optimum);
-  out.worst_move_error = std::max(out.worst_move_error, m.move_error);
-  out.worst_objective_gap = std::max(out.worst_objective_gap, m.objective_gap);
+  out.worst_kkt.stationarity = max_keeping_nan(out.worst_kkt.stationarity, m.kkt.stationarity);
+  out.worst_kkt.primal_violation =
+      max_keeping_nan(out.worst_kkt.primal_violation, m.kkt.primal_violation);
+  out.worst_kkt.dual_violation =
+      max_keeping_nan(out.worst_kkt.dual_violation, m.kkt.dual_violation);
+  out.worst_kkt.complementarity =
+      max_keeping_nan(out.worst_kkt.complementarity, m.kkt.complementarity);
+  out.worst_distance_to_optimum =
+      max_keeping_nan(out.worst_distance_to_optimum, m.distance_to_optimum);
+  out.worst_move_error = max_keeping_nan(out.worst_move_error, m.move_error);
+  out.worst_objective_gap = max_keeping_nan(out.worst_objective_gap, m.objective_gap);
   if (m.du_violation > out.worst_du.amount)
     out.worst_du = {m.du_violation, m.du_violation_fraction, judge.du_row, m.k};
   if (m.u_violation > out.worst_u.amount)
     out.worst_u = {m.u_violation, m.u_violation_fraction, judge.u_row, m.k};
-  out.worst_divergence_dU = std::max(out.worst_divergence_dU, m.divergence_dU);
-  out.worst_divergence_lambda = std::max(out.worst_divergence_lambda, m.divergence_lambda);
+  out.worst_divergence_dU = max_keeping_nan(out.worst_divergence_dU, m.divergence_dU);
+  out.worst_divergence_lambda = max_keeping_nan(out.worst_divergence_lambda, m.divergence_lambda);
   if (m.active_set_departure > 0 && out.first_departure_step < 0) {
     out.first_departure_step = m.k;
     out.first_active_set_departure = m.active_set_departure;
@@ -337,14 +335,14 @@ void compare_loops(representation_check& out, const check_report& base, const sh
     double y_k = 0;
     double u_k = 0;
     for (std::size_t i = 0; i < out.per_step[k].y.size(); ++i) {
-      y_k = std::max(y_k, std::fabs(out.per_step[k].y[i] - base.reference_y[k][i]));
+      y_k = max_keeping_nan(y_k, std::fabs(out.per_step[k].y[i] - base.reference_y[k][i]));
       y_span = std::max(y_span, std::fabs(base.reference_y[k][i] - base.reference_y[0][i]));
     }
     for (std::size_t i = 0; i < out.per_step[k].u.size(); ++i)
-      u_k = std::max(u_k, std::fabs(out.per_step[k].u[i] - base.reference_u[k][i]));
-    // NaN compares false: a step that is not finite is the worst one
-    dy = std::isnan(y_k) ? y_k : std::max(dy, y_k);
-    du_loop = std::isnan(u_k) ? u_k : std::max(du_loop, u_k);
+      u_k = max_keeping_nan(u_k, std::fabs(out.per_step[k].u[i] - base.reference_u[k][i]));
+    // a step that is not finite is the worst one
+    dy = max_keeping_nan(dy, y_k);
+    du_loop = max_keeping_nan(du_loop, u_k);
     y_steps.push_back(std::isnan(y_k) ? std::numeric_limits<double>::infinity() : y_k);
     u_steps.push_back(std::isnan(u_k) ? std::numeric_limits<double>::infinity() : u_k);
   }
@@ -475,7 +473,7 @@ void run_reference_loop(check_report& rep, shared_context& c, int steps) {
           const kkt_residuals<R> cert = kkt(qp, opt.x, opt.lambda);
           for (const R* v : {&cert.stationarity, &cert.primal_violation, &cert.dual_violation,
                              &cert.complementarity})
-            rep.reference_kkt_worst = worse(rep.reference_kkt_worst, d(*v));
+            rep.reference_kkt_worst = max_keeping_nan(rep.reference_kkt_worst, d(*v));
           const vector<R> du_star = opt.x.head(sc.problem.model.inputs());
           const int n = sweeps_needed(c, x, rec.u_prev, du_star, rep.settings.accuracy * c.du_scale,
                                       rep.settings.sweep_cap);

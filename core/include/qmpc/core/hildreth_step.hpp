@@ -157,11 +157,11 @@ inline constexpr bool divides = requires(T a, T b) {
 /// and the bound's own roundings. The point is kept when every active row has |s_i| + e_i below
 /// the tolerance and every other row s_i - e_i above -tolerance. Huge multipliers (nearly
 /// dependent rows that pass the pivot test) give huge bounds: where the slacks computed in T could
-/// be off by more than the tolerance, the polish keeps the sweeps' lambda. Writes D into D_work
-/// (nu entries).
+/// be off by more than the tolerance, the polish keeps the sweeps' lambda. in_A marks the rows of
+/// A (m entries, nonzero in A). Writes D into D_work (nu entries).
 template <class T>
 bool polish_clear_of_rounding(const hildreth_view<T>& d, const hildreth_buffers<T>& b, const int* A,
-                              const T* lA, int a, const T* s, T* D_work) {
+                              const int* in_A, const T* lA, int a, const T* s, T* D_work) {
   const int m = d.dims.m;
   const int nu = d.dims.nu;
   const T zero = T(0);
@@ -180,9 +180,7 @@ bool polish_clear_of_rounding(const hildreth_view<T>& d, const hildreth_buffers<
     for (int j = 0; j < a; ++j) sum = sum + magnitude(d.Tdual[i * m + A[j]]) * lA[j];
     for (int k = 0; k < nu; ++k) sum = sum + magnitude(d.M[i * nu + k]) * D_work[k];
     const T e = factor * sum;
-    bool active = false;
-    for (int j = 0; j < a && !active; ++j) active = A[j] == i;
-    const bool clear = active ? magnitude(s[i]) + e < tol : -tol < s[i] - e;
+    const bool clear = in_A[i] != 0 ? magnitude(s[i]) + e < tol : -tol < s[i] - e;
     if (!clear) return false; // (a bound that is not a number is not clear either)
   }
   return true;
@@ -291,12 +289,15 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
         worst_row = i;
       }
     }
-    for (int j = 0; j < a; ++j) in_A[A[j]] = 0;
     // (a multiplier that is not a number leaves its own row's slack not a number: not tight)
-    if (worst_a < 0 && worst_row < 0 && tight) { // a KKT point, as computed in T
-      if constexpr (rounds_relative<T>) {
-        if (!polish_clear_of_rounding(d, b, A, lA, a, s, y)) return false;
-      }
+    const bool kkt_point = worst_a < 0 && worst_row < 0 && tight; // as computed in T
+    bool clear = true;
+    if constexpr (rounds_relative<T>) {
+      if (kkt_point) clear = polish_clear_of_rounding(d, b, A, in_A, lA, a, s, y);
+    }
+    for (int j = 0; j < a; ++j) in_A[A[j]] = 0;
+    if (kkt_point) {
+      if (!clear) return false;
       for (int i = 0; i < m; ++i) b.lambda[i] = zero;
       for (int j = 0; j < a; ++j) {
         b.lambda[A[j]] = lA[j];

@@ -3,6 +3,7 @@
 // scalar type (use the reference QP to judge any representation).
 
 #include <qmpc/core/qp.hpp>
+#include <qmpc/numerics/error_metrics.hpp>
 
 namespace qmpc {
 
@@ -19,12 +20,9 @@ kkt_residuals<S> kkt(const qp_instance<S>& qp, const vector<S>& dU, const vector
   const vector<S> grad = qp.E * dU + qp.F + qp.M.transpose() * lambda;
   const vector<S> slack = qp.M * dU - qp.gamma;
   kkt_residuals<S> r{S(0), S(0), S(0), S(0)};
-  // the larger, and a residual that is not a number (from an answer that is not finite) stays
-  // one: it is reported, never passed over as 0
-  const auto raise = [](S& worst, const S& v) {
-    if (worst != worst) return;
-    if (!(v <= worst)) worst = v;
-  };
+  // a residual that is not a number (from an answer that is not finite) stays one: it is
+  // reported, never passed over as 0
+  const auto raise = [](S& worst, const S& v) { worst = max_keeping_nan(worst, v); };
   for (Eigen::Index i = 0; i < grad.size(); ++i)
     raise(r.stationarity, grad(i) < S(0) ? S(-grad(i)) : grad(i));
   for (Eigen::Index i = 0; i < slack.size(); ++i) {

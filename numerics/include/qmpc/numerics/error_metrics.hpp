@@ -6,32 +6,48 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace qmpc {
 
-/// max_i |v_i|, 0 for an empty vector.
+/// The larger of two errors, and not a number when either is: std::max, like a plain
+/// comparison, keeps its first argument against a NaN, so an answer that is not finite would
+/// be reported with an error of 0. The NaN returned is the positive quiet one (printed "nan",
+/// not "-nan", whatever sign the arithmetic gave it).
+template <class S>
+S max_keeping_nan(const S& a, const S& b) {
+  if (!(a == a) || !(b == b)) {
+    if constexpr (std::numeric_limits<S>::has_quiet_NaN)
+      return std::numeric_limits<S>::quiet_NaN();
+    else
+      return a == a ? b : a;
+  }
+  return a < b ? b : a;
+}
+
+/// max_i |v_i|, 0 for an empty vector, not a number when some v_i is.
 template <class Derived>
 typename Derived::Scalar max_abs(const Eigen::MatrixBase<Derived>& v) {
   using S = typename Derived::Scalar;
   S m = S(0);
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    const S a = v(i) < S(0) ? S(-v(i)) : S(v(i));
-    if (m < a) m = a;
-  }
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    m = max_keeping_nan(m, v(i) < S(0) ? S(-v(i)) : S(v(i)));
   return m;
 }
 
-/// max_i |a_i - b_i|, 0 for empty vectors.
+/// max_i |a_i - b_i|, 0 for empty vectors, not a number when some difference is.
 template <class A, class B>
 typename A::Scalar max_abs_diff(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
   return max_abs(a - b);
 }
 
-/// Bits of agreement of an error at a scale: -log2(error / scale), capped at 53 (double's
-/// significand); 53 for a zero error.
+/// Bits of agreement of an error at a scale: -log2(error / scale), from 0 (an error as large as
+/// the scale, or larger) to 53 (double's significand; a zero error); 0 for an error that is not
+/// finite.
 inline double bits_of_agreement(double error, double scale) {
   const double rel = scale > 0 ? error / scale : error;
-  return rel > 0 ? std::min(53.0, -std::log2(rel)) : 53.0;
+  if (!std::isfinite(rel)) return 0.0;
+  return rel > 0 ? std::clamp(-std::log2(rel), 0.0, 53.0) : 53.0;
 }
 
 } // namespace qmpc
