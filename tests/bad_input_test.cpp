@@ -184,6 +184,14 @@ TEST_P(BadInput, EnormousDimensionRefusedBeforeAllocating) {
   expect_refused(file("b.json", with(R"("A": [[0.8]])", "\"A\": " + rows + "]")),
                  "model.A: expected at most 64 rows");
 }
+// A JSON parser keeps one value of a repeated key and drops the other without a word: the
+// scenario is refused, naming the key's path.
+TEST_P(BadInput, ARepeatedKeyIsRefusedAndNamed) {
+  expect_refused(file("a.json", with(R"("C": [[1]])", R"("C": [[1]], "A": [[0.5]])")),
+                 "a.json: model.A: expected the key once (it appears twice in its object");
+  expect_refused(file("b.json", with(R"("name": "t")", R"("name": "t", "name": "u")")),
+                 "b.json: name: expected the key once");
+}
 TEST_P(BadInput, MissingFile) {
   expect_refused((dir_ / "none.json").string(), "(file): expected a readable file");
 }

@@ -491,6 +491,8 @@ TEST_F(Gate, BadInputIsOneLineAndExit2) {
   // a number beyond double's range is refused like a syntax error (found by fuzz_scenario)
   std::ofstream(path("gate.json")) << R"({"qmpc_gate": 1, "steps": 1e400})";
   refused(ctrl, path("gate.json") + ": (document): expected a JSON gate config");
+  std::ofstream(path("gate.json")) << R"({"qmpc_gate": 1, "steps": 2, "steps": 3})";
+  refused(ctrl, path("gate.json") + ": steps: expected the key once");
   config({{"qmpc_gate", 1}});
   refused({"ctrl=q15.99"}, "--scalar: ");
   refused({"a=f32", "a=f64"}, "expected each label once");
@@ -499,6 +501,12 @@ TEST_F(Gate, BadInputIsOneLineAndExit2) {
   std::ofstream(path("baseline.json")) << b.dump(2);
   refused(ctrl, path("baseline.json") +
                     ": scenarios.quad.representations.ctrl.metrics.verdict: expected a number");
+  {
+    std::string text = b.dump(2);
+    text.insert(text.find('{') + 1, "\"settings\": {},");
+    std::ofstream(path("baseline.json")) << text;
+  }
+  refused(ctrl, path("baseline.json") + ": settings: expected the key once");
   std::ofstream(path("baseline.json")) << "{";
   refused(ctrl, path("baseline.json") + ": (document): expected a qmpc gate baseline");
   std::ofstream(path("baseline.json")) << R"({"schema": "qmpc-gate-baseline", "x": -1e400})";

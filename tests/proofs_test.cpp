@@ -546,6 +546,12 @@ TEST(Certificate, CommandLine) {
     EXPECT_EQ(bad.code, 2) << args[1];
     EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
   }
+  // a key given twice: the JSON parser would keep one of the two values without a word
+  std::ofstream(file + ".twice") << R"({"qmpc_certificate": 1, "qmpc_certificate": 1})";
+  const outcome twice = run_qmpc({"certify", "--check", file + ".twice"});
+  EXPECT_EQ(twice.code, 2);
+  EXPECT_NE(twice.err.find(".twice: qmpc_certificate: expected the key once"), std::string::npos)
+      << twice.err;
   // f32: every operation rounded to nearest; no word to search
   const std::string f32_file = std::string(QMPC_TEST_TMP) + "/cert_f32.json";
   const outcome f32 = run_qmpc(

@@ -271,6 +271,8 @@ TEST_F(Report, MergeRefusesPartsThatDoNotBelongTogether) {
   refused({path("p1"), path("junk.json")}, "junk.json: schema: a qmpc report part");
   std::ofstream(path("broken.json")) << "{\"schema\": ";
   refused({path("broken.json")}, "broken.json: (document): expected a qmpc report part");
+  std::ofstream(path("twice.json")) << "{\"schema\": 1, \"schema\": 2}";
+  refused({path("p1"), path("twice.json")}, "twice.json: schema: expected the key once");
   // the same file name with other content is another input
   json changed = small_scenario();
   changed["weights"]["input_rate"] = 0.2;

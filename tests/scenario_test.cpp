@@ -103,6 +103,20 @@ TEST(Scenario, ErrorsNameFileFieldAndExpectation) {
             "bad.json: reference: expected 1 numbers, found 2");
 }
 
+// The first key repeated within one object, by its path; the same key in different objects, or
+// in the objects of an array, is not a repeat; text that is not JSON has none (its parse fails).
+TEST(Scenario, RepeatedKeysAreFoundByTheirPath) {
+  EXPECT_EQ(repeated_json_key(R"({"a": 1, "a": 2})"), "a");
+  EXPECT_EQ(repeated_json_key(R"({"m": {"A": [[1]], "B": 1, "A": 2}})"), "m.A");
+  EXPECT_EQ(repeated_json_key(R"({"s": [{"x": 1}, {"y": [0, {"z": 1, "z": 1}]}]})"), "s[1].y[1].z");
+  EXPECT_EQ(repeated_json_key(R"({"s": [{"x": 1}, {"x": 1, "w": 0, "x": 2}], "x": 3})"), "s[1].x");
+  EXPECT_EQ(repeated_json_key(R"([{"k": 1}, {"k": 2}])"), std::nullopt);
+  EXPECT_EQ(repeated_json_key(R"({"a": {"x": 1}, "b": {"x": 1}, "x": {}})"), std::nullopt);
+  EXPECT_EQ(repeated_json_key(R"({"a": 1, "b": )"), std::nullopt);
+  EXPECT_EQ(repeated_json_key(R"({"a": 1} {"a": 1, "a": 1})"), std::nullopt); // not one document
+  EXPECT_EQ(repeated_json_key(R"({"a\u0001": 1, "a\u0001": 2})"), "a\\x01");  // printable
+}
+
 TEST(Scenario, UnknownFieldsAreWarningsThatNameThem) {
   const scenario sc = parse_scenario(with(R"("name": "t")", R"("name": "t", "colour": 3)"), "f");
   ASSERT_EQ(sc.warnings.size(), 1U);

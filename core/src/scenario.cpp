@@ -243,6 +243,9 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     }
     return true;
   };
+  if (const auto repeated = repeated_json_key(text))
+    rd.fail(*repeated, "expected the key once (it appears twice in its object, and only one of "
+                       "the two values would be read)");
   try {
     doc = json::parse(text, track);
   } catch (const json::exception& e) { // a syntax error, or a number beyond double's range
@@ -507,6 +510,80 @@ closed_loop_setup closed_loop_from(const scenario& sc, int steps) {
   setup.steps = steps;
   setup.plant = sc.plant;
   return setup;
+}
+
+namespace {
+
+/// A SAX pass that stops at the first key an object repeats (see repeated_json_key).
+class repeated_key_finder final : public nlohmann::json_sax<json> {
+public:
+  std::optional<std::string> found;
+
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override {
+    value();
+    open_.push_back({true, {}, {}, 0});
+    return true;
+  }
+  bool key(string_t& k) override {
+    level& top = open_.back();
+    top.key = k;
+    if (top.keys.insert(k).second) return true;
+    found = path();
+    return false; // stops the pass
+  }
+  bool end_object() override {
+    open_.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    value();
+    open_.push_back({false, {}, {}, 0});
+    return true;
+  }
+  bool end_array() override {
+    open_.pop_back();
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;
+  }
+
+private:
+  struct level {
+    bool object;
+    std::set<std::string> keys; // an object's keys so far
+    std::string key;            // an object's current key
+    std::size_t next;           // an array's next index
+  };
+  std::vector<level> open_;
+
+  /// A value starts: in an array, it is the next element.
+  bool value() {
+    if (!open_.empty() && !open_.back().object) ++open_.back().next;
+    return true;
+  }
+  [[nodiscard]] std::string path() const {
+    std::string p;
+    for (const level& l : open_)
+      p += l.object ? (p.empty() ? "" : ".") + printable(l.key)
+                    : "[" + std::to_string(l.next - 1) + "]";
+    return p;
+  }
+};
+
+} // namespace
+
+std::optional<std::string> repeated_json_key(const std::string& text) {
+  repeated_key_finder finder;
+  json::sax_parse(text, &finder);
+  return finder.found;
 }
 
 std::string read_input_file(const std::string& path) {

@@ -145,6 +145,12 @@ private:
 /// byte past the limit and no further. Throws input_refusal.
 std::string read_input_file(const std::string& path);
 
+/// The first key that appears twice in one object of a JSON text, as a field path ("model.A",
+/// "scenarios[2].name"), or nothing (also for text that is not JSON, which the parse that
+/// follows reports). A JSON parser keeps one of the two values without a word; every qmpc reader
+/// refuses the file instead.
+std::optional<std::string> repeated_json_key(const std::string& text);
+
 /// Reads a scenario file's bytes (at most 16 MiB); throws scenario_error naming the file.
 std::string read_scenario_text(const std::string& path);
 
