@@ -347,6 +347,14 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
     out << app.help("", CLI::AppFormatMode::All);
     return exit_ok;
   } catch (const CLI::ParseError& e) {
+    if (app.get_subcommands().empty()) {
+      // no subcommand, or a word or option that is none (CLI11 says "A subcommand is required")
+      std::string names;
+      for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      return fail((argc < 2 ? std::string() : "'" + printable(argv[1]) + "': ") +
+                  "expected a subcommand: " + names + " (qmpc --help says what each does)");
+    }
     return fail(e.what());
   }
   std::vector<CLI::App*> subcommands = {solve, check, report, merge, gate, certify};

@@ -124,6 +124,17 @@ TEST(Cli, ErrorsAreOneLineWithExitCode2) {
     EXPECT_EQ(err.find('\n'), err.size() - 1) << args << ": " << err;
     EXPECT_EQ(err.rfind("qmpc: ", 0), 0U) << err;
   }
+  // no subcommand, or a word that is none: the subcommands are named
+  for (const std::string& args : {std::string(), std::string("frobnicate"), std::string("--x")}) {
+    const run_result r = run(args, &err);
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_EQ(err.find('\n'), err.size() - 1) << args << ": " << err;
+    EXPECT_NE(err.find(args.empty() ? "qmpc: expected a subcommand: solve, check, report, "
+                                    : "qmpc: '" + args + "': expected a subcommand: solve, check"),
+              std::string::npos)
+        << err;
+    EXPECT_NE(err.find(", certify"), std::string::npos) << err;
+  }
   // a number option takes a finite number in its range: not "nan" (which every comparison
   // lets through), nor an infinity
   for (const std::string& option :

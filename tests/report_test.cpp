@@ -143,6 +143,10 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   EXPECT_NE(reports::to_text(verify::run_check(load_scenario(sc), cs)).find("verdicts: " + rules),
             std::string::npos);
   EXPECT_NE(md.find("(index.html)"), std::string::npos);
+  // the plots are drawn in index.html and named in the Markdown, under their heading
+  const auto plots = md.find("### Closed loop (measured)\n\n- ");
+  EXPECT_NE(plots, std::string::npos) << md;
+  EXPECT_NE(md.find("(plotted in index.html)\n", plots), std::string::npos) << md;
 
   // the CSV reads back as the JSON's numbers
   std::istringstream csv(read(dir_ / "r" / "scenario-1-trajectories.csv"));

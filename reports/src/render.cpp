@@ -225,10 +225,13 @@ std::string to_markdown(const document& d) {
       md += "\n";
       break;
     case block::kind::table: md += markdown(b.tbl); break;
+    case block::kind::plot: // drawn in index.html; named here, so that a heading is not empty
+      md += "- " + markdown_escape(b.plt.title) + " (plotted in index.html)\n";
+      if (&b == &d.blocks.back() || (&b + 1)->k != block::kind::plot) md += "\n";
+      break;
     case block::kind::navigation:
-    case block::kind::plot:
     case block::kind::section_begin:
-    case block::kind::section_end: break; // the plots and the page's navigation are index.html's
+    case block::kind::section_end: break; // the page's navigation is index.html's
     }
   }
   return md;
