@@ -169,6 +169,35 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
 
 // report --remedies: each scenario's remedies side by side, as check --remedies computes them
 // (the seed's row is the nominal run's own figures), in report.json and as a table.
+// A refuted certificate's bounds assumed that nothing overflowed before them: the Ranges table
+// says so instead of calling them certified (the quadcopter's stop test saturates q7.24 at a
+// corner of its envelope; q15.16 is proven).
+TEST_F(Report, BoundsOfARefutedCertificateAreNotCalledCertified) {
+  const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
+  const outcome o = run({"report", sc, "--steps", "5", "--monte-carlo", "0", "--no-precision-sweep",
+                         "--scalar", "q7.24", "--scalar", "q15.16", "--out", path("r")});
+  ASSERT_EQ(o.code, 0) << o.err;
+  const std::string md = read(dir_ / "r" / "report.md");
+  EXPECT_NE(md.find("Range certificate of q7.24 over the envelope: refuted"), std::string::npos);
+  std::istringstream lines(md);
+  int q7 = 0, q15 = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("| q7.24 | lambda |", 0) == 0) {
+      ++q7;
+      EXPECT_NE(line.find("only if nothing overflows before it (certificate refuted)"),
+                std::string::npos)
+          << line;
+    }
+    if (line.rfind("| q15.16 | lambda |", 0) == 0) {
+      ++q15;
+      EXPECT_EQ(line.find("only if"), std::string::npos) << line;
+      EXPECT_NE(line.find("x the worst seen in the envelope"), std::string::npos) << line;
+    }
+  }
+  EXPECT_EQ(q7, 1);
+  EXPECT_EQ(q15, 1);
+}
+
 TEST_F(Report, RemediesAreComparedWhenAsked) {
   const std::string sc = file("s.json", small_scenario());
   const std::vector<std::string> tail = {"--scalar", "f64", "--no-precision-sweep"};

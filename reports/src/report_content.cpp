@@ -192,6 +192,10 @@ std::string certified_cell(const json& representation, const json& range) {
                                 ? ""
                                 : fmt::format(" ({:.3g}x the worst seen in the envelope)",
                                               b.get<double>() / seen.get<double>());
+  const std::string status = c.at("status").get<std::string>();
+  if (status != "proven") // each bound assumes that nothing computed before it overflowed
+    return "|v| <= " + num(b, "{:.4g}") + " only if nothing overflows before it (certificate " +
+           status + ")";
   return "|v| <= " + num(b, "{:.4g}") + ratio;
 }
 
@@ -205,7 +209,9 @@ doc::table ranges_table(const json& nom) {
       "in "
       "the scenario's envelope (qmpc certify, which names each argument), and its ratio to the "
       "worst value a sampled run inside the envelope saw (the closed loop here may leave the "
-      "envelope); 'none' where the certificate does not reach the quantity."};
+      "envelope); 'none' where the certificate does not reach the quantity. Where the "
+      "certificate is refuted or not proven, a bound holds only as long as no value computed "
+      "before it overflows."};
   for (const json& r : nom.at("representations")) {
     const json& f = r.at("format");
     const std::string range = f.at("lowest").is_null()
