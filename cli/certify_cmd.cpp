@@ -23,9 +23,7 @@ int check_file(const std::string& path, std::ostream& out) {
     throw certify_input_error(path + ": (certificate): expected JSON, " + e.what());
   }
   if (const auto repeated = repeated_json_key(text))
-    throw certify_input_error(path + ": " + *repeated +
-                              ": expected the key once (it appears twice in its object, and only "
-                              "one of the two values would be read)");
+    throw certify_input_error(path + ": " + *repeated + ": expected " + repeated_key_expected);
   if (!j.is_object() || !j.contains("qmpc_certificate"))
     throw certify_input_error(path + ": qmpc_certificate: expected a qmpc certificate file");
   const proofs::check_outcome c = proofs::check(j);

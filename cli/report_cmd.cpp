@@ -122,9 +122,7 @@ std::string run_merge(const std::vector<std::string>& parts, const std::string& 
     if (j.is_discarded())
       throw reports::report_error(path + ": (document): expected a qmpc report part (JSON)");
     if (const auto repeated = repeated_json_key(text))
-      throw reports::report_error(path + ": " + *repeated +
-                                  ": expected the key once (it appears twice in its object, and "
-                                  "only one of the two values would be read)");
+      throw reports::report_error(path + ": " + *repeated + ": expected " + repeated_key_expected);
     parsed.emplace_back(path, std::move(j));
   }
   const std::string library = reports::load_plot_library();

@@ -133,6 +133,12 @@ TEST(Check, AnAnswerThatIsNotFiniteHasNoFiniteWorstError) {
       max_abs(vector<R>((vector<R>(2) << R(-4), std::numeric_limits<R>::quiet_NaN()).finished()))));
   EXPECT_EQ(max_abs(vector<double>((vector<double>(2) << 1, -3).finished())), 3.0);
   EXPECT_EQ(max_abs(vector<double>(0)), 0.0);
+  const double nan = std::nan("");
+  EXPECT_TRUE(is_worse(nan, 1.0));
+  EXPECT_FALSE(is_worse(1.0, nan)) << "the first NaN stays the worst";
+  EXPECT_FALSE(is_worse(nan, nan));
+  EXPECT_TRUE(is_worse(2.0, 1.0));
+  EXPECT_FALSE(is_worse(1.0, 1.0));
   EXPECT_FALSE(std::signbit(max_keeping_nan(0.0, -std::nan("")))) << "printed nan, not -nan";
   // bits of agreement: -log2 of the relative error, from 0 to 53, and 0 for one not finite
   EXPECT_EQ(bits_of_agreement(0.25, 1), 2.0);

@@ -244,8 +244,7 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     return true;
   };
   if (const auto repeated = repeated_json_key(text))
-    rd.fail(*repeated, "expected the key once (it appears twice in its object, and only one of "
-                       "the two values would be read)");
+    rd.fail(*repeated, std::string("expected ") + repeated_key_expected);
   try {
     doc = json::parse(text, track);
   } catch (const json::exception& e) { // a syntax error, or a number beyond double's range

@@ -291,10 +291,7 @@ config parse_config(const std::string& text, const std::string& file) {
   } catch (const json::exception& e) { // a syntax error, or a number beyond double's range
     fail(file, "(document)", std::string("a JSON gate config (") + e.what() + ")");
   }
-  if (const auto repeated = repeated_json_key(text))
-    fail(file, *repeated,
-         "the key once (it appears twice in its object, and only one of the two values would be "
-         "read)");
+  if (const auto repeated = repeated_json_key(text)) fail(file, *repeated, repeated_key_expected);
   only_keys(doc, file, "",
             {"qmpc_gate", "scalars", "steps", "monte_carlo", "perturb", "tolerances",
              "requirements", "target", "allow_missing", "allow_new"});
@@ -721,10 +718,7 @@ measurement parse_baseline(const std::string& text, const std::string& file) {
   } catch (const json::exception& e) { // a syntax error, or a number beyond double's range
     fail(file, "(document)", std::string("a qmpc gate baseline (") + e.what() + ")");
   }
-  if (const auto repeated = repeated_json_key(text))
-    fail(file, *repeated,
-         "the key once (it appears twice in its object, and only one of the two values would be "
-         "read)");
+  if (const auto repeated = repeated_json_key(text)) fail(file, *repeated, repeated_key_expected);
   if (!doc.is_object() || doc.value("schema", json()) != "qmpc-gate-baseline")
     fail(file, "schema", "a qmpc gate baseline (\"schema\": \"qmpc-gate-baseline\")");
   only_keys(doc, file, "", {"schema", "schema_version", "environment", "settings", "scenarios"});

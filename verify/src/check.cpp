@@ -88,8 +88,8 @@ move_violation violation_of(const constraint_limits& l, const vector<double>& u_
                         std::string& row) {
     for (Eigen::Index j = 0; j < value.size(); ++j) {
       const auto consider = [&](double excess, double limit, const char* name) {
-        if (excess <= amount) return;
-        amount = excess;
+        if (!is_worse(excess, amount)) return;
+        amount = max_keeping_nan(amount, excess);
         const double range = lo && hi ? (*hi)(j) - (*lo)(j) : 1.0;
         fraction = excess / (limit != 0 ? std::fabs(limit) : (range > 0 ? range : 1.0));
         row = fmt::format("{}[input {}]", name, j + 1);
@@ -308,9 +308,9 @@ void accumulate(representation_check& out, step_metrics m, const step_judge& jud
       max_keeping_nan(out.worst_distance_to_optimum, m.distance_to_optimum);
   out.worst_move_error = max_keeping_nan(out.worst_move_error, m.move_error);
   out.worst_objective_gap = max_keeping_nan(out.worst_objective_gap, m.objective_gap);
-  if (m.du_violation > out.worst_du.amount)
+  if (is_worse(m.du_violation, out.worst_du.amount))
     out.worst_du = {m.du_violation, m.du_violation_fraction, judge.du_row, m.k};
-  if (m.u_violation > out.worst_u.amount)
+  if (is_worse(m.u_violation, out.worst_u.amount))
     out.worst_u = {m.u_violation, m.u_violation_fraction, judge.u_row, m.k};
   out.worst_divergence_dU = max_keeping_nan(out.worst_divergence_dU, m.divergence_dU);
   out.worst_divergence_lambda = max_keeping_nan(out.worst_divergence_lambda, m.divergence_lambda);

@@ -151,6 +151,11 @@ std::string read_input_file(const std::string& path);
 /// refuses the file instead.
 std::optional<std::string> repeated_json_key(const std::string& text);
 
+/// What every reader expects in place of a repeated key (its message says "expected " this).
+inline constexpr const char* repeated_key_expected =
+    "the key once (it appears twice in its object, and only one of the two values would be "
+    "read)";
+
 /// Reads a scenario file's bytes (at most 16 MiB); throws scenario_error naming the file.
 std::string read_scenario_text(const std::string& path);
 

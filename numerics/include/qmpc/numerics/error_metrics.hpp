@@ -10,19 +10,27 @@
 
 namespace qmpc {
 
-/// The larger of two errors, and not a number when either is: std::max, like a plain
-/// comparison, keeps its first argument against a NaN, so an answer that is not finite would
-/// be reported with an error of 0. The NaN returned is the positive quiet one (printed "nan",
-/// not "-nan", whatever sign the arithmetic gave it).
+/// Whether v is a worse error than worst: larger, or not a number where worst is a number (the
+/// first NaN stays the worst). A plain comparison, like std::max, passes over a NaN, so an
+/// answer that is not finite would be reported with an error of 0.
+template <class S>
+bool is_worse(const S& v, const S& worst) {
+  if constexpr (std::numeric_limits<S>::has_quiet_NaN) {
+    if (!(worst == worst)) return false;
+    if (!(v == v)) return true;
+  }
+  return worst < v;
+}
+
+/// The larger of two errors, not a number when either is (is_worse); the NaN returned is the
+/// positive quiet one, printed "nan" and not "-nan" whatever sign the arithmetic gave it.
 template <class S>
 S max_keeping_nan(const S& a, const S& b) {
-  if (!(a == a) || !(b == b)) {
-    if constexpr (std::numeric_limits<S>::has_quiet_NaN)
-      return std::numeric_limits<S>::quiet_NaN();
-    else
-      return a == a ? b : a;
+  const S& m = is_worse(b, a) ? b : a;
+  if constexpr (std::numeric_limits<S>::has_quiet_NaN) {
+    if (!(m == m)) return std::numeric_limits<S>::quiet_NaN();
   }
-  return a < b ? b : a;
+  return m;
 }
 
 /// max_i |v_i|, 0 for an empty vector, not a number when some v_i is.
