@@ -8,7 +8,9 @@
 // the representation; each iteration solves every constrained QP of it again from its recorded
 // state (cold, as the seed), with the dual update named (incremental: g = T lambda kept up to
 // date; full: every w from scratch; whole_budget: incremental with the stop test off, so that
-// every representation does the same 40 sweeps a QP), then remedies with the incremental update,
+// every representation does the same 40 sweeps a QP: its step is given a trace that records
+// nothing but, being a trace, keeps a Q format from ending the sweeps early where a sweep changed
+// no lambda_i, repeats_are_exact), then remedies with the incremental update,
 // set as `qmpc check --remedies` sets them (verify::default_remedies): relaxation_1.5,
 // stop_kkt_1e-4, two_sided, polish and 5_sweeps_polish (40 or 5 sweeps, then the KKT system solved
 // on the guessed active set), shifted_warm_1_sweeps_polish_1e-3 (each QP from the lambda the closed
@@ -27,6 +29,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -86,8 +89,12 @@ struct recorded_step {
   std::vector<T> xm, xm_prev, u_prev, lambda;
 };
 
+/// A trace that records nothing, as no_trace, but is another type: the step computes every sweep
+/// of the budget (repeats_are_exact<T, no_trace> is what lets a Q format end the repeats).
+struct every_sweep : no_trace {};
+
 template <class T>
-void loop(benchmark::State& state, verify::remedy setting) {
+void loop(benchmark::State& state, verify::remedy setting, bool whole_budget) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   controller_offline off = prepare_controller(sc.problem);
   off.settings = setting.solver;
@@ -121,7 +128,8 @@ void loop(benchmark::State& state, verify::remedy setting) {
   const vector<T> rv = matrix_cast<T>(setup.reference);
   std::vector<T> x(static_cast<std::size_t>(data.solver.dims.nx())), u(steps.front().u_prev.size()),
       du(u.size()), xm_prev, u_prev;
-  long sweeps = 0;
+  long sweeps = 0, computed = 0;
+  every_sweep all;
   for (auto _ : state) {
     for (const recorded_step<T>& s : steps) {
       xm_prev = s.xm_prev;
@@ -132,15 +140,19 @@ void loop(benchmark::State& state, verify::remedy setting) {
         ws.lambda(i) = data.options.warm_start ? s.lambda[static_cast<std::size_t>(i)] : T(0);
       const controller_buffers<T> b{ws.buffers(),  x.data(), xm_prev.data(),
                                     u_prev.data(), u.data(), du.data()};
-      const controller_outcome<T> o = controller_step(data.view(), b, s.xm.data(), rv.data());
+      const controller_outcome<T> o =
+          whole_budget ? controller_step(data.view(), b, s.xm.data(), rv.data(), all)
+                       : controller_step(data.view(), b, s.xm.data(), rv.data());
       sweeps += o.sweeps;
+      computed += o.computed_sweeps;
       benchmark::DoNotOptimize(ws.dU.data());
     }
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(steps.size()));
+  const long passes = std::max<long>(1, static_cast<long>(state.iterations()));
   state.SetLabel(std::to_string(steps.size()) + " constrained QPs, " +
-                 std::to_string(sweeps / std::max<long>(1, static_cast<long>(state.iterations()))) +
-                 " sweeps a pass");
+                 std::to_string(sweeps / passes) + " sweeps a pass (" +
+                 std::to_string(computed / passes) + " computed)");
 }
 
 template <class T>
@@ -152,11 +164,11 @@ void register_for(const char* name) {
     benchmark::RegisterBenchmark(("step/" + std::string(name) + "/" + std::to_string(i)).c_str(),
                                  step<T>, name, i);
   // the seed's procedure with each update, then remedies (with the incremental update)
-  std::vector<std::pair<std::string, verify::remedy>> settings;
+  std::vector<std::tuple<std::string, verify::remedy, bool>> settings;
   for (const dual_update u : {dual_update::full, dual_update::incremental}) {
     verify::remedy s{"seed", {}, {}};
     s.solver.update = u;
-    settings.emplace_back(to_string(u), s);
+    settings.emplace_back(to_string(u), s, false);
   }
   // the seed's procedure with the stop test off (tolerance 0): every constrained QP runs the
   // whole budget of 40 sweeps, the same work in every representation (q15.16 and q7.8 already do
@@ -164,7 +176,7 @@ void register_for(const char* name) {
   {
     verify::remedy s{"seed, whole budget", {}, {}};
     s.solver.tolerance = 0;
-    settings.emplace_back("whole_budget", s);
+    settings.emplace_back("whole_budget", s, true);
   }
   // the remedies as `qmpc check --remedies` names and sets them (verify/src/remedies.cpp)
   const std::vector<verify::remedy> remedies = verify::default_remedies(sc);
@@ -180,16 +192,17 @@ void register_for(const char* name) {
            {"polish", "polish"},
            {"5_sweeps_polish", "5 sweeps, polish"},
            {"shifted_warm_1_sweeps_polish_1e-3", "1 sweep, polish 1e-3, shifted warm"}})
-    settings.emplace_back(label, named(remedy_name));
+    settings.emplace_back(label, named(remedy_name), false);
   // the last one cold, after 1 and 2 sweeps: what the shifted warm start buys
   for (const int sweeps : {1, 2}) {
     verify::remedy cold = named("1 sweep, polish 1e-3, shifted warm");
     cold.solver.max_sweeps = sweeps;
     cold.options = {};
-    settings.emplace_back(std::to_string(sweeps) + "_sweeps_polish_1e-3", cold);
+    settings.emplace_back(std::to_string(sweeps) + "_sweeps_polish_1e-3", cold, false);
   }
-  for (const auto& [label, s] : settings)
-    benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s);
+  for (const auto& [label, s, whole] : settings)
+    benchmark::RegisterBenchmark(("loop/" + std::string(name) + "/" + label).c_str(), loop<T>, s,
+                                 whole);
 }
 
 void register_all() {

@@ -52,10 +52,16 @@ std::string cost_text(const target::measurement& m, const target::target_spec& t
   s += fmt::format("footprint: step code {} B, offline data {} B (flash), workspace {} B (RAM)\n",
                    m.size.code_bytes, m.size.data_bytes, m.size.workspace_bytes);
   for (const target::case_cost& c : m.cases) {
-    s += fmt::format("\n{} (step {}, {} after {} sweeps): {} instructions, {:.0f} cycles "
+    const std::string computed =
+        c.host.computed_sweeps < c.host.sweeps
+            ? fmt::format(", {0} computed: sweep {0} changed no multiplier, and the rest would "
+                          "repeat it",
+                          c.host.computed_sweeps)
+            : std::string();
+    s += fmt::format("\n{} (step {}, {} after {} sweeps{}): {} instructions, {:.0f} cycles "
                      "(modelled, {})\n",
-                     c.host.name, c.host.step, c.host.status, c.host.sweeps, c.instructions,
-                     c.modelled_cycles, to_string(t.core));
+                     c.host.name, c.host.step, c.host.status, c.host.sweeps, computed,
+                     c.instructions, c.modelled_cycles, to_string(t.core));
     if (!c.bits_match) s += "  mismatch: " + c.mismatch + "\n";
     std::vector<std::pair<std::uint64_t, std::string>> fns;
     for (const auto& [f, n] : c.functions) fns.emplace_back(n, f);

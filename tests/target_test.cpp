@@ -8,6 +8,7 @@
 #include <qmpc/core/controller.hpp>
 #include <qmpc/target/cycle_model.hpp>
 #include <qmpc/target/export.hpp>
+#include <qmpc/target/measure.hpp>
 
 #include <gtest/gtest.h>
 
@@ -81,6 +82,50 @@ TEST(TargetExport, TheHeaderHoldsTheHostsRoundedData) {
               std::string::npos);
     EXPECT_EQ(files.size(), target::portable_headers().size() + 2) << "header, portable, README";
   }
+}
+
+// The cases that `qmpc cost` measures carry the sweeps the target's step computes: the bare step
+// in the typed format (no trace, events not counted), run from each case's recorded state, ends
+// its sweeps where the host's record says, and the case "most sweeps" is the first step of the
+// loop with the most of them. On the constrained double integrator in q15.16 the first
+// constrained step computes fewer sweeps than its budget (a sweep changes no multiplier), and the
+// step with the most computes all 40.
+TEST(TargetCases, MostSweepsAreTheMostTheTargetComputes) {
+  using q = fixed<15, 16>;
+  const scenario sc = builtin("double_integrator_constrained.json");
+  const std::vector<target::step_case> cases =
+      target::recorded_cases(sc, parse_scalar_name("q15.16"));
+  const controller_data<q> data = make_controller_data<q>(prepare_controller(sc.problem));
+  hildreth_workspace<q> ws(data.solver.dims);
+  const auto values = [](const std::vector<std::int64_t>& raw) {
+    std::vector<q> v;
+    for (const std::int64_t r : raw) v.push_back(q::from_raw(static_cast<std::int32_t>(r)));
+    return v;
+  };
+  bool fewer = false;
+  for (const target::step_case& c : cases) {
+    std::vector<q> xm_prev = values(c.xm_prev), u_prev = values(c.u_prev);
+    const std::vector<q> lambda = values(c.lambda_before), xm = values(c.xm), r = values(c.r);
+    std::vector<q> x(static_cast<std::size_t>(data.solver.dims.nx())), u(u_prev.size()),
+        du(u_prev.size());
+    for (std::size_t i = 0; i < lambda.size(); ++i)
+      ws.lambda(static_cast<Eigen::Index>(i)) = lambda[i];
+    const controller_buffers<q> b{ws.buffers(),  x.data(), xm_prev.data(),
+                                  u_prev.data(), u.data(), du.data()};
+    const controller_outcome<q> o = controller_step(data.view(), b, xm.data(), r.data());
+    EXPECT_EQ(o.sweeps, c.sweeps) << c.name;
+    EXPECT_EQ(o.computed_sweeps, c.computed_sweeps) << c.name;
+    EXPECT_LE(c.computed_sweeps, c.sweeps) << c.name;
+    fewer = fewer || c.computed_sweeps < c.sweeps;
+    for (std::size_t i = 0; i < c.dU.size(); ++i)
+      EXPECT_EQ(ws.dU(static_cast<Eigen::Index>(i)).raw(), c.dU[i]) << c.name << " dU " << i;
+  }
+  EXPECT_TRUE(fewer) << "no case computed fewer sweeps than its budget";
+  ASSERT_FALSE(cases.empty());
+  const target::step_case& most = cases.back();
+  EXPECT_NE(most.name.find("most sweeps"), std::string::npos);
+  for (const target::step_case& c : cases) EXPECT_LE(c.computed_sweeps, most.computed_sweeps);
+  EXPECT_EQ(most.computed_sweeps, sc.problem.solver.max_sweeps);
 }
 
 TEST(TargetExport, RefusesWhatATargetCannotRun) {

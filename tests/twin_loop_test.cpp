@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <string>
 
 namespace qmpc::test {
@@ -71,7 +72,11 @@ TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
 }
 
 // The trace policy changes no bit: the step with the verifier's recording trace (the runner) and
-// the bare step (no_trace, what a target runs) give the same inputs at every step.
+// the bare step (no_trace, what a target runs) give the same inputs at every step. In a Q format
+// whose events are not counted and whose accumulator saturates, the bare step ends the sweeps
+// once one changes no lambda_i (repeats_are_exact): it computes fewer sweeps on this loop (the
+// tolerance rounds to 0 in q15.16 and q7.8, so only the budget ends the others), and still gives
+// the bits of the whole budget, which the traced step computes.
 template <class T>
 class TraceChangesNoBit : public ::testing::Test {};
 using traced_types =
@@ -88,18 +93,32 @@ TYPED_TEST(TraceChangesNoBit, OverTheQuadcopterLoop) {
   traced.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
                matrix_cast<R>(setup.reference));
   std::size_t k = 0;
+  long sweeps = 0, computed = 0;
   verify::step_record rec;
   run_plant_loop<R>(sc.problem, setup,
                     [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
                       traced.step(xm, rec);
                       EXPECT_EQ(matrix_cast<double>(rec.u), bare[k].u) << "step " << k;
                       EXPECT_EQ(matrix_cast<double>(rec.dU), bare[k].dU) << "step " << k;
+                      EXPECT_EQ(matrix_cast<double>(rec.lambda), bare[k].lambda) << "step " << k;
                       EXPECT_EQ(rec.sweeps, bare[k].sweeps) << "step " << k;
+                      EXPECT_EQ(rec.status, bare[k].status) << "step " << k;
+                      EXPECT_EQ(rec.last_dlambda2, bare[k].last_dlambda2) << "step " << k;
+                      EXPECT_LE(bare[k].computed_sweeps, bare[k].sweeps) << "step " << k;
+                      sweeps += bare[k].sweeps;
+                      computed += bare[k].computed_sweeps;
                       ++k;
                       return rec.u;
                     });
   EXPECT_EQ(k, bare.size());
   EXPECT_FALSE(traced.ranges().empty());
+  if constexpr (repeats_are_exact<T, no_trace>) {
+    EXPECT_LT(computed, sweeps) << "no sweep was left out";
+  } else {
+    EXPECT_EQ(computed, sweeps) << "floating point and a wrapping accumulator compute every sweep";
+  }
+  std::cout << scalar_traits<T>::name() << ": " << computed << " of " << sweeps
+            << " sweeps computed\n";
 }
 
 } // namespace

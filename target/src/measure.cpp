@@ -95,11 +95,12 @@ std::string cases_header(const scalar_spec& spec, const std::vector<step_case>& 
   h += fmt::format("inline constexpr unsigned case_count = {};\n", cases.size());
   h += "inline constexpr step_case cases[] = {\n";
   for (const step_case& c : cases)
-    h += fmt::format("    // {}: step {} of the closed loop, {} after {} sweeps on the host\n"
+    h += fmt::format("    // {}: step {} of the closed loop, {} after {} sweeps on the host "
+                     "({} computed)\n"
                      "    {{{}, {}, {}, {}, {}}},\n",
-                     c.name, c.step, c.status, c.sweeps, scalars(spec, c.xm_prev),
-                     scalars(spec, c.u_prev), scalars(spec, c.lambda_before), scalars(spec, c.xm),
-                     scalars(spec, c.r));
+                     c.name, c.step, c.status, c.sweeps, c.computed_sweeps,
+                     scalars(spec, c.xm_prev), scalars(spec, c.u_prev),
+                     scalars(spec, c.lambda_before), scalars(spec, c.xm), scalars(spec, c.r));
   return h + "};\n} // namespace qmpc_measure\n";
 }
 
@@ -356,11 +357,14 @@ std::vector<step_case> recorded_cases(const scenario& sc, const scalar_spec& spe
         const verify::controller_image before = runner->image();
         runner->step(xm, rec);
         const verify::controller_image after = runner->image();
-        all.push_back({"", k, to_string(rec.status), rec.sweeps, before.xm_prev, before.u_prev,
-                       before.lambda, after.xm, before.r, after.dU, after.lambda});
+        all.push_back({"", k, to_string(rec.status), rec.sweeps, rec.computed_sweeps,
+                       before.xm_prev, before.u_prev, before.lambda, after.xm, before.r, after.dU,
+                       after.lambda});
         return rec.u;
       });
   // the first unconstrained step, the first constrained one, and the first with the most sweeps
+  // that the target's step computes (in a Q format it computes none after a sweep that changed
+  // no multiplier: the budget's last sweeps are then not the most work)
   std::vector<std::pair<std::string, std::size_t>> picks;
   const auto first = [&](auto&& pred) -> std::optional<std::size_t> {
     for (std::size_t i = 0; i < all.size(); ++i)
@@ -372,9 +376,9 @@ std::vector<step_case> recorded_cases(const scenario& sc, const scalar_spec& spe
   if (auto i = first([](const step_case& c) { return c.status != "unconstrained_optimal"; }))
     picks.emplace_back("constrained", *i);
   int most = -1;
-  for (const step_case& c : all) most = std::max(most, c.sweeps);
+  for (const step_case& c : all) most = std::max(most, c.computed_sweeps);
   if (most > 0)
-    if (auto i = first([&](const step_case& c) { return c.sweeps == most; }))
+    if (auto i = first([&](const step_case& c) { return c.computed_sweeps == most; }))
       picks.emplace_back("most sweeps", *i);
   std::vector<step_case> out;
   for (const auto& pick : picks) {

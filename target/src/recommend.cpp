@@ -323,6 +323,7 @@ nlohmann::json to_json(const measurement& m) {
                      {"step", c.host.step},
                      {"host_status", c.host.status},
                      {"host_sweeps", c.host.sweeps},
+                     {"computed_sweeps", c.host.computed_sweeps},
                      {"instructions", c.instructions},
                      {"modelled_cycles", c.modelled_cycles},
                      {"by_class", c.classes},

@@ -137,6 +137,7 @@ struct closed_loop_sample {
   vector<double> lambda;
   hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
+  int computed_sweeps = 0; ///< fewer than sweeps where the step ended repeats (repeats_are_exact)
   double last_dlambda2 = 0;
   double projection_distance = 0;
   fixed_event_counts events; ///< fixed-point events during the controller step (counted types)
@@ -162,6 +163,7 @@ std::vector<closed_loop_sample> simulate(const mpc_problem& pb, const closed_loo
     s.lambda = matrix_cast<double>(ctrl.workspace().lambda);
     s.status = st.status;
     s.sweeps = st.sweeps;
+    s.computed_sweeps = st.computed_sweeps;
     s.last_dlambda2 = scalar_traits<T>::to_double(st.last_dlambda2);
     s.projection_distance = scalar_traits<T>::to_double(st.projection_distance);
     out.push_back(std::move(s));

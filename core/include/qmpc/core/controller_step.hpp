@@ -41,8 +41,9 @@ struct controller_outcome {
   hildreth_status status;
   int sweeps;
   T last_dlambda2;
-  T projection_distance; ///< max |applied du - computed du| (0 unless projection is on)
-  bool polished;         ///< polish: the answer is the polished KKT point
+  T projection_distance;   ///< max |applied du - computed du| (0 unless projection is on)
+  bool polished;           ///< polish: the answer is the polished KKT point
+  int computed_sweeps = 0; ///< the sweeps computed (hildreth_outcome::computed_sweeps)
 };
 
 template <class T, class Trace>
@@ -87,7 +88,7 @@ controller_outcome<T> controller_step(const controller_view<T>& d, const control
   }
   for (int i = 0; i < n; ++i) b.xm_prev[i] = xm[i];
   for (int j = 0; j < p; ++j) b.u_prev[j] = b.u[j];
-  return {h.status, h.sweeps, h.last_dlambda2, moved, h.polished};
+  return {h.status, h.sweeps, h.last_dlambda2, moved, h.polished, h.computed_sweeps};
 }
 
 /// The step without diagnostics: what a target runs.

@@ -121,9 +121,12 @@ struct hildreth_buffers {
 template <class T>
 struct hildreth_outcome {
   hildreth_status status;
-  int sweeps;
+  int sweeps;      ///< the procedure's sweeps (the budget when it ran out)
   T last_dlambda2; ///< ||lambda - lambda_prev||^2 of the last sweep
   bool polished;   ///< polish: lambda is the polished KKT point (the sweeps' lambda otherwise)
+  /// The sweeps computed: fewer than `sweeps` where a sweep left every lambda_i as it was and the
+  /// step knew that the rest of the budget would repeat it (repeats_are_exact).
+  int computed_sweeps = 0;
 };
 
 /// The trace policy that records nothing.
@@ -318,6 +321,32 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
   return false;
 }
 
+/// Whether the step may end the sweeps once one leaves every lambda_i as it was. A sweep is a
+/// function of lambda and g = T lambda alone (and of constants), so such a sweep is repeated, bit
+/// for bit, by every sweep after it: the rest of the budget would change nothing, and the step
+/// returns what it would have returned after it (the same lambda, dU, status and sweep count;
+/// `computed_sweeps` says how many it computed). Where the stop test can pass (a tolerance above
+/// 0 in T), the unchanged sweep already passes it; the shortcut matters where the tolerance
+/// rounds to 0 in T (a Q format coarser than the seed's 1e-7: q15.16 on the built-in
+/// quadcopter). The step knows the sweep changed nothing when the exact sum of the squared
+/// changes is 0 in the accumulator: so only in a Q format whose accumulator saturates (a sum of
+/// squares that wraps could come back to 0), with a trace that records nothing (a trace sees
+/// every sweep) and events that are not counted (the repeats' saturations would be missing
+/// from the counts).
+template <class T, class Trace>
+constexpr bool ends_repeats() {
+  if constexpr (scalar_traits<T>::kind != scalar_kind::fixed_point || counts_events<T> ||
+                !std::is_same_v<Trace, no_trace>) {
+    return false;
+  } else if constexpr (requires { requires !scalar_traits<T>::accumulator_wraps(); }) {
+    return true;
+  } else {
+    return false;
+  }
+}
+template <class T, class Trace>
+inline constexpr bool repeats_are_exact = ends_repeats<T, Trace>();
+
 /// One QP: Hildreth's sweeps from lambda = 0 (or, with warm_start, from the buffers' lambda).
 template <class T, class Trace>
 hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buffers<T>& b,
@@ -360,7 +389,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
       trace.value(quantity::dU, b.dU[i]);
     }
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
-    return {hildreth_status::unconstrained_optimal, 0, zero, false};
+    return {hildreth_status::unconstrained_optimal, 0, zero, false, 0};
   }
   if (!warm_start)
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
@@ -412,7 +441,11 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     if (inv_diag[i] < zero) zero_where_w_nonnegative = false;
 
   const int* const partner = d.partner;
-  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero, false};
+  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero, false, 0};
+  constexpr bool may_end_repeats = repeats_are_exact<T, Trace>;
+  // a trace that watches the sweeps sees the multipliers they start from (no_trace has no such
+  // member: nothing to compile)
+  if constexpr (requires { trace.sweeps_start(lambda, m); }) trace.sweeps_start(lambda, m);
   for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
     dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
     // lambda_i = next: the stop test's sum, and g = T lambda kept up to date
@@ -485,6 +518,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     }
     out.last_dlambda2 = norm2.result();
     out.sweeps = sweep;
+    out.computed_sweeps = sweep;
     trace.value(quantity::dlambda2, out.last_dlambda2);
     trace.sweep_done(sweep, lambda, m, out.last_dlambda2);
     // a trace that watches the sweeps (the verifier's count of sweeps needed) may end them; the
@@ -504,6 +538,12 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     if (stop) {
       out.status = hildreth_status::converged;
       break;
+    }
+    if constexpr (may_end_repeats) {
+      if (norm2.sum().value == 0) { // no lambda_i changed: every later sweep repeats this one
+        out.sweeps = d.max_sweeps;
+        break;
+      }
     }
   }
   if constexpr (divides<T>) {

@@ -327,6 +327,7 @@ struct scalar_traits<qvalue> {
     int128 value = 0;
   };
   static constexpr scalar_kind kind = scalar_kind::fixed_point;
+  static constexpr bool counts_events = true; // into the counters of fixed_events.hpp
   /// The width the accumulator models (the typed one's).
   static int accumulator_bits() {
     return detail::qcontext().format().storage_bits() <= 32 ? 64 : 128;
@@ -391,6 +392,9 @@ struct scalar_traits<qvalue> {
   /// As the typed format: saturation keeps a product's sign, wrapping can turn it.
   static bool products_keep_sign() {
     return detail::qcontext().format().overflow != overflow_mode::wrap;
+  }
+  static bool accumulator_wraps() {
+    return detail::qcontext().format().overflow == overflow_mode::wrap;
   }
 };
 

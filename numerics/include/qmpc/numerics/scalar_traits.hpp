@@ -128,6 +128,11 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
   };
 
   static constexpr scalar_kind kind = scalar_kind::fixed_point;
+  /// Whether its operations count their events (saturations, wraps) as they happen.
+  static constexpr bool counts_events = E::records;
+  /// Whether a sum that leaves the accumulator wraps (else it saturates: a sum of terms >= 0 with
+  /// one above 0 stays above 0).
+  static constexpr bool accumulator_wraps() { return std::same_as<O, wrap>; }
   static constexpr int precision_bits = F;
   /// The accumulator's width in bits (a sum of products leaves it beyond 2^(bits-1) - 1).
   static constexpr int accumulator_bits() { return 8 * static_cast<int>(sizeof(acc_rep)); }
@@ -229,6 +234,25 @@ bool products_keep_sign() {
   }
 }
 
+/// Whether T's operations count events as they happen (a Q format with counted_events, the
+/// run-time format): work that a step leaves out because its result is known would then be
+/// missing from the counts.
+template <class T>
+inline constexpr bool counts_events = requires {
+  requires scalar_traits<T>::counts_events;
+};
+
+/// Whether a sum that leaves T's accumulator wraps (a Q format that wraps; floating point and a
+/// type that does not say: no).
+template <class T>
+bool accumulator_wraps() {
+  if constexpr (requires { scalar_traits<T>::accumulator_wraps(); }) {
+    return scalar_traits<T>::accumulator_wraps();
+  } else {
+    return false;
+  }
+}
+
 /// Whether T rounds relative to a value's size (floating point, the reference), so that a
 /// computed sum's error grows with its terms: the polish then checks that its KKT point is clear
 /// of that error (core/hildreth_step.hpp). A Q format's sums are exact in the accumulator and
@@ -297,6 +321,8 @@ public:
     return *this;
   }
   [[nodiscard]] constexpr T result() const { return scalar_traits<T>::round(acc_); }
+  /// The exact sum so far, before its rounding into T.
+  [[nodiscard]] constexpr const typename scalar_traits<T>::accumulator& sum() const { return acc_; }
 
 private:
   typename scalar_traits<T>::accumulator acc_ = scalar_traits<T>::zero_accumulator();

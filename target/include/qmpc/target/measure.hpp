@@ -59,11 +59,12 @@ toolchain find_toolchain();
 
 /// A step measured at a state the host recorded: the closed loop's step `step`.
 struct step_case {
-  std::string name; ///< "unconstrained", "constrained", "most sweeps" (joined when one step is
-                    ///< several)
+  std::string name; ///< "unconstrained", "constrained", "most sweeps" (the most that the target's
+                    ///< step computes; joined when one step is several)
   int step = 0;
   std::string status; ///< the host's
   int sweeps = 0;
+  int computed_sweeps = 0; ///< the sweeps the target's step computes (step_record::computed_sweeps)
   std::vector<std::int64_t> xm_prev, u_prev, lambda_before, xm, r; ///< raw, the step's input
   std::vector<std::int64_t> dU, lambda;                            ///< raw, the host's answer
 };

@@ -37,6 +37,10 @@ struct representation_info {
 struct step_record {
   hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
+  /// The sweeps that the step without a trace computes: in a Q format whose events are not
+  /// counted (a target's) it ends the sweeps once one leaves every lambda_i as it was
+  /// (repeats_are_exact, core/hildreth_step.hpp); `sweeps` otherwise.
+  int computed_sweeps = 0;
   bool polished = false; ///< polish: the answer is the polished KKT point
   double last_dlambda2 = 0;
   double projection_distance = 0;

@@ -49,7 +49,28 @@ public:
     }
   }
 
-  void sweep_done(int, const T* lambda, int m, const T& dlambda2) {
+  /// The multipliers the sweeps start from (a Q format: to find the first sweep that leaves them
+  /// all as they were).
+  void sweeps_start(const T* lambda, int m) {
+    first_repeat_ = 0;
+    if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point)
+      previous_.assign(lambda, lambda + m);
+  }
+  /// The first sweep of the last QP that left every lambda_i as it was (0: none did), where T is a
+  /// Q format: a target's step (events not counted) computes no sweep after it.
+  [[nodiscard]] int first_repeat() const { return first_repeat_; }
+
+  void sweep_done(int sweep, const T* lambda, int m, const T& dlambda2) {
+    if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point) {
+      if (first_repeat_ == 0) {
+        bool same = previous_.size() == static_cast<std::size_t>(m);
+        for (int i = 0; i < m && same; ++i)
+          same = scalar_traits<T>::to_raw(previous_[static_cast<std::size_t>(i)]) ==
+                 scalar_traits<T>::to_raw(lambda[i]);
+        if (same) first_repeat_ = sweep;
+        previous_.assign(lambda, lambda + m);
+      }
+    }
     if (!options_.record_sweeps || record_ == nullptr) return;
     fnv1a h;
     for (int i = 0; i < m; ++i)
@@ -78,6 +99,8 @@ private:
   std::vector<quantity> order_;
   fixed_event_counts last_;
   step_record* record_ = nullptr;
+  std::vector<T> previous_; ///< a Q format: lambda after the last sweep
+  int first_repeat_ = 0;
 };
 
 /// No format to install: every type but the run-time Q format carries its format in the type.
@@ -129,6 +152,7 @@ public:
     out.status = o.status;
     out.polished = o.polished;
     out.sweeps = o.sweeps;
+    out.computed_sweeps = computed_sweeps(o.sweeps);
     out.last_dlambda2 = scalar_traits<T>::to_double(o.last_dlambda2);
     out.projection_distance = scalar_traits<T>::to_double(o.projection_distance);
     out.dU = exact(ws_.dU);
@@ -154,6 +178,7 @@ public:
     out.status = o.status;
     out.polished = o.polished;
     out.sweeps = o.sweeps;
+    out.computed_sweeps = computed_sweeps(o.sweeps);
     out.last_dlambda2 = scalar_traits<T>::to_double(o.last_dlambda2);
     out.dU = exact(ws_.dU);
     out.lambda = exact(ws_.lambda);
@@ -244,6 +269,12 @@ private:
     vector<R> out(v.size());
     for (Eigen::Index i = 0; i < out.size(); ++i) out(i) = to_reference(v(i));
     return out;
+  }
+  /// The sweeps the step without a trace computes (step_record::computed_sweeps).
+  [[nodiscard]] int computed_sweeps(int sweeps) const {
+    const int first = trace_.first_repeat();
+    if (accumulator_wraps<T>()) return sweeps; // a wrapping sum of squares: no shortcut
+    return first > 0 && first < sweeps ? first : sweeps;
   }
   void begin(step_record& out) {
     out.dlambda2.clear();
