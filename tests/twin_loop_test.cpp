@@ -11,13 +11,17 @@
 
 #include <qmpc/core/scenario.hpp>
 #include <qmpc/numerics/builtin_formats.hpp>
+#include <qmpc/numerics/fixed_events.hpp>
 #include <qmpc/numerics/io.hpp>
+#include <qmpc/numerics/qvalue.hpp>
+#include <qmpc/verify/remedies.hpp>
 #include <qmpc/verify/runner_impl.hpp>
 
 #include <gtest/gtest.h>
 
 #include <iostream>
 #include <string>
+#include <utility>
 
 namespace qmpc::test {
 namespace {
@@ -72,20 +76,30 @@ TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
 }
 
 // The trace policy changes no bit: the step with the verifier's recording trace (the runner) and
-// the bare step (no_trace, what a target runs) give the same inputs at every step. In a Q format
-// whose events are not counted and whose accumulator saturates, the bare step ends the sweeps
-// once one changes no lambda_i (repeats_are_exact): it computes fewer sweeps on this loop (the
-// tolerance rounds to 0 in q15.16 and q7.8, so only the budget ends the others), and still gives
-// the bits of the whole budget, which the traced step computes.
+// the bare step (no_trace, what a target runs) give the same inputs at every step, with the
+// seed's settings and with every remedy of `qmpc check --remedies` (two-sided rows,
+// over-relaxation, the KKT stop test, the polish, the shifted warm start). In a Q format whose
+// events are not counted and whose accumulator saturates, the bare step ends the sweeps once one
+// changes no lambda_i (repeats_are_exact): with the seed's settings it computes fewer sweeps on
+// this loop (the tolerance rounds to 0 in q15.16 and q7.8, so only the budget ends the others),
+// where the runner's record says, and still gives the bits of the whole budget, which the traced
+// step computes.
 template <class T>
 class TraceChangesNoBit : public ::testing::Test {};
 using traced_types =
     ::testing::Types<double, float, fixed<15, 16>, fixed<7, 8>, fixed<15, 16, round_floor, wrap>>;
 TYPED_TEST_SUITE(TraceChangesNoBit, traced_types);
 
-TYPED_TEST(TraceChangesNoBit, OverTheQuadcopterLoop) {
-  using T = TypeParam;
-  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+static_assert(repeats_are_exact<fixed<15, 16>, no_trace>);
+static_assert(!repeats_are_exact<fixed<15, 16>, verify::recording_trace<fixed<15, 16>>>);
+static_assert(!repeats_are_exact<counted_fixed<15, 16>, no_trace>, "its events are counted");
+static_assert(!repeats_are_exact<fixed<15, 16, round_nearest, wrap>, no_trace>, "it wraps");
+static_assert(!repeats_are_exact<qvalue, no_trace>, "it counts its events");
+static_assert(!repeats_are_exact<double, no_trace>);
+
+/// The loop of `sc` with both steps; returns {sweeps, computed sweeps} of the bare step.
+template <class T>
+std::pair<long, long> compare_traced_and_bare(const scenario& sc, const std::string& what) {
   const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
   const std::vector<closed_loop_sample> bare = simulate<T, R>(sc.problem, setup);
   verify::runner_impl<T> traced(prepare_controller(sc.problem),
@@ -95,23 +109,31 @@ TYPED_TEST(TraceChangesNoBit, OverTheQuadcopterLoop) {
   std::size_t k = 0;
   long sweeps = 0, computed = 0;
   verify::step_record rec;
-  run_plant_loop<R>(sc.problem, setup,
-                    [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
-                      traced.step(xm, rec);
-                      EXPECT_EQ(matrix_cast<double>(rec.u), bare[k].u) << "step " << k;
-                      EXPECT_EQ(matrix_cast<double>(rec.dU), bare[k].dU) << "step " << k;
-                      EXPECT_EQ(matrix_cast<double>(rec.lambda), bare[k].lambda) << "step " << k;
-                      EXPECT_EQ(rec.sweeps, bare[k].sweeps) << "step " << k;
-                      EXPECT_EQ(rec.status, bare[k].status) << "step " << k;
-                      EXPECT_EQ(rec.last_dlambda2, bare[k].last_dlambda2) << "step " << k;
-                      EXPECT_LE(bare[k].computed_sweeps, bare[k].sweeps) << "step " << k;
-                      sweeps += bare[k].sweeps;
-                      computed += bare[k].computed_sweeps;
-                      ++k;
-                      return rec.u;
-                    });
-  EXPECT_EQ(k, bare.size());
-  EXPECT_FALSE(traced.ranges().empty());
+  run_plant_loop<R>(
+      sc.problem, setup, [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+        traced.step(xm, rec);
+        EXPECT_EQ(matrix_cast<double>(rec.u), bare[k].u) << what << " step " << k;
+        EXPECT_EQ(matrix_cast<double>(rec.dU), bare[k].dU) << what << " step " << k;
+        EXPECT_EQ(matrix_cast<double>(rec.lambda), bare[k].lambda) << what << " step " << k;
+        EXPECT_EQ(rec.sweeps, bare[k].sweeps) << what << " step " << k;
+        EXPECT_EQ(rec.status, bare[k].status) << what << " step " << k;
+        EXPECT_EQ(rec.last_dlambda2, bare[k].last_dlambda2) << what << " step " << k;
+        EXPECT_EQ(rec.computed_sweeps, bare[k].computed_sweeps) << what << " step " << k;
+        EXPECT_LE(bare[k].computed_sweeps, bare[k].sweeps) << what << " step " << k;
+        sweeps += bare[k].sweeps;
+        computed += bare[k].computed_sweeps;
+        ++k;
+        return rec.u;
+      });
+  EXPECT_EQ(k, bare.size()) << what;
+  EXPECT_FALSE(traced.ranges().empty()) << what;
+  return {sweeps, computed};
+}
+
+TYPED_TEST(TraceChangesNoBit, OverTheQuadcopterLoop) {
+  using T = TypeParam;
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  const auto [sweeps, computed] = compare_traced_and_bare<T>(sc, "seed");
   if constexpr (repeats_are_exact<T, no_trace>) {
     EXPECT_LT(computed, sweeps) << "no sweep was left out";
   } else {
@@ -119,6 +141,13 @@ TYPED_TEST(TraceChangesNoBit, OverTheQuadcopterLoop) {
   }
   std::cout << scalar_traits<T>::name() << ": " << computed << " of " << sweeps
             << " sweeps computed\n";
+  for (const verify::remedy& r : verify::default_remedies(sc)) {
+    const auto [rs, rc] = compare_traced_and_bare<T>(verify::with_remedy(sc, r), r.name);
+    if constexpr (!repeats_are_exact<T, no_trace>) {
+      EXPECT_EQ(rc, rs) << r.name;
+    }
+    std::cout << "  " << r.name << ": " << rc << " of " << rs << " sweeps computed\n";
+  }
 }
 
 } // namespace

@@ -325,10 +325,11 @@ bool hildreth_polish(const hildreth_view<T>& d, const hildreth_buffers<T>& b, Tr
 /// function of lambda and g = T lambda alone (and of constants), so such a sweep is repeated, bit
 /// for bit, by every sweep after it: the rest of the budget would change nothing, and the step
 /// returns what it would have returned after it (the same lambda, dU, status and sweep count;
-/// `computed_sweeps` says how many it computed). Where the stop test can pass (a tolerance above
-/// 0 in T), the unchanged sweep already passes it; the shortcut matters where the tolerance
+/// `computed_sweeps` says how many it computed). With the seed's stop test and a tolerance above
+/// 0 in T the unchanged sweep already passes it; the shortcut matters where the tolerance
 /// rounds to 0 in T (a Q format coarser than the seed's 1e-7: q15.16 on the built-in
-/// quadcopter). The step knows the sweep changed nothing when the exact sum of the squared
+/// quadcopter), and with the KKT stop test (a remedy), which an unchanged sweep need not pass.
+/// The step knows the sweep changed nothing when the exact sum of the squared
 /// changes is 0 in the accumulator: so only in a Q format whose accumulator saturates (a sum of
 /// squares that wraps could come back to 0), with a trace that records nothing (a trace sees
 /// every sweep) and events that are not counted (the repeats' saturations would be missing
@@ -338,8 +339,10 @@ constexpr bool ends_repeats() {
   if constexpr (scalar_traits<T>::kind != scalar_kind::fixed_point || counts_events<T> ||
                 !std::is_same_v<Trace, no_trace>) {
     return false;
-  } else if constexpr (requires { requires !scalar_traits<T>::accumulator_wraps(); }) {
-    return true;
+  } else if constexpr (requires {
+                         typename std::bool_constant<scalar_traits<T>::accumulator_wraps()>;
+                       }) {
+    return !scalar_traits<T>::accumulator_wraps(); // stated at compile time
   } else {
     return false;
   }

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <limits>
 #include <string_view>
+#include <type_traits>
 
 namespace qmpc {
 
@@ -238,9 +239,15 @@ bool products_keep_sign() {
 /// run-time format): work that a step leaves out because its result is known would then be
 /// missing from the counts.
 template <class T>
-inline constexpr bool counts_events = requires {
-  requires scalar_traits<T>::counts_events;
-};
+constexpr bool counts_events_of() {
+  if constexpr (requires { typename std::bool_constant<scalar_traits<T>::counts_events>; }) {
+    return scalar_traits<T>::counts_events;
+  } else {
+    return false;
+  }
+}
+template <class T>
+inline constexpr bool counts_events = counts_events_of<T>();
 
 /// Whether a sum that leaves T's accumulator wraps (a Q format that wraps; floating point and a
 /// type that does not say: no).

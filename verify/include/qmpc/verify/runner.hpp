@@ -37,9 +37,10 @@ struct representation_info {
 struct step_record {
   hildreth_status status = hildreth_status::unconstrained_optimal;
   int sweeps = 0;
-  /// The sweeps that the step without a trace computes: in a Q format whose events are not
-  /// counted (a target's) it ends the sweeps once one leaves every lambda_i as it was
-  /// (repeats_are_exact, core/hildreth_step.hpp); `sweeps` otherwise.
+  /// The sweeps that a target's step computes for this QP: the typed format without a trace and
+  /// without counted events, which in a Q format whose accumulator saturates ends the sweeps
+  /// once one leaves every lambda_i as it was (repeats_are_exact, core/hildreth_step.hpp);
+  /// `sweeps` otherwise. (The runner's own step, which traces, computes `sweeps`.)
   int computed_sweeps = 0;
   bool polished = false; ///< polish: the answer is the polished KKT point
   double last_dlambda2 = 0;
