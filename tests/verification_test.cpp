@@ -165,6 +165,14 @@ TEST(Check, AnAnswerThatIsNotFiniteHasNoFiniteWorstError) {
   EXPECT_EQ(f16.loop_u.bits, 0.0);
   const std::string text = reports::to_text(rep);
   EXPECT_EQ(text.find("-nan"), std::string::npos) << text;
+  // a move that is not a number is within no limit
+  EXPECT_EQ(text.find("within the rate limits"), std::string::npos) << text;
+  EXPECT_EQ(text.find("within the input limits"), std::string::npos) << text;
+  EXPECT_NE(text.find("worst rate violation not a number (du_min[input 1], step 1: the applied "
+                      "value is not finite); worst input violation not a number (u_min[input 1], "
+                      "step 1"),
+            std::string::npos)
+      << text;
   EXPECT_NE(text.find("closed loop u nan (0.0 bits of the u range), y nan (0.0 bits)"),
             std::string::npos)
       << text;

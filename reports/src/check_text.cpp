@@ -55,14 +55,26 @@ std::string numbers(const representation_check& c) {
                      c.worst_kkt.dual_violation, c.worst_kkt.complementarity,
                      c.worst_distance_to_optimum);
   out += "  applied moves: ";
-  out += c.worst_du.amount > 0
-             ? fmt::format("worst rate violation {:.3g} ({}, {:.2f}x the limit, step {})",
-                           c.worst_du.amount, c.worst_du.row, c.worst_du.fraction, c.worst_du.step)
-             : std::string("within the rate limits");
-  out += c.worst_u.amount > 0
-             ? fmt::format("; worst input violation {:.3g} ({}, {:.2f}x, step {})",
-                           c.worst_u.amount, c.worst_u.row, c.worst_u.fraction, c.worst_u.step)
-             : std::string("; within the input limits");
+  // a move or input that is not a number meets no limit: its violation is NaN, not 0
+  const auto not_a_number = [](const char* what, const auto& w) {
+    return fmt::format("{} not a number ({}, step {}: the applied value is not finite)", what,
+                       w.row, w.step);
+  };
+  if (std::isnan(c.worst_du.amount))
+    out += not_a_number("worst rate violation", c.worst_du);
+  else
+    out +=
+        c.worst_du.amount > 0
+            ? fmt::format("worst rate violation {:.3g} ({}, {:.2f}x the limit, step {})",
+                          c.worst_du.amount, c.worst_du.row, c.worst_du.fraction, c.worst_du.step)
+            : std::string("within the rate limits");
+  if (std::isnan(c.worst_u.amount))
+    out += "; " + not_a_number("worst input violation", c.worst_u);
+  else
+    out += c.worst_u.amount > 0
+               ? fmt::format("; worst input violation {:.3g} ({}, {:.2f}x, step {})",
+                             c.worst_u.amount, c.worst_u.row, c.worst_u.fraction, c.worst_u.step)
+               : std::string("; within the input limits");
   out += "\n";
   out += fmt::format("  convergence: budget hit on {} of {} steps ({:.1f}%); sweeps median {:.0f}, "
                      "90th percentile {:.0f}, max {:.0f}\n",
