@@ -178,6 +178,23 @@ TEST(Check, AnAnswerThatIsNotFiniteHasNoFiniteWorstError) {
       << text;
 }
 
+// A limit broken many times over is said in three significant digits, as every other number of
+// the check (it was printed in full with two decimals: "(123456.70x the limit)").
+TEST(Check, ABrokenLimitIsSaidInThreeSignificantDigits) {
+  verify::representation_check r;
+  r.steps = 1;
+  r.worst_du = {5.0, 123456.7, "du_max[input 1]", 3};
+  r.worst_u = {0.25, 0.5, "u_min[input 2]", 4};
+  const std::vector<verify::finding> found = verify::judge(r, 40, verify::verdict_thresholds{});
+  std::string rate, input;
+  for (const verify::finding& f : found) {
+    if (f.id == verify::rule::rate_limit_broken) rate = f.message;
+    if (f.id == verify::rule::input_limit_broken) input = f.message;
+  }
+  EXPECT_EQ(rate, "the applied move exceeds du_max[input 1] by 5 (1.23e+05x the limit) at step 3");
+  EXPECT_EQ(input, "the applied input exceeds u_min[input 2] by 0.25 (0.5x the limit) at step 4");
+}
+
 // A QP that no move satisfies has no optimum to certify: the check counts those steps and says
 // so instead of calling the active set's last point a certified optimum (the constrained double
 // integrator with the output held in [2, 3], from y = 0, where the input and its rate limits

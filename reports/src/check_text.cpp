@@ -65,14 +65,14 @@ std::string numbers(const representation_check& c) {
   else
     out +=
         c.worst_du.amount > 0
-            ? fmt::format("worst rate violation {:.3g} ({}, {:.2f}x the limit, step {})",
+            ? fmt::format("worst rate violation {:.3g} ({}, {:.3g}x the limit, step {})",
                           c.worst_du.amount, c.worst_du.row, c.worst_du.fraction, c.worst_du.step)
             : std::string("within the rate limits");
   if (std::isnan(c.worst_u.amount))
     out += "; " + not_a_number("worst input violation", c.worst_u);
   else
     out += c.worst_u.amount > 0
-               ? fmt::format("; worst input violation {:.3g} ({}, {:.2f}x, step {})",
+               ? fmt::format("; worst input violation {:.3g} ({}, {:.3g}x, step {})",
                              c.worst_u.amount, c.worst_u.row, c.worst_u.fraction, c.worst_u.step)
                : std::string("; within the input limits");
   out += "\n";

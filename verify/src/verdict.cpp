@@ -97,7 +97,7 @@ const rule_definition rules[] = {
      },
      [](const context& c) -> std::optional<std::string> {
        if (!(c.r.worst_du.fraction > c.t.warn_violation)) return std::nullopt;
-       return fmt::format("the applied move exceeds {} by {:.3g} ({:.2f}x the limit) at step {}",
+       return fmt::format("the applied move exceeds {} by {:.3g} ({:.3g}x the limit) at step {}",
                           c.r.worst_du.row, c.r.worst_du.amount, c.r.worst_du.fraction,
                           c.r.worst_du.step);
      }},
@@ -108,7 +108,7 @@ const rule_definition rules[] = {
      },
      [](const context& c) -> std::optional<std::string> {
        if (!(c.r.worst_u.fraction > c.t.warn_violation)) return std::nullopt;
-       return fmt::format("the applied input exceeds {} by {:.3g} ({:.2f}x the limit) at step {}",
+       return fmt::format("the applied input exceeds {} by {:.3g} ({:.3g}x the limit) at step {}",
                           c.r.worst_u.row, c.r.worst_u.amount, c.r.worst_u.fraction,
                           c.r.worst_u.step);
      }},
