@@ -77,12 +77,14 @@ endif()
 # which keep the build's own optimisation. Under the sanitizers (clang, RelWithDebInfo) they are
 # built at -O0, which halves their compile time (731 s of compile jobs at -O1, 341 s at -O0);
 # a GCC release build was no faster with them at -O0 (a fresh-clone build span of 515 s, against
-# 413 s at -O1), so it keeps -O1. The programs whose time goes into code they
-# compile themselves (the exhaustive and random fixed-point tests) always get -O1
-# (QMPC_HEAVY_TEST_OPTIMIZATION): at -O0 they ran four times slower under ASan.
-set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-O1,-O0>" CACHE STRING
+# 413 s at -O1). It builds them at -Og: the release build's compile jobs took 397 s against 449 s
+# at -O1, and its ctest run 62.3 s against 61.8 s. The programs whose time goes into code they
+# compile themselves (the exhaustive and random fixed-point tests) get -O1 under the sanitizers
+# (QMPC_HEAVY_TEST_OPTIMIZATION): at -O0 they ran four times slower under ASan. In the release
+# build -Og serves them too: their compiles took 13 s less and their tests 6 s more.
+set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-Og,-O0>" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
-set(QMPC_HEAVY_TEST_OPTIMIZATION "-O1" CACHE STRING
+set(QMPC_HEAVY_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-Og,-O1>" CACHE STRING
     "Extra compile options of the test programs that spend their time in their own code")
 # The certificates' checker (exact rationals through GMP: its time is in GMP) under the
 # sanitizers: at -O0 its compile is cut and its tests ran no slower. Not for the libraries that

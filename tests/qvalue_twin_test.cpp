@@ -9,7 +9,6 @@
 #include "support/type_list.hpp"
 
 #include <qmpc/numerics/builtin_formats.hpp>
-#include <qmpc/numerics/io.hpp>
 #include <qmpc/numerics/qvalue.hpp>
 #include <qmpc/numerics/reference.hpp>
 
@@ -22,42 +21,147 @@
 #include <random>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace qmpc::test {
 namespace {
 
-/// One operation in both forms: equal raw results and equal events, or a message saying how
-/// they differ.
-template <class T>
-class twin_check {
-public:
-  twin_check() : context_(format_of<T>()) {}
+// Each case is an operation on operands, computed by one switch (value_of) for a typed format and
+// for the twin; the twin side and the failure text are compiled once (twin_eval, describe): 36
+// formats instantiate the switch, not a copy of every call site.
+enum class op {
+  add,
+  sub,
+  mul,
+  div,
+  neg,
+  abs,
+  sqrt,
+  floor,
+  from_double,
+  from_reference,
+  from_q3_12_floor,
+  from_q15_16,
+  from_q31_32_even,
+  from_q0_63,
+  from_integer,
+  from_unsigned
+};
 
-  /// typed() -> T and twin() -> qvalue (called with the twin's format installed); what() names
-  /// the case, on failure only.
-  template <class Typed, class Twin, class What>
-  bool same(Typed&& typed, Twin&& twin, What&& what) {
-    const fixed_event_counts t0 = fixed_events();
-    const T a = typed();
-    const fixed_event_counts typed_events = fixed_events() - t0;
-    std::int64_t b = 0;
-    fixed_event_counts twin_events;
-    {
-      const qformat_scope scope(context_);
-      const fixed_event_counts q0 = fixed_events();
-      b = twin().raw();
-      twin_events = fixed_events() - q0;
-    }
-    if (static_cast<std::int64_t>(a.raw()) == b && typed_events == twin_events) return true;
-    if (++failures_ <= 5)
-      ADD_FAILURE() << T::format_name() << ": " << what() << ": typed " << a << " ("
-                    << typed_events.total() << " events), twin raw " << b << " ("
-                    << twin_events.total() << " events)";
-    return false;
+struct operands {
+  std::int64_t a = 0, b = 0; ///< raws (of T, or of the source format for a conversion)
+  double v = 0;
+  long long i = 0;
+  unsigned long long u = 0;
+  const reference* r = nullptr;
+};
+
+struct outcome {
+  std::int64_t raw = 0;
+  fixed_event_counts events;
+};
+
+/// The source formats of the conversions between formats, by their op.
+using q3_12_floor = fixed<3, 12, round_floor>;
+using q15_16 = fixed<15, 16>;
+using q31_32_even = fixed<31, 32, round_nearest_even>;
+using q0_63 = fixed<0, 63>;
+
+/// V(source) for a raw of format O: the typed constructor, or the twin's convert.
+template <class V, class O>
+V from_format(std::int64_t raw) {
+  if constexpr (std::is_same_v<V, qvalue>)
+    return qvalue::convert(raw, O::fraction_bits, format_of<O>().rounding);
+  else
+    return V(O::from_raw(static_cast<typename O::rep>(raw)));
+}
+
+/// The operation in V: a typed format, or the twin (in the format installed by the caller).
+template <class V>
+V value_of(op o, const operands& x) {
+  const V a = V::from_raw(static_cast<decltype(V{}.raw())>(x.a));
+  const V b = V::from_raw(static_cast<decltype(V{}.raw())>(x.b));
+  switch (o) {
+  case op::add: return a + b;
+  case op::sub: return a - b;
+  case op::mul: return a * b;
+  case op::div: return a / b;
+  case op::neg: return -a;
+  case op::abs: return abs(a);
+  case op::sqrt: return sqrt(a);
+  case op::floor: return floor(a);
+  case op::from_double: return V(x.v);
+  case op::from_reference: return V::from_floating(*x.r);
+  case op::from_q3_12_floor: return from_format<V, q3_12_floor>(x.a);
+  case op::from_q15_16: return from_format<V, q15_16>(x.a);
+  case op::from_q31_32_even: return from_format<V, q31_32_even>(x.a);
+  case op::from_q0_63: return from_format<V, q0_63>(x.a);
+  case op::from_integer: return V(x.i);
+  case op::from_unsigned: return V(x.u);
   }
+  std::abort();
+}
+
+template <class T>
+outcome typed_eval(op o, const operands& x) {
+  const fixed_event_counts before = fixed_events();
+  const T result = value_of<T>(o, x);
+  return {static_cast<std::int64_t>(result.raw()), fixed_events() - before};
+}
+
+/// The twin's result in the context's format.
+outcome twin_eval(const qformat_context& context, op o, const operands& x) {
+  const qformat_scope scope(context);
+  const fixed_event_counts before = fixed_events();
+  const std::int64_t raw = value_of<qvalue>(o, x).raw();
+  return {raw, fixed_events() - before};
+}
+
+std::string describe(op o, const operands& x) {
+  const std::string ab = "raw " + std::to_string(x.a) + ", " + std::to_string(x.b);
+  const std::string a = "raw " + std::to_string(x.a);
+  switch (o) {
+  case op::add: return "+ on " + ab;
+  case op::sub: return "- on " + ab;
+  case op::mul: return "* on " + ab;
+  case op::div: return "/ on " + ab;
+  case op::neg: return "negation of " + a;
+  case op::abs: return "abs of " + a;
+  case op::sqrt: return "sqrt of " + a;
+  case op::floor: return "floor of " + a;
+  case op::from_double: return "from double " + std::to_string(x.v);
+  case op::from_reference: return "from the reference near raw " + std::to_string(x.a);
+  case op::from_q3_12_floor: return "from q3.12:floor " + a;
+  case op::from_q15_16: return "from q15.16 " + a;
+  case op::from_q31_32_even: return "from q31.32:even " + a;
+  case op::from_q0_63: return "from q0.63 " + a;
+  case op::from_integer: return "from integer " + std::to_string(x.i);
+  case op::from_unsigned: return "from unsigned integer " + std::to_string(x.u);
+  }
+  std::abort();
+}
+
+class twin_check_base {
+public:
+  explicit twin_check_base(const qformat& format) : context_(format) {}
   [[nodiscard]] int failures() const { return failures_; }
   [[nodiscard]] const qformat_context& context() const { return context_; }
+
+protected:
+  /// Compares the typed result with the twin's; on a difference, says so (the first five).
+  bool compare(const char* format, op o, const operands& x, const outcome& typed) {
+    const outcome twin = twin_eval(context_, o, x);
+    if (typed.raw == twin.raw && typed.events == twin.events) return true;
+    if (++failures_ <= 5)
+      ADD_FAILURE() << format << ": " << describe(o, x) << ": typed raw " << typed.raw << " ("
+                    << typed.events.total() << " events), twin raw " << twin.raw << " ("
+                    << twin.events.total() << " events)";
+    return false;
+  }
+  void failed(const std::string& what) {
+    if (++failures_ <= 5) ADD_FAILURE() << what;
+  }
 
 private:
   qformat_context context_;
@@ -65,82 +169,71 @@ private:
 };
 
 template <class T>
-std::string raw_text(std::int64_t a, std::int64_t b) {
-  return "raw " + std::to_string(a) + ", " + std::to_string(b);
-}
+class twin_check : public twin_check_base {
+public:
+  twin_check() : twin_check_base(format_of<T>()) {}
+  bool same(op o, const operands& x) {
+    return compare(T::format_name(), o, x, typed_eval<T>(o, x));
+  }
+  /// A result computed by the caller on both sides (the multiply-accumulate).
+  bool same(const outcome& typed, const outcome& twin, const std::string& what) {
+    if (typed.raw == twin.raw && typed.events == twin.events) return true;
+    failed(std::string(T::format_name()) + ": " + what + ": typed raw " +
+           std::to_string(typed.raw) + ", twin raw " + std::to_string(twin.raw));
+    return false;
+  }
+};
 
-/// The four binary operations on one operand pair.
 template <class T>
 void binary_ops(twin_check<T>& c, std::int64_t a, std::int64_t b) {
-  const T x = T::from_raw(static_cast<typename T::rep>(a));
-  const T y = T::from_raw(static_cast<typename T::rep>(b));
-  const qvalue qx = qvalue::from_raw(a);
-  const qvalue qy = qvalue::from_raw(b);
-  c.same([&] { return x + y; }, [&] { return qx + qy; },
-         [&] { return std::string("+ on " + raw_text<T>(a, b)); });
-  c.same([&] { return x - y; }, [&] { return qx - qy; },
-         [&] { return std::string("- on " + raw_text<T>(a, b)); });
-  c.same([&] { return x * y; }, [&] { return qx * qy; },
-         [&] { return std::string("* on " + raw_text<T>(a, b)); });
-  c.same([&] { return x / y; }, [&] { return qx / qy; },
-         [&] { return std::string("/ on " + raw_text<T>(a, b)); });
+  const operands x{a, b};
+  for (const op o : {op::add, op::sub, op::mul, op::div}) c.same(o, x);
 }
 
-/// Negation, abs, sqrt, floor, and the conversion to double.
 template <class T>
 void unary_ops(twin_check<T>& c, std::int64_t a) {
-  const T x = T::from_raw(static_cast<typename T::rep>(a));
+  const operands x{a};
+  for (const op o : {op::neg, op::abs, op::sqrt, op::floor}) c.same(o, x);
   const qvalue q = qvalue::from_raw(a);
-  const std::string at = "raw " + std::to_string(a);
-  c.same([&] { return -x; }, [&] { return -q; }, [&] { return std::string("negation of " + at); });
-  c.same([&] { return abs(x); }, [&] { return abs(q); },
-         [&] { return std::string("abs of " + at); });
-  c.same([&] { return sqrt(x); }, [&] { return sqrt(q); },
-         [&] { return std::string("sqrt of " + at); });
-  c.same([&] { return floor(x); }, [&] { return floor(q); },
-         [&] { return std::string("floor of " + at); });
   double twin = 0;
   {
     const qformat_scope scope(c.context());
     twin = static_cast<double>(q);
   }
-  const double typed = static_cast<double>(x);
+  const double typed = static_cast<double>(T::from_raw(static_cast<typename T::rep>(a)));
   if (std::bit_cast<std::uint64_t>(typed) != std::bit_cast<std::uint64_t>(twin))
-    ADD_FAILURE() << T::format_name() << ": to double of " << at << ": " << typed << " vs " << twin;
+    ADD_FAILURE() << T::format_name() << ": to double of raw " << a << ": " << typed << " vs "
+                  << twin;
 }
 
-/// Conversions into the format: from doubles near and between its values, from integers, from
-/// other formats and from the reference.
+/// The raw of another format that a conversion starts from, spread from a.
+std::int64_t other_raw(std::int64_t a, int total_bits) {
+  return detail::wrap_to_bits<std::int64_t>(
+      static_cast<std::int64_t>(static_cast<std::uint64_t>(a) * 977U + 13U), total_bits);
+}
+
 template <bool with_reference = true, class T>
 void conversions(twin_check<T>& c, std::int64_t a) {
   constexpr int F = T::fraction_bits;
   for (const double offset : {0.0, 0.25, 0.5, 0.75, -0.5}) {
-    const double v = std::ldexp(static_cast<double>(a) + offset, -F);
-    c.same([&] { return T(v); }, [&] { return qvalue(v); },
-           [&] { return std::string("from double " + std::to_string(v)); });
+    operands x;
+    x.v = std::ldexp(static_cast<double>(a) + offset, -F);
+    c.same(op::from_double, x);
   }
   if constexpr (with_reference) {
     const reference r = ldexp(reference(static_cast<long long>(a)) + reference(1) / 3, -F);
-    c.same([&] { return T::from_floating(r); }, [&] { return qvalue::from_floating(r); },
-           [&] { return std::string("from the reference near raw " + std::to_string(a)); });
+    operands x;
+    x.a = a;
+    x.r = &r;
+    c.same(op::from_reference, x);
   }
-  const auto from = [&](auto other, const char* name) {
-    using O = decltype(other);
-    const auto o = O::from_raw(static_cast<typename O::rep>(detail::wrap_to_bits<std::int64_t>(
-        static_cast<std::int64_t>(static_cast<std::uint64_t>(a) * 977U + 13U), O::total_bits)));
-    c.same([&] { return T(o); },
-           [&] { return qvalue::convert(o.raw(), O::fraction_bits, format_of<O>().rounding); },
-           [&] {
-             return std::string(std::string("from ") + name + " raw " + std::to_string(o.raw()));
-           });
-  };
-  from(fixed<3, 12, round_floor>{}, "q3.12:floor");
-  from(fixed<15, 16>{}, "q15.16");
-  from(fixed<31, 32, round_nearest_even>{}, "q31.32:even");
-  from(fixed<0, 63>{}, "q0.63");
-  const auto i = static_cast<long long>(a >> F);
-  c.same([&] { return T(i); }, [&] { return qvalue(i); },
-         [&] { return std::string("from integer " + std::to_string(i)); });
+  c.same(op::from_q3_12_floor, {other_raw(a, q3_12_floor::total_bits)});
+  c.same(op::from_q15_16, {other_raw(a, q15_16::total_bits)});
+  c.same(op::from_q31_32_even, {other_raw(a, q31_32_even::total_bits)});
+  c.same(op::from_q0_63, {other_raw(a, q0_63::total_bits)});
+  operands x;
+  x.i = static_cast<long long>(a >> F);
+  c.same(op::from_integer, x);
 }
 
 template <class T>
@@ -192,16 +285,20 @@ TYPED_TEST(TwinBuiltin, EveryOperationIsBitIdentical) {
   for (const double v :
        {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
         -std::numeric_limits<double>::infinity(), 1e300, -1e300, 0x1p-1074,
-        std::ldexp(1.0, T::integer_bits), -std::ldexp(1.0, T::integer_bits)})
-    c.same([&] { return T(v); }, [&] { return qvalue(v); },
-           [&] { return std::string("from double " + std::to_string(v)); });
+        std::ldexp(1.0, T::integer_bits), -std::ldexp(1.0, T::integer_bits)}) {
+    operands x;
+    x.v = v;
+    c.same(op::from_double, x);
+  }
   for (const long long i :
-       {std::numeric_limits<long long>::min(), std::numeric_limits<long long>::max(), -1LL, 0LL})
-    c.same([&] { return T(i); }, [&] { return qvalue(i); },
-           [&] { return std::string("from integer " + std::to_string(i)); });
-  const auto u = std::numeric_limits<unsigned long long>::max();
-  c.same([&] { return T(u); }, [&] { return qvalue(u); },
-         [&] { return std::string("from the largest unsigned integer"); });
+       {std::numeric_limits<long long>::min(), std::numeric_limits<long long>::max(), -1LL, 0LL}) {
+    operands x;
+    x.i = i;
+    c.same(op::from_integer, x);
+  }
+  operands x;
+  x.u = std::numeric_limits<unsigned long long>::max();
+  c.same(op::from_unsigned, x);
   EXPECT_EQ(c.failures(), 0);
 }
 
@@ -224,24 +321,23 @@ TYPED_TEST(TwinBuiltin, MultiplyAccumulateIsBitIdentical) {
       a[i] = trial % 4 == 0 ? hi - (any(rng) & 3) : any(rng) >> (trial % 17);
       b[i] = trial % 4 == 0 ? (trial % 8 == 0 ? hi : lo) : any(rng) >> (trial % 13);
     }
-    c.same(
-        [&] {
-          auto acc = tr::zero_accumulator();
-          for (std::size_t i = 0; i < a.size(); ++i)
-            tr::mac(acc, T::from_raw(static_cast<typename T::rep>(a[i])),
-                    T::from_raw(static_cast<typename T::rep>(b[i])));
-          return tr::round(acc);
-        },
-        [&] {
-          auto acc = qtr::zero_accumulator();
-          for (std::size_t i = 0; i < a.size(); ++i)
-            qtr::mac(acc, qvalue::from_raw(a[i]), qvalue::from_raw(b[i]));
-          return qtr::round(acc);
-        },
-        [&] {
-          return std::string("a dot product of " + std::to_string(n) + " terms, trial " +
-                             std::to_string(trial));
-        });
+    const fixed_event_counts t0 = fixed_events();
+    auto acc = tr::zero_accumulator();
+    for (std::size_t i = 0; i < a.size(); ++i)
+      tr::mac(acc, T::from_raw(static_cast<typename T::rep>(a[i])),
+              T::from_raw(static_cast<typename T::rep>(b[i])));
+    const outcome typed{static_cast<std::int64_t>(tr::round(acc).raw()), fixed_events() - t0};
+    outcome twin;
+    {
+      const qformat_scope scope(c.context());
+      const fixed_event_counts q0 = fixed_events();
+      auto qacc = qtr::zero_accumulator();
+      for (std::size_t i = 0; i < a.size(); ++i)
+        qtr::mac(qacc, qvalue::from_raw(a[i]), qvalue::from_raw(b[i]));
+      twin = {qtr::round(qacc).raw(), fixed_events() - q0};
+    }
+    c.same(typed, twin,
+           "a dot product of " + std::to_string(n) + " terms, trial " + std::to_string(trial));
   }
   EXPECT_EQ(c.failures(), 0);
   // the traits agree on the format's constants
