@@ -597,6 +597,14 @@ TEST(GateTolerance, DefaultsThenRulesInOrder) {
   res = gate::compare(base, now, c);
   EXPECT_EQ(res.findings[0].what, gate::outcome::improved);
   EXPECT_TRUE(res.passed());
+  // the message: the change in whole percent, or in three significant digits beyond 9999%
+  EXPECT_EQ(res.findings[0].message,
+            "quad / ctrl / u_divergence_max: 1 -> 0.4 (better by 0.6, -60%), tolerance 50% or "
+            "0.25: improved");
+  now.scenarios[0].representations[0].metrics["u_divergence_max"] = 40248.036;
+  res = gate::compare(base, now, c);
+  EXPECT_NE(res.findings[0].message.find("(worse by 4.02e+04, +4.02e+06%)"), std::string::npos)
+      << res.findings[0].message;
   // not finite is the worst there is, infinity included
   now.scenarios[0].representations[0].metrics["u_divergence_max"] =
       std::numeric_limits<double>::quiet_NaN();
