@@ -179,7 +179,9 @@ public:
   bool same(const outcome& typed, const outcome& twin, const std::string& what) {
     if (typed.raw == twin.raw && typed.events == twin.events) return true;
     failed(std::string(T::format_name()) + ": " + what + ": typed raw " +
-           std::to_string(typed.raw) + ", twin raw " + std::to_string(twin.raw));
+           std::to_string(typed.raw) + " (" + std::to_string(typed.events.total()) +
+           " events), twin raw " + std::to_string(twin.raw) + " (" +
+           std::to_string(twin.events.total()) + " events)");
     return false;
   }
 };
