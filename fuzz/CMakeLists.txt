@@ -30,7 +30,12 @@ function(qmpc_harness_deps target name)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${target} PRIVATE qmpc_build_flags qmpc::reports)
   target_link_libraries(${target} PRIVATE qmpc_shared_host_step)
-  qmpc_library_pch(${target})
+  # the fuzzers compile with the libraries' flags and share their precompiled header; the replay
+  # programs add QMPC_TEST_OPTIMIZATION, which can differ from the header's level (clang refuses
+  # a header built with __OPTIMIZE__ in a -O0 compile, and GCC warns), so they parse their own
+  if(QMPC_BUILD_FUZZERS)
+    qmpc_library_pch(${target})
+  endif()
   if(name STREQUAL "certificate")
     target_link_libraries(${target} PRIVATE qmpc::proofs)
     target_compile_definitions(${target} PRIVATE
