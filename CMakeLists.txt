@@ -82,10 +82,20 @@ endif()
 # compile themselves (the exhaustive and random fixed-point tests) get -O1 under the sanitizers
 # (QMPC_HEAVY_TEST_OPTIMIZATION): at -O0 they ran four times slower under ASan. In the release
 # build -Og serves them too: their compiles took 13 s less and their tests 6 s more.
-set(QMPC_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-Og,-O0>" CACHE STRING
+set(qmpc_test_optimization_default "$<IF:$<CONFIG:Release>,-Og,-O0>")
+set(qmpc_heavy_test_optimization_default "$<IF:$<CONFIG:Release>,-Og,-O1>")
+set(QMPC_TEST_OPTIMIZATION "${qmpc_test_optimization_default}" CACHE STRING
     "Extra compile options of the test programs (after the build type's own)")
-set(QMPC_HEAVY_TEST_OPTIMIZATION "$<IF:$<CONFIG:Release>,-Og,-O1>" CACHE STRING
+set(QMPC_HEAVY_TEST_OPTIMIZATION "${qmpc_heavy_test_optimization_default}" CACHE STRING
     "Extra compile options of the test programs that spend their time in their own code")
+# Where both levels are the defaults' -Og (a release build), the HEAVY test programs reuse the
+# tests' precompiled header as well (tests/CMakeLists.txt).
+set(qmpc_heavy_tests_share_pch OFF)
+if(CMAKE_BUILD_TYPE STREQUAL "Release"
+   AND QMPC_TEST_OPTIMIZATION STREQUAL qmpc_test_optimization_default
+   AND QMPC_HEAVY_TEST_OPTIMIZATION STREQUAL qmpc_heavy_test_optimization_default)
+  set(qmpc_heavy_tests_share_pch ON)
+endif()
 # The certificates' checker (exact rationals through GMP: its time is in GMP) under the
 # sanitizers: at -O0 its compile is cut and its tests ran no slower. Not for the libraries that
 # share inline numeric code with the engine (reports, CLI, target, scenario): tried, their

@@ -51,15 +51,6 @@ target_link_libraries(qmpc_test_support PRIVATE qmpc_shared_host_step)
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
 set_target_properties(qmpc_test_support PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
-# The two levels are the same (the defaults, in a release build): the HEAVY programs can reuse the
-# shared precompiled header.
-set(qmpc_heavy_tests_share_pch OFF)
-if(CMAKE_BUILD_TYPE STREQUAL "Release"
-   AND QMPC_TEST_OPTIMIZATION STREQUAL "$<IF:$<CONFIG:Release>,-Og,-O0>"
-   AND QMPC_HEAVY_TEST_OPTIMIZATION STREQUAL "$<IF:$<CONFIG:Release>,-Og,-O1>")
-  set(qmpc_heavy_tests_share_pch ON)
-endif()
-
 # qmpc_test(NAME [COST N] [SHARDS N] [HEAVY] SOURCES...): ctest runs the program in SHARDS
 # processes (googletest's own sharding: the i-th test goes to shard i mod N), not one process per
 # test: under the sanitizers a process start costs 0.1 to 0.16 s, about 70 s over the 566 tests
@@ -69,7 +60,7 @@ endif()
 # spends its time in code it compiles itself, so it is optimised (QMPC_HEAVY_TEST_OPTIMIZATION);
 # where that level differs from the shared precompiled header's (QMPC_TEST_OPTIMIZATION: under the
 # sanitizers, -O1 against -O0) it parses its own headers, and in a release build, where both
-# defaults are -Og, it reuses the header too.
+# defaults are -Og, it reuses the header too (qmpc_heavy_tests_share_pch, CMakeLists.txt).
 function(qmpc_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "HEAVY" "COST;SHARDS" "")
   if(NOT arg_COST)

@@ -606,7 +606,7 @@ TEST(GateTolerance, DefaultsThenRulesInOrder) {
   EXPECT_NE(res.findings[0].message.find("(worse by 4.02e+04, +4.02e+06%)"), std::string::npos)
       << res.findings[0].message;
   for (const auto& [now_value, text] : std::vector<std::pair<double, std::string>>{
-           {100.994, "+9999%)"}, {100.995, "+1.00e+04%)"}, {-199, "-2.00e+04%)"}}) {
+           {100.994, "+9999%)"}, {100.995, "+1e+04%)"}, {-199, "-2e+04%)"}}) {
     now.scenarios[0].representations[0].metrics["u_divergence_max"] = now_value;
     res = gate::compare(base, now, c);
     EXPECT_NE(res.findings[0].message.find(text), std::string::npos) << res.findings[0].message;

@@ -60,6 +60,7 @@ struct operands {
 struct outcome {
   std::int64_t raw = 0;
   fixed_event_counts events;
+  friend bool operator==(const outcome&, const outcome&) = default;
 };
 
 /// The source formats of the conversions between formats, by their op.
@@ -152,15 +153,16 @@ protected:
   /// Compares the typed result with the twin's; on a difference, says so (the first five).
   bool compare(const char* format, op o, const operands& x, const outcome& typed) {
     const outcome twin = twin_eval(context_, o, x);
-    if (typed.raw == twin.raw && typed.events == twin.events) return true;
-    if (++failures_ <= 5)
-      ADD_FAILURE() << format << ": " << describe(o, x) << ": typed raw " << typed.raw << " ("
-                    << typed.events.total() << " events), twin raw " << twin.raw << " ("
-                    << twin.events.total() << " events)";
+    if (typed == twin) return true;
+    note_difference(format, describe(o, x), typed, twin);
     return false;
   }
-  void failed(const std::string& what) {
-    if (++failures_ <= 5) ADD_FAILURE() << what;
+  void note_difference(const char* format, const std::string& what, const outcome& typed,
+                       const outcome& twin) {
+    if (++failures_ <= 5)
+      ADD_FAILURE() << format << ": " << what << ": typed raw " << typed.raw << " ("
+                    << typed.events.total() << " events), twin raw " << twin.raw << " ("
+                    << twin.events.total() << " events)";
   }
 
 private:
@@ -177,11 +179,8 @@ public:
   }
   /// A result computed by the caller on both sides (the multiply-accumulate).
   bool same(const outcome& typed, const outcome& twin, const std::string& what) {
-    if (typed.raw == twin.raw && typed.events == twin.events) return true;
-    failed(std::string(T::format_name()) + ": " + what + ": typed raw " +
-           std::to_string(typed.raw) + " (" + std::to_string(typed.events.total()) +
-           " events), twin raw " + std::to_string(twin.raw) + " (" +
-           std::to_string(twin.events.total()) + " events)");
+    if (typed == twin) return true;
+    note_difference(T::format_name(), what, typed, twin);
     return false;
   }
 };

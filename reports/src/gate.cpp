@@ -846,11 +846,11 @@ std::string change_text(double base, double now, better dir) {
   if (!std::isfinite(base) || !std::isfinite(now)) return show(base) + " -> " + show(now);
   std::string rel;
   if (base != 0) {
-    // whole percent up to 9999%; beyond, three significant digits (+4.02e+09%, not +4024803538%;
-    // +1.00e+04%, trailing zeros kept)
+    // whole percent up to 9999%; beyond, {:.3g} as the check's multiples (+4.02e+09%, not
+    // +4024803538%)
     const double percent = 100 * (now - base) / std::fabs(base);
     rel = std::fabs(percent) < 9999.5 ? fmt::format(", {:+.0f}%", percent)
-                                      : fmt::format(", {:+#.3g}%", percent);
+                                      : fmt::format(", {:+.3g}%", percent);
   }
   const char* word = badness(now, dir) > badness(base, dir) ? "worse" : "better";
   return fmt::format("{} -> {} ({} by {}{})", show(base), show(now), word,
