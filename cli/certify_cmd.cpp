@@ -54,6 +54,19 @@ int run_certify(const certify_request& r, std::ostream& out) {
   o.seed = r.seed;
   if (fixed && !r.no_word) o.word = r.word > 0 ? r.word : spec.format.storage_bits();
   const proofs::certify_result res = proofs::certify(sc, spec, o);
+  if (res.unfit) { // no step to certify: a finding (exit 1), and no certificate to write
+    if (r.json) {
+      write_output("-", proofs::certify_json(res).dump(1) + "\n", out);
+    } else {
+      write_output("-",
+                   proofs::certify_text(res) +
+                       (r.out.empty() || r.out == "-"
+                            ? ""
+                            : "certificate: none, nothing written to " + r.out + "\n"),
+                   out);
+    }
+    return 1;
+  }
   const nlohmann::json cert = proofs::certificate_json(res);
   const std::string file = cert.dump(1) + "\n";
   // the certificate is checked before anything is written

@@ -27,6 +27,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -534,6 +535,33 @@ TEST(Certificate, CommandLine) {
       run_qmpc({"certify", sc, "--scalar", "q7.24", "--no-word-search", "--samples", "0"});
   EXPECT_EQ(refuted.code, 1);
   EXPECT_NE(refuted.out.find("verdict: refuted"), std::string::npos) << refuted.out;
+  // a format the offline data do not fit is a finding, not bad input: exit 1, the verdict and
+  // the word's splits, and no certificate written
+  const std::string unfit_file = std::string(QMPC_TEST_TMP) + "/cert_q1_14.json";
+  std::filesystem::remove(unfit_file);
+  const outcome unfit = run_qmpc({"certify", sc, "--scalar", "q1.14", "--out", unfit_file});
+  EXPECT_EQ(unfit.code, 1) << unfit.err;
+  EXPECT_NE(unfit.out.find("verdict: not certifiable: the offline data do not fit: unconstrained "
+                           "gain -E^-1 Fx: entry (1, 1) = -5.136078 does not fit q1.14"),
+            std::string::npos)
+      << unfit.out;
+  EXPECT_NE(unfit.out.find("splits of the 16-bit word: q0.15 -  q1.14 -  q2.13 -  q3.12 -"),
+            std::string::npos)
+      << unfit.out;
+  EXPECT_NE(unfit.out.find("smallest proven: none"), std::string::npos) << unfit.out;
+  EXPECT_NE(unfit.out.find("certificate: none, nothing written to " + unfit_file),
+            std::string::npos)
+      << unfit.out;
+  EXPECT_FALSE(std::filesystem::exists(unfit_file));
+  const outcome unfit_json = run_qmpc({"certify", sc, "--scalar", "q1.14", "--json"});
+  EXPECT_EQ(unfit_json.code, 1) << unfit_json.err;
+  const nlohmann::json uj = nlohmann::json::parse(unfit_json.out);
+  EXPECT_FALSE(uj.contains("qmpc_certificate"));
+  EXPECT_EQ(uj.at("format").at("name"), "q1.14");
+  EXPECT_EQ(uj.at("verdict").at("status"), "not certifiable");
+  EXPECT_EQ(uj.at("verdict").at("overflow_free"), false);
+  EXPECT_EQ(uj.at("word").at("formats").size(), 15U);
+  EXPECT_TRUE(uj.at("word").at("smallest_proven").is_null());
   // bad input: one line, exit 2
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"certify", sc, "--scalar", "f16"},
@@ -616,6 +644,15 @@ TEST(Certificate, RecommendHoldsFixedPointCandidatesToTheCertificate) {
   EXPECT_EQ(target::overflow_certificate(sc, "q31.32", true).rfind("not certified", 0), 0U);
   EXPECT_EQ(target::overflow_certificate(sc, "f32", false), "proven");
   EXPECT_EQ(target::overflow_certificate(sc, "f16", false), "");
+  // the unconstrained gain's largest entry is beyond q2.29's range: the step cannot be built
+  const controller_offline off = prepare_controller(sc.problem);
+  const Eigen::MatrixXd E = matrix_cast<double>(off.qp.E);
+  const Eigen::MatrixXd Kx = -E.llt().solve(matrix_cast<double>(off.qp.Fx));
+  ASSERT_GT(Kx.cwiseAbs().maxCoeff(), 4.0);
+  EXPECT_EQ(
+      target::overflow_certificate(sc, "q2.29", false)
+          .rfind("not certifiable: the offline data do not fit: unconstrained gain -E^-1 Fx", 0),
+      0U);
   scenario bare = sc;
   bare.envelope.reset();
   EXPECT_EQ(target::overflow_certificate(bare, "q31.32", false), "no envelope to certify over");

@@ -598,15 +598,27 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
   if (!e) throw setup_error("scalar", certifiable_scalars);
   const controller_offline off = prepare_controller(sc.problem);
   certify_result res;
-  if (s.kind == scalar_spec::family::f64) {
-    certify_in<double>(res, off, sc, *e, o);
-  } else if (s.kind == scalar_spec::family::f32) {
-    certify_in<float>(res, off, sc, *e, o);
-  } else {
-    const qformat_context ctx(s.format);
-    const qformat_scope scope(ctx);
-    certify_in<qvalue>(res, off, sc, *e, o);
+  res.scenario = sc.name;
+  res.scalar = e->name();
+  try {
+    if (s.kind == scalar_spec::family::f64) {
+      certify_in<double>(res, off, sc, *e, o);
+    } else if (s.kind == scalar_spec::family::f32) {
+      certify_in<float>(res, off, sc, *e, o);
+    } else {
+      const qformat_context ctx(s.format);
+      const qformat_scope scope(ctx);
+      certify_in<qvalue>(res, off, sc, *e, o);
+    }
+  } catch (const format_range_error& err) { // the core refuses to round the offline data
+    res = certify_result{};
+    res.unfit = std::string("the offline data do not fit: ") + err.what();
+  } catch (const std::invalid_argument& err) {
+    res = certify_result{};
+    res.unfit = std::string("the rounded data are no step to certify: ") + err.what();
   }
+  res.scenario = sc.name;
+  res.scalar = e->name();
   if (o.word && s.kind == scalar_spec::family::fixed) {
     const qformat& f = s.format;
     for (int i = 0; i <= *o.word - 2; ++i) {
@@ -646,14 +658,36 @@ range_summary certified_ranges(const scenario& sc, const scalar_spec& s) {
   o.corners = false;
   const certify_result r = certify(sc, s, o);
   range_summary out;
-  out.overflow_free = r.bounds.overflow_free;
+  out.overflow_free = !r.unfit && r.bounds.overflow_free;
   out.verdict = r.verdict();
   out.first_failure = r.why();
   out.classes = r.tight;
   return out;
 }
 
+namespace {
+nlohmann::json word_json(const certify_result& r) {
+  nlohmann::json w = nlohmann::json::array();
+  for (const auto& v : r.word)
+    w.push_back({{"format", v.name}, {"proven", v.proven}, {"why", v.why}});
+  return {{"formats", std::move(w)},
+          {"smallest_proven", r.smallest ? nlohmann::json(*r.smallest) : nlohmann::json()}};
+}
+} // namespace
+
+nlohmann::json certify_json(const certify_result& r) {
+  if (!r.unfit) return certificate_json(r);
+  nlohmann::json j = {
+      {"scenario", r.scenario},
+      {"format", {{"name", r.scalar}}},
+      {"verdict",
+       {{"overflow_free", false}, {"status", r.verdict()}, {"first_failure", *r.unfit}}}};
+  if (!r.word.empty()) j["word"] = word_json(r);
+  return j;
+}
+
 nlohmann::json certificate_json(const certify_result& r) {
+  if (r.unfit) throw std::logic_error("no certificate of a format the data do not fit");
   nlohmann::json j = to_json(r.data, r.bounds);
   const qformat_exact& f = r.data.format;
   const auto raws = [&](const std::vector<rational>& v) {
@@ -698,18 +732,28 @@ nlohmann::json certificate_json(const certify_result& r) {
                    {"outside", r.outside},
                    {"first_outside", r.first_outside},
                    {"tightness", std::move(tight)}};
-  if (!r.word.empty()) {
-    nlohmann::json w = nlohmann::json::array();
-    for (const auto& v : r.word)
-      w.push_back({{"format", v.name}, {"proven", v.proven}, {"why", v.why}});
-    j["word"] = {{"formats", std::move(w)},
-                 {"smallest_proven", r.smallest ? nlohmann::json(*r.smallest) : nlohmann::json()}};
-  }
+  if (!r.word.empty()) j["word"] = word_json(r);
   return j;
 }
 
+namespace {
+void word_text(std::ostream& o, const certify_result& r) {
+  if (r.word.empty()) return;
+  o << "\nsplits of the " << (r.word.size() + 1) << "-bit word: ";
+  for (const auto& v : r.word) o << v.name << (v.proven ? " proven" : " -") << "  ";
+  o << "\nsmallest proven: " << (r.smallest ? *r.smallest : std::string("none")) << "\n";
+}
+} // namespace
+
 std::string certify_text(const certify_result& r) {
   std::ostringstream o;
+  if (r.unfit) {
+    o << "certificate of one controller step of " << r.scenario << " in " << r.scalar
+      << ": none, the step cannot be built in it\n";
+    o << "verdict: " << r.verdict() << ": " << *r.unfit << "\n";
+    word_text(o, r);
+    return o.str();
+  }
   const qformat_exact& f = r.data.format;
   o << "certificate of one controller step of " << r.data.scenario << " in " << f.name()
     << " over the scenario's envelope (" << r.data.max_sweeps << " sweeps, m = " << r.data.m
@@ -771,11 +815,7 @@ std::string certify_text(const certify_result& r) {
     << r.loop.size() << " computed answers feasible";
   if (feasible > 0) o << ", ||dU - dU*||_2 <= " << worst << " on each of them";
   o << "; the others violate a row, so weak duality bounds nothing there\n";
-  if (!r.word.empty()) {
-    o << "\nsplits of the " << (r.word.size() + 1) << "-bit word: ";
-    for (const auto& v : r.word) o << v.name << (v.proven ? " proven" : " -") << "  ";
-    o << "\nsmallest proven: " << (r.smallest ? *r.smallest : std::string("none")) << "\n";
-  }
+  word_text(o, r);
   return o.str();
 }
 

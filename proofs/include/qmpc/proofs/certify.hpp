@@ -58,6 +58,13 @@ struct certify_options {
 };
 
 struct certify_result {
+  /// why the step cannot be built in the format, when it cannot: the scenario's offline data do
+  /// not fit (the core refuses to round them), or the rounded data are no step to certify. The
+  /// format is then not certifiable; data, bounds and evidence are empty (the word's splits are
+  /// still searched)
+  std::optional<std::string> unfit;
+  std::string scenario; ///< the scenario's file
+  std::string scalar;   ///< the format's name
   step_data data;
   derivation bounds;
   std::vector<tightness> tight;
@@ -76,12 +83,16 @@ struct certify_result {
   std::vector<format_verdict> word;    ///< every split of the word, when asked
   std::optional<std::string> smallest; ///< the proven format with the fewest integer bits
 
-  /// "proven", "refuted" (a sampled input overflowed) or "not proven"
+  /// "proven", "refuted" (a sampled input overflowed), "not proven" or "not certifiable" (the
+  /// offline data do not fit)
   [[nodiscard]] std::string verdict() const {
+    if (unfit) return "not certifiable";
     return bounds.overflow_free ? "proven" : (refutation ? "refuted" : "not proven");
   }
-  /// why not proven: the refuting input, or the bounds' first failure (empty when proven)
+  /// why not proven: the value that does not fit, the refuting input, or the bounds' first
+  /// failure (empty when proven)
   [[nodiscard]] std::string why() const {
+    if (unfit) return *unfit;
     return bounds.overflow_free ? std::string() : (refutation ? *refutation : bounds.first_failure);
   }
 };
@@ -92,7 +103,9 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
 
 /// What reports show next to the measured ranges: the verdict, and by quantity class the
 /// largest |value| the certificate allows and the worst a sampled run inside the envelope saw
-/// (64 interior points and the closed loop's steps inside it). Throws what collect() throws.
+/// (64 interior points and the closed loop's steps inside it). Offline data that do not fit
+/// the format are the verdict "not certifiable" with no classes; throws what collect() throws
+/// for the rest (no envelope, a remedy the certificate does not cover).
 struct range_summary {
   bool overflow_free = false;
   std::string verdict; ///< "proven", "refuted" or "not proven"
@@ -103,7 +116,11 @@ range_summary certified_ranges(const scenario& sc, const qformat& f);
 range_summary certified_ranges(const scenario& sc, const scalar_spec& s);
 
 /// The certificate file: to_json(data, bounds) with the a-posteriori steps and the tightness.
+/// Not for an unfit format (std::logic_error): there is no step to certify.
 nlohmann::json certificate_json(const certify_result& r);
+/// What certify --json prints: the certificate, or for an unfit format the scenario, the
+/// format, the verdict and the word's splits (no certificate: "qmpc_certificate" is absent).
+nlohmann::json certify_json(const certify_result& r);
 /// The human summary.
 std::string certify_text(const certify_result& r);
 
