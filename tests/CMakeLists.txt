@@ -32,14 +32,24 @@ if(QMPC_BUILD_CLI)
 else()
   set(qmpc_test_libs qmpc::reports)
 endif()
-add_library(qmpc_test_pch OBJECT pch.cpp)
-target_include_directories(qmpc_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(qmpc_test_pch PRIVATE qmpc_build_flags GTest::gtest GTest::gmock rapidcheck
-                      rapidcheck_gtest ${qmpc_test_libs})
-target_compile_options(qmpc_test_pch PRIVATE ${QMPC_TEST_OPTIMIZATION})
-target_link_libraries(qmpc_test_pch PRIVATE qmpc_shared_host_step)
-target_precompile_headers(qmpc_test_pch PRIVATE pch.hpp)
-set_target_properties(qmpc_test_pch PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
+# qmpc_test_pch_target(NAME OPTIONS...): the test programs' precompiled header, compiled with
+# the test programs' flags and OPTIONS (their optimisation level).
+function(qmpc_test_pch_target name)
+  add_library(${name} OBJECT pch.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+  target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest GTest::gmock rapidcheck
+                        rapidcheck_gtest ${qmpc_test_libs})
+  target_compile_options(${name} PRIVATE ${ARGN})
+  target_link_libraries(${name} PRIVATE qmpc_shared_host_step)
+  target_precompile_headers(${name} PRIVATE pch.hpp)
+  set_target_properties(${name} PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
+endfunction()
+qmpc_test_pch_target(qmpc_test_pch ${QMPC_TEST_OPTIMIZATION})
+# The HEAVY programs' own copy where their level differs (under the sanitizers, -O1): parsing
+# the header's contents cost each of their sources about 4.5 s.
+if(NOT qmpc_heavy_tests_share_pch)
+  qmpc_test_pch_target(qmpc_heavy_test_pch ${QMPC_HEAVY_TEST_OPTIMIZATION})
+endif()
 
 # What many tests use (problems, generators), compiled once.
 add_library(qmpc_test_support STATIC support/problems.cpp support/generators.cpp)
@@ -79,6 +89,8 @@ function(qmpc_test name)
     target_compile_options(${name} PRIVATE ${QMPC_HEAVY_TEST_OPTIMIZATION})
     if(qmpc_heavy_tests_share_pch)
       target_precompile_headers(${name} REUSE_FROM qmpc_test_pch)
+    else()
+      target_precompile_headers(${name} REUSE_FROM qmpc_heavy_test_pch)
     endif()
   else()
     target_compile_options(${name} PRIVATE ${QMPC_TEST_OPTIMIZATION})

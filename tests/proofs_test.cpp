@@ -539,16 +539,14 @@ TEST(Certificate, CommandLine) {
   // the word's splits, and no certificate written
   const std::string unfit_file = std::string(QMPC_TEST_TMP) + "/cert_q1_14.json";
   std::filesystem::remove(unfit_file);
-  const outcome unfit = run_qmpc({"certify", sc, "--scalar", "q1.14", "--out", unfit_file});
+  const outcome unfit =
+      run_qmpc({"certify", sc, "--scalar", "q1.14", "--no-word-search", "--out", unfit_file});
   EXPECT_EQ(unfit.code, 1) << unfit.err;
   EXPECT_NE(unfit.out.find("verdict: not certifiable: the offline data do not fit: unconstrained "
                            "gain -E^-1 Fx: entry (1, 1) = -5.136078 does not fit q1.14"),
             std::string::npos)
       << unfit.out;
-  EXPECT_NE(unfit.out.find("splits of the 16-bit word: q0.15 -  q1.14 -  q2.13 -  q3.12 -"),
-            std::string::npos)
-      << unfit.out;
-  EXPECT_NE(unfit.out.find("smallest proven: none"), std::string::npos) << unfit.out;
+  EXPECT_EQ(unfit.out.find("splits of the"), std::string::npos) << unfit.out;
   EXPECT_NE(unfit.out.find("certificate: none, nothing written to " + unfit_file),
             std::string::npos)
       << unfit.out;
@@ -560,7 +558,16 @@ TEST(Certificate, CommandLine) {
   EXPECT_EQ(uj.at("format").at("name"), "q1.14");
   EXPECT_EQ(uj.at("verdict").at("status"), "not certifiable");
   EXPECT_EQ(uj.at("verdict").at("overflow_free"), false);
-  EXPECT_EQ(uj.at("word").at("formats").size(), 15U);
+  // q0.15 to q2.13 cannot hold the gain either; none of the 16-bit word is proven
+  const nlohmann::json& splits = uj.at("word").at("formats");
+  ASSERT_EQ(splits.size(), 15U);
+  for (std::size_t i = 0; i < splits.size(); ++i) {
+    EXPECT_EQ(splits[i].at("format"), "q" + std::to_string(i) + "." + std::to_string(15 - i));
+    EXPECT_EQ(splits[i].at("proven"), false);
+    EXPECT_EQ(splits[i].at("why").get<std::string>().rfind("the offline data do not fit", 0) == 0,
+              i <= 2)
+        << splits[i];
+  }
   EXPECT_TRUE(uj.at("word").at("smallest_proven").is_null());
   // bad input: one line, exit 2
   for (const std::vector<std::string>& args :
