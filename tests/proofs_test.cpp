@@ -542,8 +542,9 @@ TEST(Certificate, CommandLine) {
   const outcome unfit =
       run_qmpc({"certify", sc, "--scalar", "q1.14", "--no-word-search", "--out", unfit_file});
   EXPECT_EQ(unfit.code, 1) << unfit.err;
-  EXPECT_NE(unfit.out.find("verdict: not certifiable: the offline data do not fit: unconstrained "
-                           "gain -E^-1 Fx: entry (1, 1) = -5.136078 does not fit q1.14"),
+  EXPECT_NE(unfit.out.find("verdict: not certifiable: the offline data does not fit: unconstrained "
+                           "gain -E^-1 Fx: entry (1, 1) = -5.136078 does not fit q1.14 (range "
+                           "-2.000000 to 1.999939); the value needs 3 integer bits, q1.14 has 1\n"),
             std::string::npos)
       << unfit.out;
   EXPECT_EQ(unfit.out.find("splits of the"), std::string::npos) << unfit.out;
@@ -564,7 +565,7 @@ TEST(Certificate, CommandLine) {
   for (std::size_t i = 0; i < splits.size(); ++i) {
     EXPECT_EQ(splits[i].at("format"), "q" + std::to_string(i) + "." + std::to_string(15 - i));
     EXPECT_EQ(splits[i].at("proven"), false);
-    EXPECT_EQ(splits[i].at("why").get<std::string>().rfind("the offline data do not fit", 0) == 0,
+    EXPECT_EQ(splits[i].at("why").get<std::string>().rfind("the offline data does not fit", 0) == 0,
               i <= 2)
         << splits[i];
   }
@@ -658,7 +659,7 @@ TEST(Certificate, RecommendHoldsFixedPointCandidatesToTheCertificate) {
   ASSERT_GT(Kx.cwiseAbs().maxCoeff(), 4.0);
   EXPECT_EQ(
       target::overflow_certificate(sc, "q2.29", false)
-          .rfind("not certifiable: the offline data do not fit: unconstrained gain -E^-1 Fx", 0),
+          .rfind("not certifiable: the offline data does not fit: unconstrained gain -E^-1 Fx", 0),
       0U);
   scenario bare = sc;
   bare.envelope.reset();

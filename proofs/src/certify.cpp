@@ -547,6 +547,18 @@ void certify_in(certify_result& res, const controller_offline& off, const scenar
   observed_bounds{res.bounds}.compare(res, rec);
 }
 
+// Why the core refused to round the offline data into the format, and in a Q format the
+// integer bits the value needs against those the format has (as `qmpc check` says it).
+std::string unfit_reason(const format_range_error& err, const qformat_exact& f) {
+  std::string why = std::string("the offline data does not fit: ") + err.what();
+  if (!f.binary() && std::isfinite(err.value())) {
+    const rational v(err.value());
+    why += "; the value needs " + std::to_string(f.integer_bits_needed(v, v)) + " integer bits, " +
+           f.name() + " has " + std::to_string(f.integer_bits);
+  }
+  return why;
+}
+
 } // namespace
 
 qformat_exact exact_format(const qformat& f) { return exact_format_of(f); }
@@ -612,7 +624,7 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
     }
   } catch (const format_range_error& err) { // the core refuses to round the offline data
     res = certify_result{};
-    res.unfit = std::string("the offline data do not fit: ") + err.what();
+    res.unfit = unfit_reason(err, *e);
   } catch (const std::invalid_argument& err) {
     res = certify_result{};
     res.unfit = std::string("the rounded data are no step to certify: ") + err.what();
@@ -634,7 +646,7 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
         v.proven = r.overflow_free;
         v.why = r.first_failure;
       } catch (const format_range_error& err) {
-        v.why = std::string("the offline data do not fit: ") + err.what();
+        v.why = unfit_reason(err, exact_format_of(g));
       } catch (const std::invalid_argument& err) {
         v.why = std::string("the rounded data are no step to certify: ") + err.what();
       }
