@@ -41,9 +41,10 @@ std::string output_help() {
          "is followed; a device or FIFO is written to; - is stdout)";
 }
 
-std::string max_work_help() {
-  return "refuse to start when the run may take more than this many multiply-accumulates (the "
-         "bound is printed on a terminal; default: no cap)";
+std::string max_work_help(bool printed = true) {
+  return std::string("refuse to start when the run may take more than this many "
+                     "multiply-accumulates (") +
+         (printed ? "the bound is printed on a terminal; " : "") + "default: no cap)";
 }
 
 /// A number option's check: finite and within [lo, hi] (or above lo, with lo_open). CLI11's own
@@ -170,6 +171,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   solve->add_option("--scalar", scalars, scalar_help() + " (default: f64 f32 q15.16)");
   solve->add_flag("--json", json, "print one JSON object per representation, every number");
   solve->add_option("--output", output_path, output_help());
+  double max_work = 0;
+  solve->add_option("--max-work", max_work, max_work_help(false))->check(positive_number());
 
   verify::check_settings check_settings;
   int check_steps = -1;
@@ -196,7 +199,6 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
                    "worker threads for the representations (default: one per core; the output "
                    "does not depend on it)")
       ->check(CLI::Range(1, 256));
-  double max_work = 0;
   check->add_option("--max-work", max_work, max_work_help())->check(positive_number());
   bool check_remedies = false;
   check->add_flag("--remedies", check_remedies,
@@ -374,6 +376,11 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
       if (!output_path.empty()) check_output(output_path); // refused before any work
+      try {
+        verify::require_within(verify::estimate_solve(sc, scalars.size()), max_work, "--max-work");
+      } catch (const verify::over_work_cap& e) {
+        return fail("--max-work: " + std::string(e.what()));
+      }
       const verify::solve_report rep = verify::run_solve(sc, scalars);
       text = json ? reports::to_json(rep).dump(2) + "\n" : reports::to_text(rep);
     } else if (check->parsed()) {

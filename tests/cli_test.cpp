@@ -140,8 +140,8 @@ TEST(Cli, ErrorsAreOneLineWithExitCode2) {
   for (const std::string& option :
        {"check " + quad + " --max-work nan", "check " + quad + " --max-work inf",
         "check " + quad + " --max-work 0", "report " + quad + " --max-work nan",
-        "recommend " + quad + " --accuracy nan", "recommend " + quad + " --rate-hz nan",
-        "recommend " + quad + " --clock-mhz inf"}) {
+        "solve " + quad + " --max-work -1", "recommend " + quad + " --accuracy nan",
+        "recommend " + quad + " --rate-hz nan", "recommend " + quad + " --clock-mhz inf"}) {
     const run_result r = run(option, &err);
     EXPECT_EQ(r.exit_code, 2) << option;
     EXPECT_EQ(err.find('\n'), err.size() - 1) << option << ": " << err;
@@ -236,6 +236,19 @@ TEST(Cli, MaxWorkRefusesARunBeforeItStarts) {
   // a cap above the estimate lets the run go
   const run_result ok = run("check " + quad + " --steps 2 --scalar f32 --max-work 1e12", &err);
   EXPECT_EQ(ok.exit_code, 0) << err;
+  // solve: the QP in each representation at its full budget. The quadcopter: 9 variables, 36
+  // rows, 6 augmented states, 3 inputs and outputs; a sweep is 36 x 38 = 1368 multiply-
+  // accumulates, 40 of them 54720; x_unc, K and dU take 81 + 648 + 324 and the KKT residuals
+  // 729 + 324: 56826 a representation, 170478 for the default three
+  const run_result solve = run("solve " + quad + " --max-work 1.6e5", &err);
+  EXPECT_EQ(solve.exit_code, 2);
+  EXPECT_EQ(solve.out, "");
+  EXPECT_EQ(err, "qmpc: --max-work: expected at most 1.6e+05 multiply-accumulates, and this run "
+                 "may take at most 1.7e+05 multiply-accumulates in 3 QP solves; lower the "
+                 "scenario's solver.max_sweeps or the number of --scalar, or raise --max-work\n");
+  const run_result solved = run("solve " + quad + " --scalar f64 --max-work 56826", &err);
+  EXPECT_EQ(solved.exit_code, 0) << err;
+  EXPECT_EQ(run("solve " + quad + " --scalar f64 --max-work 56825", &err).exit_code, 2) << err;
 }
 
 TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {

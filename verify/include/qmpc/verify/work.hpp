@@ -17,21 +17,31 @@ struct check_settings;
 struct work_estimate {
   std::uint64_t loops = 0; ///< closed loops (the reference's and each representation's)
   std::uint64_t steps = 0; ///< controller steps over all loops
+  std::uint64_t qps = 0;   ///< single QPs solved outside any loop (qmpc solve)
   double macs = 0;         ///< upper bound on the multiply-accumulates
+  /// what lowers the bound, for the message of a refused run
+  std::string lowered_by = "--steps, --sweep-cap, --monte-carlo or the scenario's "
+                           "solver.max_sweeps";
 
   work_estimate& operator+=(const work_estimate& o) {
     loops += o.loops;
     steps += o.steps;
+    qps += o.qps;
     macs += o.macs;
     return *this;
   }
-  /// "at most 4.3e+09 multiply-accumulates in 5 closed loops (750 steps)"
+  /// "at most 4.3e+09 multiply-accumulates in 5 closed loops (750 steps)", or "... in 3 QP
+  /// solves"
   [[nodiscard]] std::string describe() const;
 };
 
 /// The bound for one check of `sc` with these settings and `representations` representations.
 work_estimate estimate_check(const scenario& sc, const check_settings& s,
                              std::size_t representations);
+
+/// The bound for qmpc solve: the QP at the scenario's state in `representations`
+/// representations, each at its full sweep budget, and its KKT residuals on the exact QP.
+work_estimate estimate_solve(const scenario& sc, std::size_t representations);
 
 /// A run refused because its bound exceeds the cap; what() says what to change.
 class over_work_cap : public std::runtime_error {
