@@ -10,6 +10,7 @@
 
 #include "qmpc_test_paths.hpp"
 #include "support/certified_step.hpp"
+#include "support/read.hpp"
 #include "support/run_app.hpp"
 
 #include <qmpc/core/controller.hpp>
@@ -520,6 +521,33 @@ TEST(Certificate, ExactArithmeticHandDerived) {
   EXPECT_EQ(q.integer_bits_needed(rational(0), rational(15, 16)), 0);
 }
 
+// The integer bits a value needs, as check says it (in double), against the exact count: the
+// smallest I with -2^I <= v <= 2^I - 2^-F. Values at and next to each format's ends, and a
+// spread of others.
+TEST(Certificate, IntegerBitsNeededAgreesWithTheExactCount) {
+  std::mt19937_64 rng(20261222);
+  std::uniform_real_distribution<double> mag(-30.0, 30.0);
+  for (const int F : {0, 1, 8, 14, 16, 24, 31, 32, 48}) {
+    qformat q;
+    q.fraction_bits = F;
+    const proofs::qformat_exact e{0, F, proofs::rounding::nearest, proofs::overflow::saturate};
+    std::vector<double> values = {0.0, -0.0, 1e-300, -1e-300};
+    for (int I = 0; I <= 40; ++I) {
+      const double top = std::ldexp(1.0, I);
+      for (const double v : {top, -top, top - std::ldexp(1.0, -F), top - std::ldexp(1.0, -F - 1),
+                             std::nextafter(top, 0.0), std::nextafter(-top, -1e300),
+                             std::nextafter(top - std::ldexp(1.0, -F), 0.0)})
+        values.push_back(v);
+    }
+    for (int k = 0; k < 200; ++k) values.push_back(std::ldexp(mag(rng), static_cast<int>(k % 40)));
+    for (const double v : values) {
+      const proofs::rational x(v);
+      EXPECT_EQ(q.integer_bits_needed(v), e.integer_bits_needed(x, x))
+          << "v = " << std::hexfloat << v << std::defaultfloat << ", F = " << F;
+    }
+  }
+}
+
 TEST(Certificate, CommandLine) {
   const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
   const std::string file = std::string(QMPC_TEST_TMP) + "/cert_q31_32.json";
@@ -552,13 +580,28 @@ TEST(Certificate, CommandLine) {
             std::string::npos)
       << unfit.out;
   EXPECT_FALSE(std::filesystem::exists(unfit_file));
-  const outcome unfit_json = run_qmpc({"certify", sc, "--scalar", "q1.14", "--json"});
+  // --json: the format, the value (as check --json names it) and the splits; a file already at
+  // --out stays as it was
+  std::ofstream(unfit_file) << "earlier\n";
+  const outcome unfit_json =
+      run_qmpc({"certify", sc, "--scalar", "q1.14", "--json", "--out", unfit_file});
   EXPECT_EQ(unfit_json.code, 1) << unfit_json.err;
+  EXPECT_EQ(read(unfit_file), "earlier\n");
   const nlohmann::json uj = nlohmann::json::parse(unfit_json.out);
   EXPECT_FALSE(uj.contains("qmpc_certificate"));
   EXPECT_EQ(uj.at("format").at("name"), "q1.14");
-  EXPECT_EQ(uj.at("verdict").at("status"), "not certifiable");
+  EXPECT_EQ(uj.at("format").at("integer_bits"), 1);
+  EXPECT_EQ(uj.at("format").at("fraction_bits"), 14);
+  const nlohmann::json& value = uj.at("unfit");
+  EXPECT_EQ(value.at("matrix"), "unconstrained gain -E^-1 Fx");
+  EXPECT_EQ(value.at("row"), 1);
+  EXPECT_EQ(value.at("col"), 1);
+  EXPECT_NEAR(value.at("value").get<double>(), -5.136078, 1e-6);
+  EXPECT_EQ(value.at("format_highest").get<double>(), 2 - std::ldexp(1.0, -14));
+  EXPECT_EQ(value.at("integer_bits_needed"), 3);
+  EXPECT_EQ(value.at("integer_bits_available"), 1);
   EXPECT_EQ(uj.at("verdict").at("overflow_free"), false);
+  EXPECT_EQ(uj.at("verdict").at("first_failure"), value.at("message"));
   // q0.15 to q2.13 cannot hold the gain either; none of the 16-bit word is proven
   const nlohmann::json& splits = uj.at("word").at("formats");
   ASSERT_EQ(splits.size(), 15U);
@@ -570,6 +613,20 @@ TEST(Certificate, CommandLine) {
         << splits[i];
   }
   EXPECT_TRUE(uj.at("word").at("smallest_proven").is_null());
+  // q14.1: the data fit, but a diagonal entry's reciprocal rounds to 0 (entry 3, 1/T_33 below
+  // half of q14.1's step of 1/2): the step cannot be run, a finding too
+  EXPECT_EQ(splits[14].at("why").get<std::string>().rfind(
+                "the rounded data are no step: the reciprocal of the dual Hessian's diagonal "
+                "entry 3 rounds to 0",
+                0),
+            0U)
+      << splits[14];
+  const outcome no_step = run_qmpc({"certify", sc, "--scalar", "q14.1", "--no-word-search"});
+  EXPECT_EQ(no_step.code, 1) << no_step.err;
+  EXPECT_NE(no_step.out.find("verdict: not certifiable: the rounded data are no step: the "
+                             "reciprocal of the dual Hessian's diagonal entry 3 rounds to 0\n"),
+            std::string::npos)
+      << no_step.out;
   // bad input: one line, exit 2
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"certify", sc, "--scalar", "f16"},

@@ -18,6 +18,7 @@
 #include <map>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <type_traits>
 
 namespace qmpc::proofs {
@@ -533,12 +534,33 @@ rational eigen_floor(const rmatrix& E) {
   return mu;
 }
 
+// Rounded data that are no step: a diagonal of the dual Hessian, or its reciprocal, rounded to
+// zero or below (the step divides by it, or multiplies by a reciprocal of the wrong sign).
+class unrunnable_step : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+void require_runnable(const step_data& d) {
+  for (int i = 0; i < d.m; ++i) {
+    if (!(d.Tdual(i, i) > 0))
+      throw unrunnable_step("the rounded data are no step: the dual Hessian's diagonal entry " +
+                            std::to_string(i + 1) + " rounds to " + to_string(d.Tdual(i, i)) +
+                            ", and the step divides by it");
+    if (!(d.inv_diag(i, 0) > 0))
+      throw unrunnable_step("the rounded data are no step: the reciprocal of the dual Hessian's "
+                            "diagonal entry " +
+                            std::to_string(i + 1) + " rounds to " + to_string(d.inv_diag(i, 0)));
+  }
+}
+
 // The certificate in T (qvalue: within the format's scope), with its evidence.
 template <class T>
 void certify_in(certify_result& res, const controller_offline& off, const scenario& sc,
                 const qformat_exact& e, const certify_options& o) {
   const controller_data<T> cd = make_controller_data<T>(off);
   res.data = collect_from(off, sc, e, cd);
+  require_runnable(res.data);
   res.bounds = bounds_of(res.data);
   res.mu = eigen_floor(res.data.E);
   recorder rec(cd.solver.dims);
@@ -547,16 +569,27 @@ void certify_in(certify_result& res, const controller_offline& off, const scenar
   observed_bounds{res.bounds}.compare(res, rec);
 }
 
-// Why the core refused to round the offline data into the format, and in a Q format the
-// integer bits the value needs against those the format has (as `qmpc check` says it).
-std::string unfit_reason(const format_range_error& err, const qformat_exact& f) {
-  std::string why = std::string("the offline data does not fit: ") + err.what();
+// Why the core refused to round the offline data into the format: the value, and in a Q
+// format the integer bits it needs against those the format has (as `qmpc check` says it).
+unfit_step unfit_from(const format_range_error& err, const qformat_exact& f) {
+  unfit_step u;
+  unfit_step::value_entry v;
+  v.matrix = err.quantity();
+  v.row = static_cast<int>(err.row()) + 1;
+  v.col = static_cast<int>(err.col()) + 1;
+  v.value = err.value();
+  v.format_lowest = err.lowest();
+  v.format_highest = err.highest();
+  u.message = std::string("the offline data does not fit: ") + err.what();
   if (!f.binary() && std::isfinite(err.value())) {
-    const rational v(err.value());
-    why += "; the value needs " + std::to_string(f.integer_bits_needed(v, v)) + " integer bits, " +
-           f.name() + " has " + std::to_string(f.integer_bits);
+    const rational x(err.value());
+    v.integer_bits_needed = f.integer_bits_needed(x, x);
+    v.integer_bits_available = f.integer_bits;
+    u.message += "; the value needs " + std::to_string(v.integer_bits_needed) + " integer bits, " +
+                 f.name() + " has " + std::to_string(f.integer_bits);
   }
-  return why;
+  u.value = v;
+  return u;
 }
 
 } // namespace
@@ -610,8 +643,6 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
   if (!e) throw setup_error("scalar", certifiable_scalars);
   const controller_offline off = prepare_controller(sc.problem);
   certify_result res;
-  res.scenario = sc.name;
-  res.scalar = e->name();
   try {
     if (s.kind == scalar_spec::family::f64) {
       certify_in<double>(res, off, sc, *e, o);
@@ -624,13 +655,13 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
     }
   } catch (const format_range_error& err) { // the core refuses to round the offline data
     res = certify_result{};
-    res.unfit = unfit_reason(err, *e);
-  } catch (const std::invalid_argument& err) {
+    res.unfit = unfit_from(err, *e);
+  } catch (const unrunnable_step& err) {
     res = certify_result{};
-    res.unfit = std::string("the rounded data are no step to certify: ") + err.what();
+    res.unfit = unfit_step{err.what(), std::nullopt};
   }
   res.scenario = sc.name;
-  res.scalar = e->name();
+  res.format = *e;
   if (o.word && s.kind == scalar_spec::family::fixed) {
     const qformat& f = s.format;
     for (int i = 0; i <= *o.word - 2; ++i) {
@@ -642,13 +673,15 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
         const qformat_context ctx(g);
         const qformat_scope scope(ctx);
         const controller_data<qvalue> cd = make_controller_data<qvalue>(off);
-        const derivation r = bounds_of(collect_from(off, sc, exact_format_of(g), cd));
+        const step_data d = collect_from(off, sc, exact_format_of(g), cd);
+        require_runnable(d);
+        const derivation r = bounds_of(d);
         v.proven = r.overflow_free;
         v.why = r.first_failure;
       } catch (const format_range_error& err) {
-        v.why = unfit_reason(err, exact_format_of(g));
-      } catch (const std::invalid_argument& err) {
-        v.why = std::string("the rounded data are no step to certify: ") + err.what();
+        v.why = unfit_from(err, exact_format_of(g)).message;
+      } catch (const unrunnable_step& err) {
+        v.why = err.what();
       }
       if (v.proven && !res.smallest) res.smallest = v.name;
       res.word.push_back(std::move(v));
@@ -689,17 +722,27 @@ nlohmann::json word_json(const certify_result& r) {
 
 nlohmann::json certify_json(const certify_result& r) {
   if (!r.unfit) return certificate_json(r);
-  nlohmann::json j = {
-      {"scenario", r.scenario},
-      {"format", {{"name", r.scalar}}},
-      {"verdict",
-       {{"overflow_free", false}, {"status", r.verdict()}, {"first_failure", *r.unfit}}}};
+  nlohmann::json unfit = {{"message", r.unfit->message}};
+  if (const auto& v = r.unfit->value) {
+    unfit["matrix"] = v->matrix;
+    unfit["row"] = v->row;
+    unfit["col"] = v->col;
+    unfit["value"] = v->value;
+    unfit["format_lowest"] = v->format_lowest;
+    unfit["format_highest"] = v->format_highest;
+    unfit["integer_bits_needed"] = v->integer_bits_needed;
+    unfit["integer_bits_available"] = v->integer_bits_available;
+  }
+  nlohmann::json j = {{"scenario", r.scenario},
+                      {"format", format_json(r.format)},
+                      {"unfit", std::move(unfit)},
+                      {"verdict", {{"overflow_free", false}, {"first_failure", r.unfit->message}}}};
   if (!r.word.empty()) j["word"] = word_json(r);
   return j;
 }
 
 nlohmann::json certificate_json(const certify_result& r) {
-  if (r.unfit) throw std::logic_error("no certificate of a format the data do not fit");
+  if (r.unfit) throw std::logic_error("no certificate of a step that cannot be run in its format");
   nlohmann::json j = to_json(r.data, r.bounds);
   const qformat_exact& f = r.data.format;
   const auto raws = [&](const std::vector<rational>& v) {
@@ -760,9 +803,9 @@ void word_text(std::ostream& o, const certify_result& r) {
 std::string certify_text(const certify_result& r) {
   std::ostringstream o;
   if (r.unfit) {
-    o << "certificate of one controller step of " << r.scenario << " in " << r.scalar
-      << ": none, the step cannot be built in it\n";
-    o << "verdict: " << r.verdict() << ": " << *r.unfit << "\n";
+    o << "certificate of one controller step of " << r.scenario << " in " << r.format.name()
+      << ": none, the step cannot be run in it\n";
+    o << "verdict: " << r.verdict() << ": " << r.unfit->message << "\n";
     word_text(o, r);
     return o.str();
   }

@@ -462,7 +462,10 @@ doc::document build_document(const json& report) {
                    " over the envelope: " + status +
                    (status == "proven" ? " overflow-free"
                                        : ": " + c.at("first_failure").get<std::string>()) +
-                   " (qmpc certify writes it with every argument, and --check re-derives it).")});
+                   (status == "not certifiable"
+                        ? "."
+                        : " (qmpc certify writes it with every argument, and --check re-derives "
+                          "it)."))});
     }
     const std::string prefix = csv_prefix(s);
     doc::inline_text data = {text("Data: "), link("trajectories", prefix + "-trajectories.csv"),

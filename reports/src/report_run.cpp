@@ -128,7 +128,7 @@ void attach_certificate(json& representation, const scenario& sc) {
       certificate = {{"status", c.verdict},
                      {"first_failure", c.first_failure},
                      {"classes", std::move(classes)}};
-    } catch (const std::exception& e) { // a remedy, or data the format cannot hold
+    } catch (const std::exception& e) { // a remedy the certificate does not cover
       certificate = {
           {"status", "not certifiable"}, {"first_failure", e.what()}, {"classes", json::array()}};
     }

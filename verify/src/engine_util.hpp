@@ -23,13 +23,6 @@ inline kkt_residuals<double> in_double(const kkt_residuals<R>& k) {
   return {d(k.stationarity), d(k.primal_violation), d(k.dual_violation), d(k.complementarity)};
 }
 
-/// The integer bits a value needs in a Q format: the smallest I with -2^I <= v < 2^I.
-inline int integer_bits_needed(double v) {
-  int bits = 0;
-  while (bits < 2000 && !(v >= -std::ldexp(1.0, bits) && v < std::ldexp(1.0, bits))) ++bits;
-  return bits;
-}
-
 /// What a format that cannot hold the offline data is told: the matrix, the entry, and for a Q
 /// format the integer bits the value needs against those the format has.
 inline unfit_data unfit_from(const format_range_error& e, const scalar_spec& spec) {
@@ -43,7 +36,7 @@ inline unfit_data unfit_from(const format_range_error& e, const scalar_spec& spe
                -1,
                e.what()};
   if (spec.kind == scalar_spec::family::fixed) {
-    u.integer_bits_needed = integer_bits_needed(e.value());
+    u.integer_bits_needed = spec.format.integer_bits_needed(e.value());
     u.integer_bits_available = spec.format.integer_bits;
     u.message += "; the value needs " + std::to_string(u.integer_bits_needed) + " integer bits, " +
                  spec.canonical_name() + " has " + std::to_string(u.integer_bits_available);

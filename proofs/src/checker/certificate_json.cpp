@@ -121,31 +121,34 @@ std::vector<interval> box_of(const json& j, const std::string& where, const qfor
 
 } // namespace
 
+json format_json(const qformat_exact& f) {
+  if (f.binary())
+    return {{"name", f.name()},
+            {"kind", "binary floating point"},
+            {"precision", f.precision},
+            {"emax", f.emax},
+            {"rounding", "nearest even, every operation"},
+            {"assumes", "IEEE 754 binary arithmetic: every operation rounded to nearest "
+                        "even, gradual underflow (no flush-to-zero, no denormals-are-"
+                        "zero), no excess precision (FLT_EVAL_METHOD 0); a fused "
+                        "multiply-add rounds once and stays inside the bounds"},
+            {"storage_bits", f.storage_bits()},
+            {"accumulator_bits", f.accumulator_bits()}};
+  return {{"name", f.name()},
+          {"integer_bits", f.integer_bits},
+          {"fraction_bits", f.fraction_bits},
+          {"rounding", to_string(f.rnd)},
+          {"overflow", to_string(f.ovf)},
+          {"storage_bits", f.storage_bits()},
+          {"accumulator_bits", f.accumulator_bits()}};
+}
+
 json to_json(const step_data& d, const derivation& r) {
   const qformat_exact& f = d.format;
   json j;
   j["qmpc_certificate"] = 1;
   j["scenario"] = d.scenario;
-  if (f.binary())
-    j["format"] = {{"name", f.name()},
-                   {"kind", "binary floating point"},
-                   {"precision", f.precision},
-                   {"emax", f.emax},
-                   {"rounding", "nearest even, every operation"},
-                   {"assumes", "IEEE 754 binary arithmetic: every operation rounded to nearest "
-                               "even, gradual underflow (no flush-to-zero, no denormals-are-"
-                               "zero), no excess precision (FLT_EVAL_METHOD 0); a fused "
-                               "multiply-add rounds once and stays inside the bounds"},
-                   {"storage_bits", f.storage_bits()},
-                   {"accumulator_bits", f.accumulator_bits()}};
-  else
-    j["format"] = {{"name", f.name()},
-                   {"integer_bits", f.integer_bits},
-                   {"fraction_bits", f.fraction_bits},
-                   {"rounding", to_string(f.rnd)},
-                   {"overflow", to_string(f.ovf)},
-                   {"storage_bits", f.storage_bits()},
-                   {"accumulator_bits", f.accumulator_bits()}};
+  j["format"] = format_json(f);
   j["step"] = {{"n", d.n},
                {"q", d.q},
                {"p", d.p},

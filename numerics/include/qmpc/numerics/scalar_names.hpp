@@ -5,6 +5,7 @@
 // Every name the parser accepts runs: Q formats through the run-time twin (qvalue.hpp).
 
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -47,6 +48,19 @@ struct qformat {
   overflow_mode overflow = overflow_mode::saturate;
 
   [[nodiscard]] int total_bits() const { return 1 + integer_bits + fraction_bits; }
+  /// The integer bits v needs at this format's fraction bits F: the smallest I with
+  /// -2^I <= v <= 2^I - 2^-F (q1.14 holds up to 2 - 2^-14, so 1.99999 needs 2); 2000 for what
+  /// no I holds. 2^I - 2^-F is a double when I + F <= 53; above, every double below 2^I is
+  /// below it too.
+  [[nodiscard]] int integer_bits_needed(double v) const {
+    for (int bits = 0; bits < 2000; ++bits) {
+      const double top = std::ldexp(1.0, bits);
+      const bool below =
+          bits + fraction_bits <= 53 ? v <= top - std::ldexp(1.0, -fraction_bits) : v < top;
+      if (v >= -top && below) return bits;
+    }
+    return 2000;
+  }
   /// The storage fixed<I, F> uses: the smallest of 16, 32 and 64 bits holding total_bits().
   [[nodiscard]] int storage_bits() const {
     return total_bits() <= 16 ? 16 : (total_bits() <= 32 ? 32 : 64);

@@ -135,6 +135,8 @@ rational raw_value(const qformat_exact& f, const nlohmann::json& v, const std::s
 
 /// The certificate as a file.
 nlohmann::json to_json(const step_data& d, const derivation& r);
+/// A certificate's "format": the name, the split or precision, rounding, overflow and storage.
+nlohmann::json format_json(const qformat_exact& f);
 /// The step a certificate states; throws certificate_error naming the field.
 step_data step_from_json(const nlohmann::json& j);
 

@@ -57,14 +57,31 @@ struct certify_options {
   std::optional<int> word; ///< also search the smallest format of this word (16, 32)
 };
 
+/// Why the step cannot be run in a format: a value of the offline data it cannot hold (the
+/// core refuses to round it), or rounded data that are no step (a diagonal of the dual Hessian
+/// rounded to zero or below: the step would divide by it).
+struct unfit_step {
+  std::string message; ///< the whole reason, one sentence
+  /// the value that does not fit, when that is the reason (as qmpc check names it)
+  struct value_entry {
+    std::string matrix;
+    int row = 0; ///< 1-based
+    int col = 0; ///< 1-based
+    double value = 0;
+    double format_lowest = 0;
+    double format_highest = 0;
+    int integer_bits_needed = -1; ///< Q formats: with the format's fraction bits
+    int integer_bits_available = -1;
+  };
+  std::optional<value_entry> value;
+};
+
 struct certify_result {
-  /// why the step cannot be built in the format, when it cannot: the scenario's offline data do
-  /// not fit (the core refuses to round them), or the rounded data are no step to certify. The
-  /// format is then not certifiable; data, bounds and evidence are empty (the word's splits are
-  /// still searched)
-  std::optional<std::string> unfit;
-  std::string scenario; ///< the scenario's file
-  std::string scalar;   ///< the format's name
+  /// set when the step cannot be run in the format: it is then not certifiable, and data,
+  /// bounds and evidence are empty (the word's splits are still searched)
+  std::optional<unfit_step> unfit;
+  std::string scenario; ///< the scenario's name
+  qformat_exact format; ///< the format asked for
   step_data data;
   derivation bounds;
   std::vector<tightness> tight;
@@ -84,15 +101,15 @@ struct certify_result {
   std::optional<std::string> smallest; ///< the proven format with the fewest integer bits
 
   /// "proven", "refuted" (a sampled input overflowed), "not proven" or "not certifiable" (the
-  /// offline data do not fit)
+  /// step cannot be run in the format)
   [[nodiscard]] std::string verdict() const {
     if (unfit) return "not certifiable";
     return bounds.overflow_free ? "proven" : (refutation ? "refuted" : "not proven");
   }
-  /// why not proven: the value that does not fit, the refuting input, or the bounds' first
+  /// why not proven: why the step cannot be run, the refuting input, or the bounds' first
   /// failure (empty when proven)
   [[nodiscard]] std::string why() const {
-    if (unfit) return *unfit;
+    if (unfit) return unfit->message;
     return bounds.overflow_free ? std::string() : (refutation ? *refutation : bounds.first_failure);
   }
 };
@@ -103,12 +120,12 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
 
 /// What reports show next to the measured ranges: the verdict, and by quantity class the
 /// largest |value| the certificate allows and the worst a sampled run inside the envelope saw
-/// (64 interior points and the closed loop's steps inside it). Offline data that do not fit
-/// the format are the verdict "not certifiable" with no classes; throws what collect() throws
-/// for the rest (no envelope, a remedy the certificate does not cover).
+/// (64 interior points and the closed loop's steps inside it). A step that cannot be run in the
+/// format is the verdict "not certifiable" with no classes; throws what collect() throws for
+/// the rest (no envelope, a remedy the certificate does not cover).
 struct range_summary {
   bool overflow_free = false;
-  std::string verdict; ///< "proven", "refuted" or "not proven"
+  std::string verdict; ///< "proven", "refuted", "not proven" or "not certifiable"
   std::string first_failure;
   std::vector<tightness> classes;
 };
@@ -118,8 +135,9 @@ range_summary certified_ranges(const scenario& sc, const scalar_spec& s);
 /// The certificate file: to_json(data, bounds) with the a-posteriori steps and the tightness.
 /// Not for an unfit format (std::logic_error): there is no step to certify.
 nlohmann::json certificate_json(const certify_result& r);
-/// What certify --json prints: the certificate, or for an unfit format the scenario, the
-/// format, the verdict and the word's splits (no certificate: "qmpc_certificate" is absent).
+/// What certify --json prints: the certificate, or for a format the step cannot be run in the
+/// scenario, the format, why ("unfit"), the verdict and the word's splits (no certificate:
+/// "qmpc_certificate" is absent).
 nlohmann::json certify_json(const certify_result& r);
 /// The human summary.
 std::string certify_text(const certify_result& r);
