@@ -571,8 +571,9 @@ TEST(Certificate, CommandLine) {
       run_qmpc({"certify", sc, "--scalar", "q1.14", "--no-word-search", "--out", unfit_file});
   EXPECT_EQ(unfit.code, 1) << unfit.err;
   EXPECT_NE(unfit.out.find("verdict: not certifiable: the offline data does not fit: unconstrained "
-                           "gain -E^-1 Fx: entry (1, 1) = -5.136078 does not fit q1.14 (range "
-                           "-2.000000 to 1.999939); the value needs 3 integer bits, q1.14 has 1\n"),
+                           "gain -E^-1 Fx: entry (1, 1) = -5.13607784370981 does not fit q1.14 "
+                           "(range -2 to 1.99993896484375); the value needs 3 integer bits, q1.14 "
+                           "has 1\n"),
             std::string::npos)
       << unfit.out;
   EXPECT_EQ(unfit.out.find("splits of the"), std::string::npos) << unfit.out;

@@ -13,6 +13,8 @@
 
 #include <Eigen/Cholesky>
 
+#include <array>
+#include <charconv>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -88,15 +90,18 @@ struct hildreth_matrices {
 /// positive definite or a diagonal entry of T is not positive. Compiled once (core/src).
 hildreth_matrices make_hildreth_matrices(const qp_structure<reference>& s);
 
-/// A value of the offline data that the format cannot hold: which matrix, which entry.
+/// A value of the offline data that the format cannot hold: which matrix, which entry. The
+/// numbers are said exactly (the shortest text that reads back as the same double), so that a
+/// value just beyond the format's end does not read as the end itself (q1.30 ends at
+/// 1.9999999990686774, not "2.000000").
 class format_range_error : public setup_error {
 public:
   format_range_error(const std::string& matrix_name, Eigen::Index row, Eigen::Index col,
                      double value, const std::string& format, double lowest, double highest)
-      : setup_error(matrix_name,
-                    "entry (" + std::to_string(row + 1) + ", " + std::to_string(col + 1) +
-                        ") = " + std::to_string(value) + " does not fit " + format + " (range " +
-                        std::to_string(lowest) + " to " + std::to_string(highest) + ")"),
+      : setup_error(matrix_name, "entry (" + std::to_string(row + 1) + ", " +
+                                     std::to_string(col + 1) + ") = " + exact_text(value) +
+                                     " does not fit " + format + " (range " + exact_text(lowest) +
+                                     " to " + exact_text(highest) + ")"),
         row_(row), col_(col), value_(value), lowest_(lowest), highest_(highest) {}
   [[nodiscard]] Eigen::Index row() const noexcept { return row_; } ///< from 0
   [[nodiscard]] Eigen::Index col() const noexcept { return col_; } ///< from 0
@@ -105,6 +110,11 @@ public:
   [[nodiscard]] double highest() const noexcept { return highest_; }
 
 private:
+  static std::string exact_text(double v) {
+    std::array<char, 32> text{};
+    const auto end = std::to_chars(text.data(), text.data() + text.size(), v).ptr;
+    return {text.data(), end};
+  }
   Eigen::Index row_, col_;
   double value_, lowest_, highest_;
 };
