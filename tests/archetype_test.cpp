@@ -2,13 +2,20 @@
 // (the smallest type the `scalar` concept admits), and computes bit for bit what it computes in
 // double, over a closed loop that binds its limits.
 
+#include "qmpc_test_paths.hpp"
 #include "support/archetype.hpp"
 #include "support/problems.hpp"
 
 #include <qmpc/core/controller.hpp>
+#include <qmpc/core/scenario.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
 namespace qmpc::test {
@@ -74,6 +81,80 @@ TEST(Archetype, RunsTheControllerBitForBitAsDouble) {
   int constrained = 0;
   for (const int s : d.sweeps) constrained += s > 0 ? 1 : 0;
   EXPECT_GT(constrained, 5) << "the loop must bind its limits to exercise the sweeps";
+}
+
+static_assert(divides<counting>);
+static_assert(!divides<archetype>, "the archetype is the smallest scalar: it does not divide");
+
+/// The products and quotients of one step at the scenario's state, cold, in `counting`.
+std::uint64_t counted_step(const scenario& sc) {
+  using T = counting;
+  const controller_offline off = prepare_controller(sc.problem);
+  const hildreth_data<T> data = make_hildreth_data<T>(off.solver, sc.problem.solver);
+  const step_dims& d = data.dims;
+  std::vector<T> x_unc(static_cast<std::size_t>(d.nu)), K(static_cast<std::size_t>(d.m)),
+      lambda(K.size(), T(0)), dU(x_unc.size()), work(static_cast<std::size_t>(polish_work_size(d)));
+  std::vector<T> g(K.size(), T(0)), sums(K.size(), T(0));
+  std::vector<int> rows(static_cast<std::size_t>(polish_rows_size(d)));
+  const hildreth_buffers<T> b{x_unc.data(), K.data(),    lambda.data(), g.data(),
+                              dU.data(),    work.data(), rows.data(),   sums.data()};
+  const auto in_t = [](const vector<double>& v) {
+    std::vector<T> out;
+    for (const double e : v) out.emplace_back(e);
+    return out;
+  };
+  const std::vector<T> x = in_t(sc.x), r = in_t(sc.reference), u_prev = in_t(sc.u_prev);
+  counting::products = 0;
+  (void)hildreth_step(data.view(), b, x.data(), r.data(), u_prev.data(), false);
+  return counting::products;
+}
+
+// qmpc solve's work estimate bounds the multiply-accumulates of the step it runs in each
+// representation, counted, under the seed's settings and under every option that adds work to
+// a sweep or after the sweeps; with the full dual update (each w from scratch) the bound is
+// close.
+TEST(Archetype, TheWorkEstimateBoundsTheStepsCountedProducts) {
+  const scenario base = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  struct variant {
+    std::string name;
+    void (*apply)(solver_settings&);
+  };
+  const std::vector<variant> variants = {
+      {"seed", [](solver_settings&) {}},
+      {"full", [](solver_settings& s) { s.update = dual_update::full; }},
+      {"kkt stop, full",
+       [](solver_settings& s) {
+         s.stop = stop_rule::kkt;
+         s.update = dual_update::full;
+       }},
+      {"two-sided", [](solver_settings& s) { s.two_sided = true; }},
+      {"two-sided, full",
+       [](solver_settings& s) {
+         s.two_sided = true;
+         s.update = dual_update::full;
+       }},
+      {"relaxation 1.5, full",
+       [](solver_settings& s) {
+         s.relaxation = 1.5;
+         s.update = dual_update::full;
+       }},
+      {"polish 100", [](solver_settings& s) { s.polish_rounds = 100; }},
+      {"polish 100, kkt tolerance 1e-12",
+       [](solver_settings& s) {
+         s.polish_rounds = 100;
+         s.kkt_tolerance = 1e-12;
+       }},
+  };
+  for (const variant& v : variants) {
+    scenario sc = base;
+    v.apply(sc.problem.solver);
+    const std::uint64_t counted = counted_step(sc);
+    const double bound = verify::estimate_solve(sc, 1).macs;
+    EXPECT_LE(static_cast<double>(counted), bound) << v.name << ": counted " << counted;
+    if (v.name == "full") {
+      EXPECT_GE(static_cast<double>(counted), 0.9 * bound) << v.name << ": counted " << counted;
+    }
+  }
 }
 
 } // namespace

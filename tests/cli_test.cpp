@@ -237,18 +237,20 @@ TEST(Cli, MaxWorkRefusesARunBeforeItStarts) {
   const run_result ok = run("check " + quad + " --steps 2 --scalar f32 --max-work 1e12", &err);
   EXPECT_EQ(ok.exit_code, 0) << err;
   // solve: the QP in each representation at its full budget. The quadcopter: 9 variables, 36
-  // rows, 6 augmented states, 3 inputs and outputs; a sweep is 36 x 38 = 1368 multiply-
-  // accumulates, 40 of them 54720; x_unc, K and dU take 81 + 648 + 324 and the KKT residuals
-  // 729 + 324: 56826 a representation, 170478 for the default three
+  // rows, 6 augmented states, 3 inputs and outputs; a sweep is 36 x 39 = 1404 multiply-
+  // accumulates (each row's sum, its own term, w / T_ii, the stop test's square), 40 of them
+  // 56160; x_unc, K and dU take 81 + 648 + 324 and the KKT residuals 729 + 324: 58266 a
+  // representation, 174798 for the default three (Archetype.TheWorkEstimateBoundsTheSteps-
+  // CountedProducts counts the step's products against it)
   const run_result solve = run("solve " + quad + " --max-work 1.6e5", &err);
   EXPECT_EQ(solve.exit_code, 2);
   EXPECT_EQ(solve.out, "");
   EXPECT_EQ(err, "qmpc: --max-work: expected at most 1.6e+05 multiply-accumulates, and this run "
                  "may take at most 1.7e+05 multiply-accumulates in 3 QP solves; lower the "
                  "scenario's solver.max_sweeps or the number of --scalar, or raise --max-work\n");
-  const run_result solved = run("solve " + quad + " --scalar f64 --max-work 56826", &err);
+  const run_result solved = run("solve " + quad + " --scalar f64 --max-work 58266", &err);
   EXPECT_EQ(solved.exit_code, 0) << err;
-  EXPECT_EQ(run("solve " + quad + " --scalar f64 --max-work 56825", &err).exit_code, 2) << err;
+  EXPECT_EQ(run("solve " + quad + " --scalar f64 --max-work 58265", &err).exit_code, 2) << err;
 }
 
 TEST(Cli, ReportShowsAProgressBarOnATerminalOnly) {

@@ -540,6 +540,10 @@ TEST(Certificate, IntegerBitsNeededAgreesWithTheExactCount) {
         values.push_back(v);
     }
     for (int k = 0; k < 200; ++k) values.push_back(std::ldexp(mag(rng), static_cast<int>(k % 40)));
+    for (const double v :
+         {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+          std::numeric_limits<double>::quiet_NaN()})
+      EXPECT_EQ(q.integer_bits_needed(v), 2000) << v;
     for (const double v : values) {
       const proofs::rational x(v);
       EXPECT_EQ(q.integer_bits_needed(v), e.integer_bits_needed(x, x))

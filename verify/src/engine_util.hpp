@@ -35,7 +35,7 @@ inline unfit_data unfit_from(const format_range_error& e, const scalar_spec& spe
                -1,
                -1,
                e.what()};
-  if (spec.kind == scalar_spec::family::fixed) {
+  if (spec.kind == scalar_spec::family::fixed && std::isfinite(e.value())) {
     u.integer_bits_needed = spec.format.integer_bits_needed(e.value());
     u.integer_bits_available = spec.format.integer_bits;
     u.message += "; the value needs " + std::to_string(u.integer_bits_needed) + " integer bits, " +

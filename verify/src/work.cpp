@@ -9,16 +9,24 @@ namespace qmpc::verify {
 
 std::string work_estimate::describe() const {
   if (loops == 0)
-    return fmt::format("at most {:.2g} multiply-accumulates in {} QP solves", macs, qps);
+    return fmt::format("at most {:.2g} multiply-accumulates in {} QP solve{}", macs, qps,
+                       qps == 1 ? "" : "s");
   return fmt::format("at most {:.2g} multiply-accumulates in {} closed loops ({} steps)", macs,
                      loops, steps);
 }
 
 namespace {
 
-/// Multiply-accumulates of one QP of the scenario: a controller step at the full budget, one
-/// sweep, and the exact optimum with its KKT residuals.
+/// Multiply-accumulates (products and quotients) of one QP of the scenario: a controller step
+/// at the full budget with the scenario's solver options, one sweep, and the exact optimum with
+/// its KKT residuals. Per row of a sweep: its sum T(i,:) lambda (m, kept up to date as lambda
+/// changes in the incremental update), its own term, w / T_ii and the stop test's square; one
+/// more for the relaxed update or the pair's cross term (two-sided rows), and the KKT stop
+/// test's m sums a sweep. A warm start sums T lambda once (incremental update). The polish:
+/// each round factors at most nu of the guessed rows (each against at most nu rows), solves,
+/// and sums the slacks; its rounding test (floating point) sums once more.
 struct qp_cost {
+  double rows = 0;
   double sweep = 0;
   double step = 0;
   double exact = 0;
@@ -35,12 +43,19 @@ qp_cost cost_of(const mpc_problem& pb) {
     m += b->has_value() ? nu : 0;
   for (const auto* b : {&pb.limits.y_min, &pb.limits.y_max})
     m += b->has_value() ? q * pb.prediction_horizon : 0;
+  const solver_settings& st = pb.solver;
+  const bool extra_term = st.relaxation != 1 || st.two_sided;
   qp_cost c;
-  c.sweep = m * (m + 2);                                             // rows, pairs, the norm
+  c.rows = m;
+  c.sweep = m * (m + 3 + (extra_term ? 1 : 0)) + (st.stop == stop_rule::kkt ? m * m : 0);
   const double outside = nu * (nx + q) + m * (p + nx + nu) + nu * m; // x_unc, K, dU
-  c.step = outside + pb.solver.max_sweeps * c.sweep;                 // one controller step
-  c.exact = 2 * m * (m * m * m / 3 + m * m) + m * m * nu;            // active set, KKT
-  c.kkt = nu * (nu + 2 * m) + m * nu;                                // E dU + F + M' lambda, M dU
+  const double polish_round = (m + nu + 1) * (nu * nu + 2 * nu) + 2 * nu * nu + 2 * nu + nu * m;
+  const double polish =
+      st.polish_rounds > 0 ? st.polish_rounds * polish_round + nu * nu + nu + m * (2 * nu + 1) : 0;
+  const double warm = pb.options.warm_start ? m * m : 0;
+  c.step = outside + warm + st.max_sweeps * c.sweep + polish; // one controller step
+  c.exact = 2 * m * (m * m * m / 3 + m * m) + m * m * nu;     // active set, KKT
+  c.kkt = nu * (nu + 2 * m) + m * nu;                         // E dU + F + M' lambda, M dU
   return c;
 }
 
@@ -66,7 +81,8 @@ work_estimate estimate_solve(const scenario& sc, std::size_t representations) {
   work_estimate w;
   w.qps = representations;
   w.macs = static_cast<double>(representations) * (c.step + c.kkt);
-  w.lowered_by = "the scenario's solver.max_sweeps or the number of --scalar";
+  w.lowered_by = c.rows > 0 ? "the scenario's solver.max_sweeps or the number of --scalar"
+                            : "the number of --scalar";
   return w;
 }
 

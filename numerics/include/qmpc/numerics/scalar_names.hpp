@@ -50,9 +50,10 @@ struct qformat {
   [[nodiscard]] int total_bits() const { return 1 + integer_bits + fraction_bits; }
   /// The integer bits v needs at this format's fraction bits F: the smallest I with
   /// -2^I <= v <= 2^I - 2^-F (q1.14 holds up to 2 - 2^-14, so 1.99999 needs 2); 2000 for what
-  /// no I holds. 2^I - 2^-F is a double when I + F <= 53; above, every double below 2^I is
-  /// below it too.
+  /// no I holds (an infinity, NaN). 2^I - 2^-F is a double when I + F <= 53; above, every double
+  /// below 2^I is below it too.
   [[nodiscard]] int integer_bits_needed(double v) const {
+    if (!std::isfinite(v)) return 2000;
     for (int bits = 0; bits < 2000; ++bits) {
       const double top = std::ldexp(1.0, bits);
       const bool below =

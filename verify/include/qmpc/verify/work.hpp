@@ -1,8 +1,11 @@
 #pragma once
 // How much a check or a report can cost, known before it starts: an upper bound on the
 // multiply-accumulates of every closed loop it runs (the controller's sweeps at the full budget,
-// the same-budget reference, the exact optimum, and the reference's run-on to the sweep cap).
-// The bound is what --max-work caps: a run over it is refused before any work is done.
+// the same-budget reference, the exact optimum, and the reference's run-on to the sweep cap),
+// with the scenario's solver options (the relaxed or two-sided update, the KKT stop test, the
+// polish, the warm start). It leaves out the one-time preparation of the QP's matrices in 50
+// digits, which grows with the dimensions, not with the budget or the steps. The bound is what
+// --max-work caps: a run over it is refused before any work is done.
 
 #include <qmpc/core/scenario.hpp>
 
@@ -40,7 +43,9 @@ work_estimate estimate_check(const scenario& sc, const check_settings& s,
                              std::size_t representations);
 
 /// The bound for qmpc solve: the QP at the scenario's state in `representations`
-/// representations, each at its full sweep budget, and its KKT residuals on the exact QP.
+/// representations, each at its full sweep budget with the scenario's solver options, and its
+/// KKT residuals on the exact QP. Like the check's bound it leaves out the one-time preparation
+/// (the QP's matrices in 50 digits: polynomial in the dimensions, not in the budget).
 work_estimate estimate_solve(const scenario& sc, std::size_t representations);
 
 /// A run refused because its bound exceeds the cap; what() says what to change.
