@@ -7,11 +7,14 @@
 #include <qmpc/core/controller.hpp>
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/core/qp.hpp>
+#include <qmpc/numerics/qvalue.hpp>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <random>
+#include <string>
 
 namespace qmpc::test {
 namespace {
@@ -247,6 +250,48 @@ TEST(Setup, MatrixOutsideTheFormatIsATypedError) {
   } catch (const setup_error& e) {
     EXPECT_EQ(e.quantity(), "constraint bounds g0");
     EXPECT_NE(std::string(e.what()).find("does not fit q3.12"), std::string::npos) << e.what();
+  }
+}
+
+// A Q format's ends are compared exactly: q31.32 ends at 2^31 - 2^-32, which is 2^31 as a
+// double, so 2^31 itself (and anything between) is refused, the ends fit, and the message gives
+// the exact end. In 32-bit storage the ends are doubles and are said as such. The typed format
+// and its run-time twin agree.
+template <class T>
+void expect_exact_ends(const std::string& hi_text, const std::string& lo_text) {
+  const int F = scalar_traits<T>::fraction_bits();
+  const reference hi = to_reference(scalar_traits<T>::from_raw_clamped(INT64_MAX));
+  const reference lsb = ldexp(reference(1), -F);
+  const reference lo = -hi - lsb;
+  const auto one = [](const reference& v) { return matrix<reference>::Constant(1, 1, v); };
+  const std::string name = scalar_traits<T>::name();
+  EXPECT_EQ(round_into<T>(one(hi), "m").at(0), scalar_traits<T>::from_raw_clamped(INT64_MAX))
+      << name;
+  EXPECT_EQ(to_reference(round_into<T>(one(lo), "m").at(0)), lo) << name;
+  for (const reference& out :
+       {reference(hi + lsb / 1024), reference(hi + lsb), reference(lo - lsb / 1024)}) {
+    try {
+      (void)round_into<T>(one(out), "m");
+      ADD_FAILURE() << name << ": accepted " << out.str(0);
+    } catch (const format_range_error& e) {
+      EXPECT_NE(std::string(e.what()).find("does not fit " + name + " (range " + lo_text + " to " +
+                                           hi_text + ")"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(Setup, AQFormatsEndsAreComparedExactly) {
+  expect_exact_ends<fixed<31, 32>>("2147483647.99999999976716935634613037109375", "-2147483648");
+  expect_exact_ends<fixed<15, 16>>("32767.99998474121", "-32768");
+  for (const char* name : {"q31.32", "q15.16"}) {
+    const qformat_context ctx(parse_scalar_name(name).format);
+    const qformat_scope scope(ctx);
+    if (std::string(name) == "q31.32")
+      expect_exact_ends<qvalue>("2147483647.99999999976716935634613037109375", "-2147483648");
+    else
+      expect_exact_ends<qvalue>("32767.99998474121", "-32768");
   }
 }
 

@@ -91,17 +91,19 @@ struct hildreth_matrices {
 hildreth_matrices make_hildreth_matrices(const qp_structure<reference>& s);
 
 /// A value of the offline data that the format cannot hold: which matrix, which entry. The
-/// numbers are said exactly (the shortest text that reads back as the same double), so that a
-/// value just beyond the format's end does not read as the end itself (q1.30 ends at
-/// 1.9999999990686774, not "2.000000").
+/// numbers are said exactly (the shortest text that reads back as the same double, or the
+/// format's exact ends where they are no doubles), so that a value just beyond the format's end
+/// does not read as the end itself (q1.30 ends at 1.9999999990686774, not "2.000000").
 class format_range_error : public setup_error {
 public:
   format_range_error(const std::string& matrix_name, Eigen::Index row, Eigen::Index col,
-                     double value, const std::string& format, double lowest, double highest)
-      : setup_error(matrix_name, "entry (" + std::to_string(row + 1) + ", " +
-                                     std::to_string(col + 1) + ") = " + exact_text(value) +
-                                     " does not fit " + format + " (range " + exact_text(lowest) +
-                                     " to " + exact_text(highest) + ")"),
+                     double value, const std::string& format, double lowest, double highest,
+                     const std::string& lowest_text = {}, const std::string& highest_text = {})
+      : setup_error(matrix_name,
+                    "entry (" + std::to_string(row + 1) + ", " + std::to_string(col + 1) +
+                        ") = " + exact_text(value) + " does not fit " + format + " (range " +
+                        (lowest_text.empty() ? exact_text(lowest) : lowest_text) + " to " +
+                        (highest_text.empty() ? exact_text(highest) : highest_text) + ")"),
         row_(row), col_(col), value_(value), lowest_(lowest), highest_(highest) {}
   [[nodiscard]] Eigen::Index row() const noexcept { return row_; } ///< from 0
   [[nodiscard]] Eigen::Index col() const noexcept { return col_; } ///< from 0
@@ -120,18 +122,29 @@ private:
 };
 
 /// A reference matrix rounded once into T, row-major; throws format_range_error naming the
-/// matrix and the entry when a value lies outside T's range.
+/// matrix and the entry when a value lies outside T's range. A Q format's ends are compared
+/// exactly, in reference precision: those of 64-bit storage are no doubles (q31.32 ends at
+/// 2^31 - 2^-32, which is 2^31 as a double, and would let 2^31 through, saturated).
 template <scalar T>
 std::vector<T> round_into(const matrix<reference>& X, const std::string& what) {
-  const double lo = scalar_traits<T>::lowest();
-  const double hi = scalar_traits<T>::highest();
+  using tr = scalar_traits<T>;
+  const double lo = tr::lowest();
+  const double hi = tr::highest();
+  reference lo_exact = lo, hi_exact = hi;
+  std::string lo_text, hi_text; // the exact ends, where the doubles are not
+  if constexpr (tr::kind == scalar_kind::fixed_point && accumulator_width_known<T>) {
+    hi_exact = to_reference(tr::from_raw_clamped(std::numeric_limits<std::int64_t>::max()));
+    lo_exact = -hi_exact - ldexp(reference(1), -tr::fraction_bits()); // two's complement
+    if (reference(hi) != hi_exact) hi_text = hi_exact.str(0);
+    if (reference(lo) != lo_exact) lo_text = lo_exact.str(0);
+  }
   std::vector<T> out;
   out.reserve(static_cast<std::size_t>(X.size()));
   for (Eigen::Index i = 0; i < X.rows(); ++i) {
     for (Eigen::Index j = 0; j < X.cols(); ++j) {
       const double v = scalar_traits<reference>::to_double(X(i, j));
-      if (v < lo || v > hi)
-        throw format_range_error(what, i, j, v, std::string(scalar_traits<T>::name()), lo, hi);
+      if (v < lo || v > hi || X(i, j) < lo_exact || X(i, j) > hi_exact)
+        throw format_range_error(what, i, j, v, std::string(tr::name()), lo, hi, lo_text, hi_text);
       out.push_back(from_reference<T>(X(i, j)));
     }
   }
