@@ -606,7 +606,8 @@ TEST(Certificate, CommandLine) {
   EXPECT_EQ(value.at("integer_bits_needed"), 3);
   EXPECT_EQ(value.at("integer_bits_available"), 1);
   EXPECT_EQ(uj.at("verdict").at("overflow_free"), false);
-  EXPECT_EQ(uj.at("verdict").at("first_failure"), value.at("message"));
+  EXPECT_EQ(uj.at("verdict").at("first_failure"),
+            "the offline data does not fit: " + value.at("message").get<std::string>());
   // q0.15 to q2.13 cannot hold the gain either; none of the 16-bit word is proven
   const nlohmann::json& splits = uj.at("word").at("formats");
   ASSERT_EQ(splits.size(), 15U);

@@ -337,11 +337,7 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
     pb.limits.du_max = opt("du_max", p);
     pb.limits.y_min = opt("y_min", q);
     pb.limits.y_max = opt("y_max", q);
-    long long rows = 0;
-    for (const auto* b : {&pb.limits.u_min, &pb.limits.u_max, &pb.limits.du_min, &pb.limits.du_max})
-      rows += b->has_value() ? pb.control_horizon * p : 0;
-    for (const auto* b : {&pb.limits.y_min, &pb.limits.y_max})
-      rows += b->has_value() ? pb.prediction_horizon * q : 0;
+    const long long rows = constraint_row_count(pb);
     if (rows > scenario_limits::max_constraint_rows)
       rd.fail("constraints", std::to_string(rows) + " constraint rows exceed the limit of " +
                                  std::to_string(scenario_limits::max_constraint_rows));

@@ -569,27 +569,10 @@ void certify_in(certify_result& res, const controller_offline& off, const scenar
   observed_bounds{res.bounds}.compare(res, rec);
 }
 
-// Why the core refused to round the offline data into the format: the value, and in a Q
-// format the integer bits it needs against those the format has (as `qmpc check` says it).
-unfit_step unfit_from(const format_range_error& err, const qformat_exact& f) {
-  unfit_step u;
-  unfit_step::value_entry v;
-  v.matrix = err.quantity();
-  v.row = static_cast<int>(err.row()) + 1;
-  v.col = static_cast<int>(err.col()) + 1;
-  v.value = err.value();
-  v.format_lowest = err.lowest();
-  v.format_highest = err.highest();
-  u.message = std::string("the offline data does not fit: ") + err.what();
-  if (!f.binary() && std::isfinite(err.value())) {
-    const rational x(err.value());
-    v.integer_bits_needed = f.integer_bits_needed(x, x);
-    v.integer_bits_available = f.integer_bits;
-    u.message += "; the value needs " + std::to_string(v.integer_bits_needed) + " integer bits, " +
-                 f.name() + " has " + std::to_string(f.integer_bits);
-  }
-  u.value = v;
-  return u;
+// Why the core refused to round the offline data into the format, as `qmpc check` says it.
+unfit_step unfit_step_from(const format_range_error& err, const scalar_spec& spec) {
+  const unfit_data u = qmpc::unfit_from(err, spec);
+  return {u.sentence(), u};
 }
 
 } // namespace
@@ -655,7 +638,7 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
     }
   } catch (const format_range_error& err) { // the core refuses to round the offline data
     res = certify_result{};
-    res.unfit = unfit_from(err, *e);
+    res.unfit = unfit_step_from(err, s);
   } catch (const unrunnable_step& err) {
     res = certify_result{};
     res.unfit = unfit_step{err.what(), std::nullopt};
@@ -679,7 +662,9 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
         v.proven = r.overflow_free;
         v.why = r.first_failure;
       } catch (const format_range_error& err) {
-        v.why = unfit_from(err, exact_format_of(g)).message;
+        scalar_spec split = s;
+        split.format = g;
+        v.why = unfit_step_from(err, split).message;
       } catch (const unrunnable_step& err) {
         v.why = err.what();
       }
@@ -722,17 +707,9 @@ nlohmann::json word_json(const certify_result& r) {
 
 nlohmann::json certify_json(const certify_result& r) {
   if (!r.unfit) return certificate_json(r);
-  nlohmann::json unfit = {{"message", r.unfit->message}};
-  if (const auto& v = r.unfit->value) {
-    unfit["matrix"] = v->matrix;
-    unfit["row"] = v->row;
-    unfit["col"] = v->col;
-    unfit["value"] = v->value;
-    unfit["format_lowest"] = v->format_lowest;
-    unfit["format_highest"] = v->format_highest;
-    unfit["integer_bits_needed"] = v->integer_bits_needed;
-    unfit["integer_bits_available"] = v->integer_bits_available;
-  }
+  // the value as `qmpc check --json` gives it, or the reason alone
+  nlohmann::json unfit = r.unfit->value ? unfit_json<nlohmann::json>(*r.unfit->value)
+                                        : nlohmann::json{{"message", r.unfit->message}};
   nlohmann::json j = {{"scenario", r.scenario},
                       {"format", format_json(r.format)},
                       {"unfit", std::move(unfit)},

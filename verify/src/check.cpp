@@ -375,7 +375,7 @@ representation_check unfit_representation(const scalar_spec& spec, const format_
   out.scalar = spec.canonical_name();
   out.format_lowest = e.lowest();
   out.format_highest = e.highest();
-  out.unfit = detail::unfit_from(e, spec);
+  out.unfit = unfit_from(e, spec);
   out.findings = judge(out, max_sweeps, th);
   out.result = verdict_of(out.findings);
   return out;

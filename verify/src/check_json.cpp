@@ -25,15 +25,7 @@ json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr
 
 json to_json(const std::optional<unfit_data>& u) {
   if (!u) return nullptr;
-  return {{"matrix", u->matrix},
-          {"row", u->row},
-          {"col", u->col},
-          {"value", u->value},
-          {"format_lowest", u->lowest},
-          {"format_highest", u->highest},
-          {"integer_bits_needed", u->integer_bits_needed},
-          {"integer_bits_available", u->integer_bits_available},
-          {"message", u->message}};
+  return unfit_json<json>(*u);
 }
 namespace {
 

@@ -21,8 +21,8 @@ solve_result solve_in(const std::string& name, const scenario& sc, const control
   try {
     runner = make_runner(spec, off, {false, false});
   } catch (const format_range_error& e) {
-    out.unfit = detail::unfit_from(e, spec);
-    out.warnings.push_back(fmt::format("the offline data does not fit: {}", out.unfit->message));
+    out.unfit = unfit_from(e, spec);
+    out.warnings.push_back(out.unfit->sentence());
     return out;
   }
   out.tolerance_in_type = runner->info().tolerance_in_type;

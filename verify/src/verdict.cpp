@@ -35,7 +35,7 @@ const rule_definition rules[] = {
      },
      [](const context& c) -> std::optional<std::string> {
        if (!c.r.unfit) return std::nullopt;
-       return "the offline data does not fit: " + c.r.unfit->message;
+       return c.r.unfit->sentence();
      }},
     {rule::non_finite, "non_finite", verdict::fail,
      [](const verdict_thresholds&) { return std::string("an applied input is not finite"); },

@@ -38,11 +38,7 @@ qp_cost cost_of(const mpc_problem& pb) {
   const double q = static_cast<double>(pb.model.outputs());
   const double nx = static_cast<double>(pb.model.states()) + q;
   const double nu = p * pb.control_horizon;
-  double m = 0;
-  for (const auto* b : {&pb.limits.du_min, &pb.limits.du_max, &pb.limits.u_min, &pb.limits.u_max})
-    m += b->has_value() ? nu : 0;
-  for (const auto* b : {&pb.limits.y_min, &pb.limits.y_max})
-    m += b->has_value() ? q * pb.prediction_horizon : 0;
+  const auto m = static_cast<double>(constraint_row_count(pb));
   const solver_settings& st = pb.solver;
   const bool extra_term = st.relaxation != 1 || st.two_sided;
   qp_cost c;

@@ -130,9 +130,10 @@ std::vector<T> round_into(const matrix<reference>& X, const std::string& what) {
   using tr = scalar_traits<T>;
   const double lo = tr::lowest();
   const double hi = tr::highest();
+  constexpr bool exact_ends = tr::kind == scalar_kind::fixed_point && accumulator_width_known<T>;
   reference lo_exact = lo, hi_exact = hi;
   std::string lo_text, hi_text; // the exact ends, where the doubles are not
-  if constexpr (tr::kind == scalar_kind::fixed_point && accumulator_width_known<T>) {
+  if constexpr (exact_ends) {
     hi_exact = to_reference(tr::from_raw_clamped(std::numeric_limits<std::int64_t>::max()));
     lo_exact = -hi_exact - ldexp(reference(1), -tr::fraction_bits()); // two's complement
     if (reference(hi) != hi_exact) hi_text = hi_exact.str(0);
@@ -143,7 +144,8 @@ std::vector<T> round_into(const matrix<reference>& X, const std::string& what) {
   for (Eigen::Index i = 0; i < X.rows(); ++i) {
     for (Eigen::Index j = 0; j < X.cols(); ++j) {
       const double v = scalar_traits<reference>::to_double(X(i, j));
-      if (v < lo || v > hi || X(i, j) < lo_exact || X(i, j) > hi_exact)
+      const bool outside = exact_ends ? X(i, j) < lo_exact || X(i, j) > hi_exact : v < lo || v > hi;
+      if (outside)
         throw format_range_error(what, i, j, v, std::string(tr::name()), lo, hi, lo_text, hi_text);
       out.push_back(from_reference<T>(X(i, j)));
     }

@@ -85,6 +85,18 @@ struct mpc_problem {
   controller_options options;
 };
 
+/// The QP's constraint rows m: N_c p for each input or rate limit given, N_p q for each output
+/// limit given.
+inline long long constraint_row_count(const mpc_problem& pb) {
+  const long long p = pb.model.inputs(), q = pb.model.outputs();
+  long long m = 0;
+  for (const auto* b : {&pb.limits.du_min, &pb.limits.du_max, &pb.limits.u_min, &pb.limits.u_max})
+    m += b->has_value() ? pb.control_horizon * p : 0;
+  for (const auto* b : {&pb.limits.y_min, &pb.limits.y_max})
+    m += b->has_value() ? pb.prediction_horizon * q : 0;
+  return m;
+}
+
 /// The options beyond the seed that are on, and the solver settings that differ from it, in
 /// words: every output names them.
 inline std::vector<std::string> options_in_force(const mpc_problem& pb) {

@@ -6,6 +6,7 @@
 // by proofs/checker alone (certificate.hpp), which links none of this.
 
 #include <qmpc/core/scenario.hpp>
+#include <qmpc/core/unfit.hpp>
 #include <qmpc/numerics/scalar_names.hpp>
 #include <qmpc/proofs/certificate.hpp>
 
@@ -63,17 +64,7 @@ struct certify_options {
 struct unfit_step {
   std::string message; ///< the whole reason, one sentence
   /// the value that does not fit, when that is the reason (as qmpc check names it)
-  struct value_entry {
-    std::string matrix;
-    int row = 0; ///< 1-based
-    int col = 0; ///< 1-based
-    double value = 0;
-    double format_lowest = 0;
-    double format_highest = 0;
-    int integer_bits_needed = -1; ///< Q formats: with the format's fraction bits
-    int integer_bits_available = -1;
-  };
-  std::optional<value_entry> value;
+  std::optional<unfit_data> value;
 };
 
 struct certify_result {

@@ -11,6 +11,7 @@
 
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/core/scenario.hpp>
+#include <qmpc/core/unfit.hpp>
 #include <qmpc/numerics/fixed_events.hpp>
 #include <qmpc/verify/runner.hpp>
 #include <qmpc/verify/verdict.hpp>
@@ -98,16 +99,7 @@ struct range_entry {
   double headroom_bits = 0; ///< log2(format limit / max |value|); +inf for unbounded formats
 };
 
-/// Why a format cannot run the controller at all: a value of the offline data it cannot hold.
-struct unfit_data {
-  std::string matrix;   ///< e.g. "1 / T_ii"
-  int row = 0, col = 0; ///< from 1
-  double value = 0;
-  double lowest = 0, highest = 0;  ///< the format's range
-  int integer_bits_needed = -1;    ///< Q formats: the integer bits the value needs
-  int integer_bits_available = -1; ///< Q formats: the integer bits the format has
-  std::string message;             ///< the whole sentence
-};
+using qmpc::unfit_data; // core/unfit.hpp
 
 struct representation_check {
   std::string scalar;
