@@ -499,6 +499,50 @@ TEST(Certificate, TheCheckerPassesAndRefusesFloatCertificates) {
   EXPECT_GE(traced, 8);
 }
 
+// A binary format's rounding bounds hold below a budget (largest_budget): f32 on the
+// quadcopter, m + n + 2q + p = 36 + 3 + 6 + 3 = 48 updates a sweep, holds while N 48 2^-24 <
+// 1/2, N < 2^23 / 48 = 174762.67; f64 while N < 2^52 / 48 = 93824992236885.33. The checker
+// refuses data with one sweep more, naming step.max_sweeps; certify refuses the scenario, naming
+// its solver.max_sweeps, exit 2 and nothing written, as for a remedy it does not cover.
+TEST(Certificate, AFloatBudgetBeyondTheRoundingBoundsIsRefusedByName) {
+  const scenario q = quadcopter();
+  proofs::step_data d = proofs::collect(q, parse_scalar_name("f32"));
+  ASSERT_EQ(d.m + d.n + 2 * d.q + d.p, 48);
+  EXPECT_EQ(proofs::largest_budget(d), std::optional<std::int64_t>(174762));
+  EXPECT_EQ(174762 * 48, (1 << 23) - 32); // below 2^23; one sweep more is 2^23 + 16
+  EXPECT_EQ(proofs::largest_budget(proofs::collect(q, parse_scalar_name("f64"))),
+            std::optional<std::int64_t>(93824992236885));
+  EXPECT_EQ(proofs::largest_budget(proofs::collect(q, format_named("q15.16"))), std::nullopt);
+  d.max_sweeps = 174762;
+  EXPECT_NO_THROW((void)proofs::derive(d, proofs::dual_choice{}));
+  d.max_sweeps = 174763;
+  try {
+    (void)proofs::derive(d, proofs::dual_choice{});
+    ADD_FAILURE() << "derived with a budget beyond the rounding bounds";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("step.max_sweeps: expected at most 174762 in f32 (", 0),
+              0U)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("), found 174763"), std::string::npos) << e.what();
+  }
+  std::string text = read(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  const std::string from = "\"max_sweeps\": 40";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "\"max_sweeps\": 174763");
+  const std::string sc = std::string(QMPC_TEST_TMP) + "/quadcopter_174763_sweeps.json";
+  std::ofstream(sc) << text;
+  const std::string file = std::string(QMPC_TEST_TMP) + "/cert_f32_174763.json";
+  std::filesystem::remove(file);
+  const outcome refused = run_qmpc({"certify", sc, "--scalar", "f32", "--out", file});
+  EXPECT_EQ(refused.code, 2);
+  EXPECT_EQ(refused.out, "");
+  EXPECT_EQ(refused.err, "qmpc: " + sc +
+                             ": solver.max_sweeps: expected at most 174762 sweeps for a "
+                             "certificate in f32 (beyond, the budget's updates times f32's unit "
+                             "roundoff reach 1/2, where its rounding bounds fail), found 174763\n");
+  EXPECT_FALSE(std::filesystem::exists(file));
+}
+
 TEST(Certificate, ExactArithmeticHandDerived) {
   EXPECT_EQ(proofs::parse_rational("-1.25e-1"), rational(-1, 8));
   EXPECT_EQ(proofs::parse_rational("6/8"), rational(3, 4));

@@ -554,12 +554,26 @@ void require_runnable(const step_data& d) {
   }
 }
 
+// A binary format's rounding bounds hold for a bounded budget only (largest_budget): a larger
+// one is a setting the certificate does not cover, as a remedy is, named by the scenario's field.
+void require_budget_bounded(const step_data& d) {
+  const std::optional<std::int64_t> most = largest_budget(d);
+  if (most && d.max_sweeps > *most)
+    throw setup_error("solver.max_sweeps",
+                      "expected at most " + std::to_string(*most) +
+                          " sweeps for a certificate in " + d.format.name() +
+                          " (beyond, the budget's updates times " + d.format.name() +
+                          "'s unit roundoff reach 1/2, where its rounding bounds fail), found " +
+                          std::to_string(d.max_sweeps));
+}
+
 // The certificate in T (qvalue: within the format's scope), with its evidence.
 template <class T>
 void certify_in(certify_result& res, const controller_offline& off, const scenario& sc,
                 const qformat_exact& e, const certify_options& o) {
   const controller_data<T> cd = make_controller_data<T>(off);
   res.data = collect_from(off, sc, e, cd);
+  require_budget_bounded(res.data);
   require_runnable(res.data);
   res.bounds = bounds_of(res.data);
   res.mu = eigen_floor(res.data.E);

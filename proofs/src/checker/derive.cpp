@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace qmpc::proofs {
@@ -270,9 +271,12 @@ private:
     const int n = d_.n, q = d_.q, p = d_.p, nu = d_.nu, m = d_.m;
     if (n < 1 || q < 1 || p < 1 || nu < 1 || m < 1 || nu % p != 0 || d_.max_sweeps < 1)
       throw std::invalid_argument("dims: n, q, p, nu, m and max_sweeps must be positive");
-    if (bin_ && rational(d_.max_sweeps) * (m + n + 2 * q + p) * u_ >= rational(1, 2))
-      throw std::invalid_argument("step.max_sweeps: the budget's updates times the unit "
-                                  "roundoff reach 1/2, where the rounding bounds fail");
+    if (const auto most = largest_budget(d_); most && d_.max_sweeps > *most)
+      throw std::invalid_argument("step.max_sweeps: expected at most " + std::to_string(*most) +
+                                  " in " + f_.name() +
+                                  " (beyond, the budget's updates times the unit roundoff "
+                                  "reach 1/2, where the rounding bounds fail), found " +
+                                  std::to_string(d_.max_sweeps));
     shape(d_.C, q, n, "exact.C");
     shape(d_.E, nu, nu, "exact.E");
     shape(d_.Fx, nu, n + q, "exact.Fx");
@@ -1008,6 +1012,17 @@ private:
 } // namespace
 
 derivation derive(const step_data& d, const dual_choice& choice) { return deriver(d).run(choice); }
+
+std::optional<std::int64_t> largest_budget(const step_data& d) {
+  const qformat_exact& f = d.format;
+  if (!f.binary()) return std::nullopt;
+  // the largest N with N (m + n + 2q + p) u < 1/2
+  const rational limit = rational(1, 2) / (rational(d.m + d.n + 2 * d.q + d.p) * f.unit_roundoff());
+  const integer most = ceil_of(limit) - 1;
+  if (most > std::numeric_limits<std::int64_t>::max())
+    return std::numeric_limits<std::int64_t>::max();
+  return most.convert_to<std::int64_t>();
+}
 
 namespace {
 

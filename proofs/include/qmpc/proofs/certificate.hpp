@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -106,6 +107,11 @@ struct dual_choice {
 /// chosen. Throws std::invalid_argument when the data are not a step (shapes, T~ not symmetric
 /// or a diagonal entry not positive).
 derivation derive(const step_data& d, const dual_choice& choice);
+/// The largest sweep budget the rounding bounds hold for in a binary format: below it the
+/// budget's updates, max_sweeps (m + n + 2q + p), times the unit roundoff stay under 1/2 (f32
+/// on the quadcopter scenario, m + n + 2q + p = 48: 174762 sweeps). None for a Q format, whose
+/// bounds hold for any budget. derive() refuses data with a larger budget.
+std::optional<std::int64_t> largest_budget(const step_data& d);
 /// A choice at which the dual bound closes, found numerically (derive proves it): the one with
 /// the smallest S_bar; nullopt when none is found (no Slater point 0 in the envelope, or
 /// rounding too coarse).
