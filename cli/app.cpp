@@ -332,6 +332,8 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   certify->add_flag("--no-corners", certify_req.no_corners,
                     "leave the envelope's corners out of the sampled run");
   certify->add_flag("--json", certify_req.json, "print the certificate instead of the summary");
+  certify->add_option("--max-work", certify_req.max_work, max_work_help(false))
+      ->check(positive_number());
 
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
@@ -464,7 +466,11 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       }
     if (certify->parsed()) {
       scenario_path = certify_req.check.empty() ? certify_req.scenario : certify_req.check;
-      return run_certify(certify_req, out);
+      try {
+        return run_certify(certify_req, out);
+      } catch (const verify::over_work_cap& e) {
+        return fail("--max-work: " + std::string(e.what()));
+      }
     }
     if (merge->parsed()) {
       scenario_path = "merge";

@@ -19,7 +19,8 @@ struct certify_request {
   int samples = 256;
   bool no_corners = false;
   std::uint64_t seed = 1;
-  bool json = false; ///< print the certificate instead of the summary
+  bool json = false;   ///< print the certificate instead of the summary
+  double max_work = 0; ///< refuse a run whose bound exceeds this (0: no cap)
 };
 
 class certify_input_error : public std::runtime_error {

@@ -327,19 +327,6 @@ step_data collect_from(const controller_offline& off, const scenario& sc, const 
   return d;
 }
 
-void require_certifiable(const scenario& sc) {
-  if (!sc.envelope)
-    throw scenario_error(sc.file, "envelope",
-                         "an envelope (boxes on the state, its increment, the reference and "
-                         "u(k-1)) to certify the step over");
-  const mpc_problem& pb = sc.problem;
-  if (pb.solver.relaxation != 1 || pb.solver.stop != stop_rule::dlambda || pb.solver.two_sided ||
-      pb.solver.polish_rounds > 0 || pb.options.warm_start || pb.options.project_applied_move)
-    throw setup_error("solver", "the certificate covers the seed's step (cold start, no "
-                                "relaxation, the stop test on ||dlambda||^2, no projection of "
-                                "the applied move, no polish); this scenario sets a remedy");
-}
-
 // Derives the bounds, with the best S_bar found.
 derivation bounds_of(const step_data& d) {
   const std::optional<dual_choice> choice = propose_dual(d);
@@ -439,7 +426,7 @@ void sample_envelope(certify_result& res, const controller_data<T>& cd, recorder
     note_overflow(res, run, parts[0], parts[1], parts[2], parts[3]);
     ++res.points;
   };
-  if (o.corners && dims <= 16) {
+  if (o.corners && dims <= static_cast<std::size_t>(max_corner_entries)) {
     for (unsigned long corner = 0; corner < (1UL << dims); ++corner) {
       std::size_t at = 0;
       for (const auto* b : boxes)
@@ -591,6 +578,19 @@ unfit_step unfit_step_from(const format_range_error& err, const scalar_spec& spe
 
 } // namespace
 
+void require_certifiable(const scenario& sc) {
+  if (!sc.envelope)
+    throw scenario_error(sc.file, "envelope",
+                         "an envelope (boxes on the state, its increment, the reference and "
+                         "u(k-1)) to certify the step over");
+  const mpc_problem& pb = sc.problem;
+  if (pb.solver.relaxation != 1 || pb.solver.stop != stop_rule::dlambda || pb.solver.two_sided ||
+      pb.solver.polish_rounds > 0 || pb.options.warm_start || pb.options.project_applied_move)
+    throw setup_error("solver", "the certificate covers the seed's step (cold start, no "
+                                "relaxation, the stop test on ||dlambda||^2, no projection of "
+                                "the applied move, no polish); this scenario sets a remedy");
+}
+
 qformat_exact exact_format(const qformat& f) { return exact_format_of(f); }
 
 std::optional<qformat_exact> exact_format(const scalar_spec& s) {
@@ -696,11 +696,23 @@ range_summary certified_ranges(const scenario& sc, const qformat& f) {
   return certified_ranges(sc, s);
 }
 
-range_summary certified_ranges(const scenario& sc, const scalar_spec& s) {
+certify_options range_summary_options() {
   certify_options o;
   o.samples = 64;
   o.corners = false;
-  const certify_result r = certify(sc, s, o);
+  return o;
+}
+
+std::uint64_t sampled_inputs(const scenario& sc, const certify_options& o) {
+  const plant_model& m = sc.problem.model;
+  const Eigen::Index entries = 2 * m.states() + m.outputs() + m.inputs();
+  const std::uint64_t corners =
+      o.corners && entries <= max_corner_entries ? std::uint64_t{1} << entries : 0;
+  return corners + static_cast<std::uint64_t>(std::max(o.samples, 0));
+}
+
+range_summary certified_ranges(const scenario& sc, const scalar_spec& s) {
+  const certify_result r = certify(sc, s, range_summary_options());
   range_summary out;
   out.overflow_free = !r.unfit && r.bounds.overflow_free;
   out.verdict = r.verdict();

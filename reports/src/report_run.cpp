@@ -367,9 +367,21 @@ verify::work_estimate estimate_report(const std::vector<report_scenario>& scenar
     if (i % n_parts == my_part) ++samples;
   verify::work_estimate w;
   for (const report_scenario& rs : scenarios) {
-    if (settings.shard.index == 1)
+    if (settings.shard.index == 1) {
       w += verify::estimate_check(rs.sc, check,
                                   settings.scalars.size() + settings.precision_sweep.size());
+      // each certifiable representation's certified ranges (attach_certificate)
+      if (rs.sc.envelope)
+        for (const std::string& name : settings.scalars)
+          if (proofs::exact_format(parse_scalar_name(name))) {
+            const verify::work_estimate cert = verify::estimate_certify(
+                rs.sc, proofs::sampled_inputs(rs.sc, proofs::range_summary_options()));
+            w.qps += cert.qps;
+            w.loops += cert.loops;
+            w.steps += cert.steps;
+            w.macs += cert.macs;
+          }
+    }
     const verify::work_estimate one = verify::estimate_check(rs.sc, check, settings.scalars.size());
     w.loops += samples * one.loops;
     w.steps += samples * one.steps;

@@ -8,11 +8,12 @@
 namespace qmpc::verify {
 
 std::string work_estimate::describe() const {
-  if (loops == 0)
-    return fmt::format("at most {:.2g} multiply-accumulates in {} QP solve{}", macs, qps,
-                       qps == 1 ? "" : "s");
-  return fmt::format("at most {:.2g} multiply-accumulates in {} closed loops ({} steps)", macs,
-                     loops, steps);
+  const std::string solves = fmt::format("{} QP solve{}", qps, qps == 1 ? "" : "s");
+  if (loops == 0) return fmt::format("at most {:.2g} multiply-accumulates in {}", macs, solves);
+  const std::string in_loops =
+      fmt::format("{} closed loop{} ({} steps)", loops, loops == 1 ? "" : "s", steps);
+  if (qps == 0) return fmt::format("at most {:.2g} multiply-accumulates in {}", macs, in_loops);
+  return fmt::format("at most {:.2g} multiply-accumulates in {} and {}", macs, solves, in_loops);
 }
 
 namespace {
@@ -79,6 +80,28 @@ work_estimate estimate_solve(const scenario& sc, std::size_t representations) {
   w.macs = static_cast<double>(representations) * (c.step + c.kkt);
   w.lowered_by = c.rows > 0 ? "the scenario's solver.max_sweeps or the number of --scalar"
                             : "the number of --scalar";
+  return w;
+}
+
+work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled) {
+  const mpc_problem& pb = sc.problem;
+  const qp_cost c = cost_of(pb);
+  const double p = static_cast<double>(pb.model.inputs());
+  const double q = static_cast<double>(pb.model.outputs());
+  const double nx = static_cast<double>(pb.model.states()) + q;
+  const double nu = p * pb.control_horizon;
+  const double m = c.rows;
+  // F = Fx x + Fr r, gamma = g0 + Gu u(k-1) + Gx x, J = dU' (E dU / 2 + F), z = F + M' lambda,
+  // z' H z, lambda' gamma, M dU - gamma
+  const double posteriori = nu * (nx + q) + m * (p + nx) + 2 * nu * (nu + 1) + nu + 2 * m * nu + m;
+  const int steps = std::max(sc.steps, 0);
+  work_estimate w;
+  w.qps = sampled;
+  w.loops = 1;
+  w.steps = static_cast<std::uint64_t>(steps);
+  w.macs = (static_cast<double>(sampled) + steps) * c.step + steps * posteriori;
+  w.lowered_by = "--samples or the scenario's solver.max_sweeps (or leave the corners out with "
+                 "--no-corners)";
   return w;
 }
 

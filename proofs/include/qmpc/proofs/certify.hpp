@@ -51,6 +51,9 @@ struct posteriori_step {
   step_point point; ///< the inputs and what the step computed
 };
 
+/// The envelope's corners are sampled up to this many entries (2^d of them).
+inline constexpr int max_corner_entries = 16;
+
 struct certify_options {
   int samples = 256;       ///< interior points of the envelope, besides its corners
   bool corners = true;     ///< every corner of the envelope (2^d of them, d <= 16)
@@ -105,6 +108,14 @@ struct certify_result {
   }
 };
 
+/// Throws scenario_error when the scenario has no envelope and setup_error when it sets a remedy
+/// the certificate does not cover (certify and collect call it first).
+void require_certifiable(const scenario& sc);
+
+/// The step inputs certify samples before its closed loop: the envelope's corners (2^d for its
+/// d = 2n + q + p entries, when asked and d <= max_corner_entries) and the interior points.
+std::uint64_t sampled_inputs(const scenario& sc, const certify_options& o);
+
 certify_result certify(const scenario& sc, const qformat& f, const certify_options& o);
 /// The same for a scalar: a Q format, f32 or f64 (the word's splits only for a Q format).
 certify_result certify(const scenario& sc, const scalar_spec& s, const certify_options& o);
@@ -120,6 +131,8 @@ struct range_summary {
   std::string first_failure;
   std::vector<tightness> classes;
 };
+/// The options certified_ranges runs certify with: 64 interior points, no corners, no word.
+certify_options range_summary_options();
 range_summary certified_ranges(const scenario& sc, const qformat& f);
 range_summary certified_ranges(const scenario& sc, const scalar_spec& s);
 

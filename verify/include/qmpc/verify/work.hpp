@@ -20,7 +20,7 @@ struct check_settings;
 struct work_estimate {
   std::uint64_t loops = 0; ///< closed loops (the reference's and each representation's)
   std::uint64_t steps = 0; ///< controller steps over all loops
-  std::uint64_t qps = 0;   ///< single QPs solved outside any loop (qmpc solve)
+  std::uint64_t qps = 0;   ///< single QPs solved outside any loop (qmpc solve, certify's samples)
   double macs = 0;         ///< upper bound on the multiply-accumulates
   /// what lowers the bound, for the message of a refused run
   std::string lowered_by = "--steps, --sweep-cap, --monte-carlo or the scenario's "
@@ -33,8 +33,8 @@ struct work_estimate {
     macs += o.macs;
     return *this;
   }
-  /// "at most 4.3e+09 multiply-accumulates in 5 closed loops (750 steps)", or "... in 3 QP
-  /// solves"
+  /// "at most 4.3e+09 multiply-accumulates in 5 closed loops (750 steps)", "... in 3 QP
+  /// solves", or "... in 4352 QP solves and 1 closed loop (150 steps)"
   [[nodiscard]] std::string describe() const;
 };
 
@@ -47,6 +47,14 @@ work_estimate estimate_check(const scenario& sc, const check_settings& s,
 /// KKT residuals on the exact QP. Like the check's bound it leaves out the one-time preparation
 /// (the QP's matrices in 50 digits: polynomial in the dimensions, not in the budget).
 work_estimate estimate_solve(const scenario& sc, std::size_t representations);
+
+/// The bound for qmpc certify's runs of the step (the seed's step, which is all it certifies): at
+/// `sampled` inputs of the envelope (proofs::sampled_inputs) and at each step of the scenario's
+/// closed loop, at the full budget, and each closed-loop step's a-posteriori judgement in exact
+/// rationals (the QP's F and gamma at its inputs, J(dU), the dual function, the rows'
+/// violations). It leaves out the derivation of the bounds and the word's splits, in exact
+/// rationals, which grow with the dimensions, not with the budget or the steps.
+work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled);
 
 /// A run refused because its bound exceeds the cap; what() says what to change.
 class over_work_cap : public std::runtime_error {
