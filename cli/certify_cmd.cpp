@@ -54,9 +54,10 @@ int run_certify(const certify_request& r, std::ostream& out) {
   o.corners = !r.no_corners;
   o.seed = r.seed;
   if (fixed && !r.no_word) o.word = r.word > 0 ? r.word : spec.format.storage_bits();
-  proofs::require_certifiable(sc); // bad input is refused before the cap
-  verify::require_within(verify::estimate_certify(sc, proofs::sampled_inputs(sc, o)), r.max_work,
-                         "--max-work");
+  proofs::require_certifiable(sc, *proofs::exact_format(spec)); // bad input before the cap
+  // (the certificate is checked before it is written)
+  verify::require_within(verify::estimate_certify(sc, proofs::sampled_inputs(sc, o), true),
+                         r.max_work, "--max-work");
   const proofs::certify_result res = proofs::certify(sc, spec, o);
   if (res.unfit) { // no step to certify: a finding (exit 1), and no certificate to write
     if (r.json) {

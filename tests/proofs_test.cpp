@@ -522,8 +522,9 @@ TEST(Certificate, AFloatBudgetBeyondTheRoundingBoundsIsRefusedByName) {
     (void)proofs::derive(d, proofs::dual_choice{});
     ADD_FAILURE() << "derived with a budget beyond the rounding bounds";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("step.max_sweeps: expected at most 174762 in f32 (", 0),
-              0U)
+    EXPECT_EQ(
+        std::string(e.what()).rfind("step.max_sweeps: expected at most 174762 sweeps in f32 (", 0),
+        0U)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("), found 174763"), std::string::npos) << e.what();
   }
@@ -543,25 +544,31 @@ TEST(Certificate, AFloatBudgetBeyondTheRoundingBoundsIsRefusedByName) {
                              "certificate in f32 (beyond, the budget's updates times f32's unit "
                              "roundoff reach 1/2, where its rounding bounds fail), found 174763\n");
   EXPECT_FALSE(std::filesystem::exists(file));
+  // bad input before the work cap: a cap cannot help here
+  const outcome capped =
+      run_qmpc({"certify", sc, "--scalar", "f32", "--out", file, "--max-work", "1"});
+  EXPECT_EQ(capped.code, 2);
+  EXPECT_EQ(capped.err, refused.err);
 }
 
 // The bound on the step runs of certify (verify::estimate_certify), derived by hand for the
 // quadcopter: the seed's step at the full budget is 57213 multiply-accumulates (as
 // Cli.MaxWorkRefusesARunBeforeItStarts derives it), each closed-loop step's a-posteriori
-// judgement 1278 (F: 9 x 9 = 81; gamma: 36 x 9 = 324; J and z' H z: 2 x 9 x 10 = 180; J's halves:
-// 9; z and the rows' violations: 2 x 36 x 9 = 648; lambda' gamma: 36). The defaults sample the
-// envelope's 4096 corners (12 entries) and 256 interior points before the loop's 150 steps:
-// (4352 + 150) 57213 + 150 x 1278 = 257764626.
+// judgement 1279 (F: 9 x 9 = 81; gamma: 36 x 9 = 324; J and z' H z: 2 x 9 x 10 = 180; J's halves:
+// 9; z and the rows' violations: 2 x 36 x 9 = 648; lambda' gamma: 36; the dual's half: 1), its
+// distance bound 3 and two refinements of 5, and the self-check's judgement and test, 1279 + 3:
+// 2574 a loop step. The defaults sample the envelope's 4096 corners (12 entries) and 256
+// interior points before the loop's 150 steps: (4352 + 150) 57213 + 150 x 2574 = 257959026.
 TEST(Certificate, MaxWorkBoundsEveryStepItRuns) {
   const scenario q = quadcopter();
   proofs::certify_options o;
   EXPECT_EQ(proofs::sampled_inputs(q, o), 4352U);
-  const verify::work_estimate w = verify::estimate_certify(q, proofs::sampled_inputs(q, o));
-  EXPECT_EQ(w.macs, 257764626.0);
+  const verify::work_estimate w = verify::estimate_certify(q, proofs::sampled_inputs(q, o), true);
+  EXPECT_EQ(w.macs, 257959026.0);
   EXPECT_EQ(w.describe(), "at most 2.6e+08 multiply-accumulates in 4352 QP solves and 1 closed "
                           "loop (150 steps)");
   EXPECT_EQ(proofs::sampled_inputs(q, proofs::range_summary_options()), 64U);
-  // no corners and 8 samples: 158 x 57213 + 191700 = 9231354, from both sides
+  // no corners and 8 samples: 158 x 57213 + 386100 = 9425754, from both sides
   const std::string sc = std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json";
   const std::string file = std::string(QMPC_TEST_TMP) + "/cert_max_work.json";
   std::filesystem::remove(file);
@@ -569,24 +576,25 @@ TEST(Certificate, MaxWorkBoundsEveryStepItRuns) {
                                          "--samples", "8",  "--no-word-search",
                                          "--out",     file, "--max-work"};
   std::vector<std::string> refused_args = args;
-  refused_args.push_back("9231353");
+  refused_args.push_back("9425753");
   const outcome refused = run_qmpc(refused_args);
   EXPECT_EQ(refused.code, 2);
   EXPECT_EQ(refused.out, "");
   EXPECT_EQ(refused.err,
-            "qmpc: --max-work: expected at most 9.2e+06 multiply-accumulates, and this "
-            "run may take at most 9.2e+06 multiply-accumulates in 8 QP solves and 1 "
+            "qmpc: --max-work: expected at most 9.4e+06 multiply-accumulates, and this "
+            "run may take at most 9.4e+06 multiply-accumulates in 8 QP solves and 1 "
             "closed loop (150 steps); lower --samples or the scenario's "
             "solver.max_sweeps (or leave the corners out with --no-corners), or raise "
             "--max-work\n");
   EXPECT_FALSE(std::filesystem::exists(file));
   std::vector<std::string> ok_args = args;
-  ok_args.push_back("9231354");
+  ok_args.push_back("9425754");
   const outcome ok = run_qmpc(ok_args);
   EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_TRUE(std::filesystem::exists(file));
   // a report's bound counts the certified ranges of each representation a certificate covers
-  // (f64 here, not mp50): 64 sampled steps and the 150 of the loop
+  // (f64 here, not mp50): 64 sampled steps and the 150 of the loop, with no self-check (1292 a
+  // loop step)
   reports::report_settings s;
   s.scalars = {"f64", "mp50"};
   s.precision_sweep = {};
@@ -594,7 +602,7 @@ TEST(Certificate, MaxWorkBoundsEveryStepItRuns) {
   bare.envelope.reset();
   const verify::work_estimate with = reports::estimate_report({{q, ""}}, s);
   const verify::work_estimate without = reports::estimate_report({{bare, ""}}, s);
-  EXPECT_EQ(with.macs - without.macs, 214 * 57213.0 + 150 * 1278.0);
+  EXPECT_EQ(with.macs - without.macs, 214 * 57213.0 + 150 * 1292.0);
   EXPECT_EQ(with.qps - without.qps, 64U);
   EXPECT_EQ(with.loops - without.loops, 1U);
   EXPECT_EQ(with.steps - without.steps, 150U);

@@ -541,26 +541,12 @@ void require_runnable(const step_data& d) {
   }
 }
 
-// A binary format's rounding bounds hold for a bounded budget only (largest_budget): a larger
-// one is a setting the certificate does not cover, as a remedy is, named by the scenario's field.
-void require_budget_bounded(const step_data& d) {
-  const std::optional<std::int64_t> most = largest_budget(d);
-  if (most && d.max_sweeps > *most)
-    throw setup_error("solver.max_sweeps",
-                      "expected at most " + std::to_string(*most) +
-                          " sweeps for a certificate in " + d.format.name() +
-                          " (beyond, the budget's updates times " + d.format.name() +
-                          "'s unit roundoff reach 1/2, where its rounding bounds fail), found " +
-                          std::to_string(d.max_sweeps));
-}
-
 // The certificate in T (qvalue: within the format's scope), with its evidence.
 template <class T>
 void certify_in(certify_result& res, const controller_offline& off, const scenario& sc,
                 const qformat_exact& e, const certify_options& o) {
   const controller_data<T> cd = make_controller_data<T>(off);
   res.data = collect_from(off, sc, e, cd);
-  require_budget_bounded(res.data);
   require_runnable(res.data);
   res.bounds = bounds_of(res.data);
   res.mu = eigen_floor(res.data.E);
@@ -578,7 +564,7 @@ unfit_step unfit_step_from(const format_range_error& err, const scalar_spec& spe
 
 } // namespace
 
-void require_certifiable(const scenario& sc) {
+void require_certifiable(const scenario& sc, const qformat_exact& f) {
   if (!sc.envelope)
     throw scenario_error(sc.file, "envelope",
                          "an envelope (boxes on the state, its increment, the reference and "
@@ -589,6 +575,17 @@ void require_certifiable(const scenario& sc) {
     throw setup_error("solver", "the certificate covers the seed's step (cold start, no "
                                 "relaxation, the stop test on ||dlambda||^2, no projection of "
                                 "the applied move, no polish); this scenario sets a remedy");
+  // a binary format's rounding bounds hold for a bounded budget only
+  const plant_model& m = pb.model;
+  const std::optional<std::int64_t> most = largest_budget(
+      f, static_cast<int>(constraint_row_count(pb) + m.states() + 2 * m.outputs() + m.inputs()));
+  if (most && pb.solver.max_sweeps > *most)
+    throw setup_error("solver.max_sweeps",
+                      "expected at most " + std::to_string(*most) +
+                          " sweeps for a certificate in " + f.name() +
+                          " (beyond, the budget's updates times " + f.name() +
+                          "'s unit roundoff reach 1/2, where its rounding bounds fail), found " +
+                          std::to_string(pb.solver.max_sweeps));
 }
 
 qformat_exact exact_format(const qformat& f) { return exact_format_of(f); }
@@ -613,9 +610,9 @@ step_data collect(const scenario& sc, const qformat& f) {
 }
 
 step_data collect(const scenario& sc, const scalar_spec& s) {
-  require_certifiable(sc);
   const std::optional<qformat_exact> e = exact_format(s);
   if (!e) throw setup_error("scalar", certifiable_scalars);
+  require_certifiable(sc, *e);
   const controller_offline off = prepare_controller(sc.problem);
   if (s.kind == scalar_spec::family::f64)
     return collect_from(off, sc, *e, make_controller_data<double>(off));
@@ -635,9 +632,9 @@ certify_result certify(const scenario& sc, const qformat& f, const certify_optio
 }
 
 certify_result certify(const scenario& sc, const scalar_spec& s, const certify_options& o) {
-  require_certifiable(sc);
   const std::optional<qformat_exact> e = exact_format(s);
   if (!e) throw setup_error("scalar", certifiable_scalars);
+  require_certifiable(sc, *e);
   const controller_offline off = prepare_controller(sc.problem);
   certify_result res;
   try {

@@ -375,7 +375,7 @@ verify::work_estimate estimate_report(const std::vector<report_scenario>& scenar
         for (const std::string& name : settings.scalars)
           if (proofs::exact_format(parse_scalar_name(name))) {
             const verify::work_estimate cert = verify::estimate_certify(
-                rs.sc, proofs::sampled_inputs(rs.sc, proofs::range_summary_options()));
+                rs.sc, proofs::sampled_inputs(rs.sc, proofs::range_summary_options()), false);
             w.qps += cert.qps;
             w.loops += cert.loops;
             w.steps += cert.steps;

@@ -83,7 +83,7 @@ work_estimate estimate_solve(const scenario& sc, std::size_t representations) {
   return w;
 }
 
-work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled) {
+work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled, bool self_check) {
   const mpc_problem& pb = sc.problem;
   const qp_cost c = cost_of(pb);
   const double p = static_cast<double>(pb.model.inputs());
@@ -92,14 +92,21 @@ work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled) {
   const double nu = p * pb.control_horizon;
   const double m = c.rows;
   // F = Fx x + Fr r, gamma = g0 + Gu u(k-1) + Gx x, J = dU' (E dU / 2 + F), z = F + M' lambda,
-  // z' H z, lambda' gamma, M dU - gamma
-  const double posteriori = nu * (nx + q) + m * (p + nx) + 2 * nu * (nu + 1) + nu + 2 * m * nu + m;
+  // z' H z and its half, lambda' gamma, M dU - gamma
+  const double posteriori =
+      nu * (nx + q) + m * (p + nx) + 2 * nu * (nu + 1) + nu + 2 * m * nu + m + 1;
+  // the distance bound: its test b b mu < 2 gap, and at most two refinements of b (each 1.001 b
+  // + 2^-64 and the test again): b starts from the double square root, within a few units in
+  // the last place of the root while gap and mu are normal doubles, which one refinement covers
+  const double distance = 3 + 2 * 5;
+  // the self-check before the file is written judges each step again and tests the bound once
+  const double per_loop_step = posteriori + distance + (self_check ? posteriori + 3 : 0);
   const int steps = std::max(sc.steps, 0);
   work_estimate w;
   w.qps = sampled;
   w.loops = 1;
   w.steps = static_cast<std::uint64_t>(steps);
-  w.macs = (static_cast<double>(sampled) + steps) * c.step + steps * posteriori;
+  w.macs = (static_cast<double>(sampled) + steps) * c.step + steps * per_loop_step;
   w.lowered_by = "--samples or the scenario's solver.max_sweeps (or leave the corners out with "
                  "--no-corners)";
   return w;

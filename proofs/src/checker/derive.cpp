@@ -273,7 +273,7 @@ private:
       throw std::invalid_argument("dims: n, q, p, nu, m and max_sweeps must be positive");
     if (const auto most = largest_budget(d_); most && d_.max_sweeps > *most)
       throw std::invalid_argument("step.max_sweeps: expected at most " + std::to_string(*most) +
-                                  " in " + f_.name() +
+                                  " sweeps in " + f_.name() +
                                   " (beyond, the budget's updates times the unit roundoff "
                                   "reach 1/2, where the rounding bounds fail), found " +
                                   std::to_string(d_.max_sweeps));
@@ -1014,10 +1014,14 @@ private:
 derivation derive(const step_data& d, const dual_choice& choice) { return deriver(d).run(choice); }
 
 std::optional<std::int64_t> largest_budget(const step_data& d) {
-  const qformat_exact& f = d.format;
+  return largest_budget(d.format, d.m + d.n + 2 * d.q + d.p);
+}
+
+std::optional<std::int64_t> largest_budget(const qformat_exact& f, int updates) {
   if (!f.binary()) return std::nullopt;
-  // the largest N with N (m + n + 2q + p) u < 1/2
-  const rational limit = rational(1, 2) / (rational(d.m + d.n + 2 * d.q + d.p) * f.unit_roundoff());
+  if (updates < 1) throw std::invalid_argument("largest_budget: updates must be positive");
+  // the largest N with N updates u < 1/2
+  const rational limit = rational(1, 2) / (rational(updates) * f.unit_roundoff());
   const integer most = ceil_of(limit) - 1;
   if (most > std::numeric_limits<std::int64_t>::max())
     return std::numeric_limits<std::int64_t>::max();

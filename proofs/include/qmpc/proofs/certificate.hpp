@@ -112,6 +112,8 @@ derivation derive(const step_data& d, const dual_choice& choice);
 /// on the quadcopter scenario, m + n + 2q + p = 48: 174762 sweeps). None for a Q format, whose
 /// bounds hold for any budget. derive() refuses data with a larger budget.
 std::optional<std::int64_t> largest_budget(const step_data& d);
+/// The same for a format and m + n + 2q + p `updates` a sweep (std::invalid_argument below 1).
+std::optional<std::int64_t> largest_budget(const qformat_exact& f, int updates);
 /// A choice at which the dual bound closes, found numerically (derive proves it): the one with
 /// the smallest S_bar; nullopt when none is found (no Slater point 0 in the envelope, or
 /// rounding too coarse).

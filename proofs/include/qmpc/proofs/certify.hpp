@@ -108,9 +108,10 @@ struct certify_result {
   }
 };
 
-/// Throws scenario_error when the scenario has no envelope and setup_error when it sets a remedy
-/// the certificate does not cover (certify and collect call it first).
-void require_certifiable(const scenario& sc);
+/// Throws scenario_error when the scenario has no envelope, and setup_error when it sets a
+/// remedy the certificate does not cover or, in f32 or f64, a budget beyond largest_budget
+/// (naming solver.max_sweeps). certify and collect call it first.
+void require_certifiable(const scenario& sc, const qformat_exact& f);
 
 /// The step inputs certify samples before its closed loop: the envelope's corners (2^d for its
 /// d = 2n + q + p entries, when asked and d <= max_corner_entries) and the interior points.

@@ -18,7 +18,7 @@ namespace qmpc::verify {
 struct check_settings;
 
 struct work_estimate {
-  std::uint64_t loops = 0; ///< closed loops (the reference's and each representation's)
+  std::uint64_t loops = 0; ///< closed loops (a check's reference and representations, certify's)
   std::uint64_t steps = 0; ///< controller steps over all loops
   std::uint64_t qps = 0;   ///< single QPs solved outside any loop (qmpc solve, certify's samples)
   double macs = 0;         ///< upper bound on the multiply-accumulates
@@ -52,9 +52,10 @@ work_estimate estimate_solve(const scenario& sc, std::size_t representations);
 /// `sampled` inputs of the envelope (proofs::sampled_inputs) and at each step of the scenario's
 /// closed loop, at the full budget, and each closed-loop step's a-posteriori judgement in exact
 /// rationals (the QP's F and gamma at its inputs, J(dU), the dual function, the rows'
-/// violations). It leaves out the derivation of the bounds and the word's splits, in exact
+/// violations, the distance bound), twice with `self_check` (the certificate's check before it
+/// is written). It leaves out the derivation of the bounds and the word's splits, in exact
 /// rationals, which grow with the dimensions, not with the budget or the steps.
-work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled);
+work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled, bool self_check);
 
 /// A run refused because its bound exceeds the cap; what() says what to change.
 class over_work_cap : public std::runtime_error {
