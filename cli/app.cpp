@@ -142,6 +142,7 @@ std::vector<CLI::App*> add_target_commands(CLI::App& app, target_request& r) {
                       "a candidate fits only when qmpc certify proves its step overflow-free "
                       "over the scenario's envelope (cold start; Q formats, f32 and f64: f16 "
                       "and bf16 have no certificate and are not held to it)");
+  recommend->add_option("--max-work", r.max_work, max_work_help(false))->check(positive_number());
   recommend->add_flag("--json", r.json, "print every number as JSON");
   recommend->add_option("--output", r.output, "write the output to this file instead of stdout");
   return {export_cmd, cost, recommend};
@@ -394,9 +395,9 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
       if (!output_path.empty()) check_output(output_path); // refused before any work
       const verify::work_estimate work =
-          verify::estimate_check(sc, check_settings,
-                                 check_settings.scalars.size() *
-                                     (check_remedies ? verify::default_remedies(sc).size() : 1));
+          check_remedies
+              ? verify::estimate_remedies(sc, check_settings, verify::default_remedies(sc))
+              : verify::estimate_check(sc, check_settings, check_settings.scalars.size());
       try {
         verify::require_within(work, max_work, "--max-work");
       } catch (const verify::over_work_cap& e) {
@@ -462,7 +463,11 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
             std::array{target_request::command::export_controller, target_request::command::cost,
                        target_request::command::recommend}[i];
         scenario_path = target_req.scenario;
-        return run_target_command(target_req, out, err);
+        try {
+          return run_target_command(target_req, out, err);
+        } catch (const verify::over_work_cap& e) {
+          return fail("--max-work: " + std::string(e.what()));
+        }
       }
     if (certify->parsed()) {
       scenario_path = certify_req.check.empty() ? certify_req.scenario : certify_req.check;

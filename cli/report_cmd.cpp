@@ -53,7 +53,23 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
     check_output_directory(request.out.empty() ? "qmpc-report" : request.out, "report",
                            "report.json");
   }
-  const verify::work_estimate work = reports::estimate_report(scenarios, s);
+  const int threads = s.threads > 0
+                          ? s.threads
+                          : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  target::recommend_settings rs;
+  rs.target = request.target;
+  rs.clock_mhz = request.clock_mhz;
+  rs.rate_hz = request.rate_hz;
+  rs.accuracy = s.accuracy;
+  rs.threads = threads;
+  const verify::check_settings remedy_settings = reports::check_settings_of(s, s.scalars);
+  // the report's checks, and the recommendation and the remedies' comparison when asked
+  verify::work_estimate work = reports::estimate_report(scenarios, s);
+  for (const reports::report_scenario& rsc : scenarios) {
+    if (tools) work += target::estimate_recommend(rsc.sc, rs);
+    if (request.remedies)
+      work += verify::estimate_remedies(rsc.sc, remedy_settings, verify::default_remedies(rsc.sc));
+  }
   verify::require_within(work, request.max_work, "--max-work");
   if (progress) {
     err << "qmpc report: " << work.describe() << "\n";
@@ -75,26 +91,16 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
   const std::string dir = request.out.empty() ? "qmpc-report" : request.out;
   const std::string library = reports::load_plot_library();
   nlohmann::json report = reports::compute_report(scenarios, s);
-  const int threads = s.threads > 0
-                          ? s.threads
-                          : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   if (tools) {
-    target::recommend_settings rs;
-    rs.target = request.target;
-    rs.clock_mhz = request.clock_mhz;
-    rs.rate_hz = request.rate_hz;
-    rs.accuracy = s.accuracy;
-    rs.threads = threads;
     for (std::size_t i = 0; i < scenarios.size(); ++i)
       report["scenarios"][i]["recommendation"] =
           target::to_json(target::recommend(scenarios[i].sc, rs));
   }
   if (request.remedies) {
-    const verify::check_settings cs = reports::check_settings_of(s, s.scalars);
     for (std::size_t i = 0; i < scenarios.size(); ++i) {
       const scenario& sc = scenarios[i].sc;
       std::vector<verify::remedy_result> results =
-          verify::compare_remedies(sc, cs, verify::default_remedies(sc), threads);
+          verify::compare_remedies(sc, remedy_settings, verify::default_remedies(sc), threads);
       if (tools)
         target::measure_remedies(sc, results, parse_scalar_name(s.scalars.front()),
                                  target::find_target(request.target), *tools);

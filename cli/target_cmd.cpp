@@ -8,6 +8,7 @@
 #include <qmpc/target/export.hpp>
 #include <qmpc/target/measure.hpp>
 #include <qmpc/target/recommend.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <fmt/format.h>
 
@@ -119,6 +120,7 @@ int run_target_command(const target_request& r, std::ostream& out, std::ostream&
   rs.require_proven = r.require_proven;
   rs.threads = r.threads > 0 ? r.threads
                              : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  verify::require_within(target::estimate_recommend(sc, rs), r.max_work, "--max-work");
   const target::recommendation rec = target::recommend(sc, rs);
   text = r.json ? target::to_json(rec).dump(2) + "\n" : target::to_text(rec);
   write_output(r.output.empty() ? "-" : r.output, text, out);

@@ -29,7 +29,8 @@ struct target_request {
   bool warm_start = false;
   bool require_proven = false;
   bool json = false;
-  int threads = 0; ///< 0: one per core
+  int threads = 0;     ///< 0: one per core
+  double max_work = 0; ///< recommend: refuse a run whose bound exceeds this (0: no cap)
 };
 
 /// The target of that name; a name no target has is a toolchain_error "--target: expected ...".

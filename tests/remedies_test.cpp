@@ -25,6 +25,7 @@
 #include <qmpc/reports/text.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/remedies.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -576,6 +577,39 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
     EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
     EXPECT_NE(o.err.find(says), std::string::npos) << o.err;
   }
+}
+
+// check --remedies runs one check per setting (compare_remedies), each with its own reference
+// loop and run-on to the sweep cap, at that setting's cost per QP: its bound is the sum of those
+// checks' bounds (2 loops each with one representation). It was the seed's check with one
+// representation per setting, a ninth of it on the quadcopter.
+TEST(Remedies, TheirBoundCountsEachSettingsOwnCheck) {
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  verify::check_settings s;
+  s.scalars = {"f64"};
+  const std::vector<verify::remedy> remedies = verify::default_remedies(sc);
+  const verify::work_estimate w = verify::estimate_remedies(sc, s, remedies);
+  EXPECT_EQ(w.loops, 2 * remedies.size());
+  EXPECT_EQ(w.steps, 2 * remedies.size() * 150);
+  const double seed = verify::estimate_check(sc, s, 1).macs;
+  double sum = 0;
+  for (const verify::remedy& r : remedies) {
+    const double one = verify::estimate_check(verify::with_remedy(sc, r), s, 1).macs;
+    sum += one;
+    if (r.name == "polish") {
+      EXPECT_GT(one, seed) << "the polish's rounds cost more";
+    }
+  }
+  EXPECT_EQ(w.macs, sum);
+  EXPECT_GT(w.macs, 5 * verify::estimate_check(sc, s, remedies.size()).macs);
+  const outcome refused =
+      run_qmpc({"check", std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json", "--remedies",
+                "--max-work", "1"});
+  EXPECT_EQ(refused.code, 2);
+  EXPECT_NE(refused.err.find("in " + std::to_string(2 * remedies.size()) + " closed loops (" +
+                             std::to_string(300 * remedies.size()) + " steps)"),
+            std::string::npos)
+      << refused.err;
 }
 
 } // namespace

@@ -9,6 +9,8 @@
 #include <qmpc/target/cycle_model.hpp>
 #include <qmpc/target/export.hpp>
 #include <qmpc/target/measure.hpp>
+#include <qmpc/target/recommend.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <gtest/gtest.h>
 
@@ -227,6 +229,50 @@ TEST(TargetCommands, ExportWritesTheDirectoryAndReplacesAnEarlierExport) {
   EXPECT_NE(header.find("representation = \"q15.16\""), std::string::npos);
   for (const target::export_file& f : target::portable_headers())
     EXPECT_TRUE(std::filesystem::is_regular_file(dir / "ctrl" / f.path)) << f.path;
+}
+
+// recommend screens f64, f32 and the 48 splits of 16 and 32 bits (one check: 50 representations
+// and the reference, 51 loops), then judges at most 6 candidates (f64, f32, two of each word) cold
+// and warm, on the scenario and its 8 Monte-Carlo samples, at up to four budgets (the scenario's
+// 40, the sweep cap 20000 that bounds the sweeps exact arithmetic needs, 40000 and 80000): 4 x 2
+// x 9 checks of 7 loops, 504. With --require-proven each cold judgement adds 6 candidates'
+// certified ranges (64 samples and a loop each): 24 loops and 1536 QP solves.
+TEST(TargetRecommend, ItsBoundCountsEveryBudgetItMayTry) {
+  const scenario sc = builtin("quadcopter_rate.json");
+  target::recommend_settings st;
+  const verify::work_estimate w = target::estimate_recommend(sc, st);
+  EXPECT_EQ(w.loops, 555U);
+  EXPECT_EQ(w.steps, 555U * 150);
+  EXPECT_EQ(w.qps, 0U);
+  // the largest budget's warm judgement alone: 9 checks of 6 representations at 80000 sweeps
+  verify::check_settings one;
+  one.sweep_cap = 1;
+  scenario v = sc;
+  v.problem.solver.max_sweeps = 80000;
+  v.problem.options.warm_start = true;
+  EXPECT_GT(w.macs, 9 * verify::estimate_check(v, one, 6).macs);
+  st.require_proven = true;
+  const verify::work_estimate proven = target::estimate_recommend(sc, st);
+  EXPECT_EQ(proven.loops, 579U);
+  EXPECT_EQ(proven.qps, 1536U);
+  // without an envelope: no samples and no certificates, 51 + 4 x 2 x 7 = 107 loops
+  scenario bare = sc;
+  bare.envelope.reset();
+  EXPECT_EQ(target::estimate_recommend(bare, st).loops, 107U);
+  // refused before any work, in one line
+  const outcome refused = run_qmpc(
+      {"recommend", std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json", "--max-work", "1e9"});
+  EXPECT_EQ(refused.code, 2);
+  EXPECT_EQ(refused.out, "");
+  EXPECT_EQ(refused.err.find('\n'), refused.err.size() - 1) << refused.err;
+  EXPECT_NE(refused.err.find("qmpc: --max-work: expected at most 1e+09 multiply-accumulates, and "
+                             "this run may take at most "),
+            std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("in 555 closed loops (83250 steps); lower --monte-carlo or the "
+                             "scenario's solver.max_sweeps, or raise --max-work"),
+            std::string::npos)
+      << refused.err;
 }
 
 } // namespace

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -25,11 +26,44 @@ bool fails_outright(const verify::representation_check& c) {
   return c.unfit.has_value() || c.non_finite || c.events.wraps > 0;
 }
 
+/// Formats of each word the shortlist keeps.
+constexpr std::size_t shortlisted_per_word = 2;
+constexpr std::array<int, 2> word_lengths = {16, 32};
+/// The budgets tried, as multiples of the one exact arithmetic needs, while no candidate is
+/// accurate.
+constexpr std::array<int, 2> larger_budgets = {2, 4};
+
+/// The screen: f64, f32 and every split of each word, at the scenario's budget.
+verify::check_settings screen_settings_of(const recommend_settings& st) {
+  verify::check_settings s;
+  s.accuracy = st.accuracy;
+  s.scalars = {"f64", "f32"};
+  for (const int word : word_lengths)
+    for (const std::string& q : splits(word)) s.scalars.push_back(q);
+  return s;
+}
+
+/// The shortlist's check: the sweeps exact arithmetic needs came from the screen, not again.
+verify::check_settings candidate_settings(const verify::check_settings& screen,
+                                          std::vector<std::string> names) {
+  verify::check_settings cs = screen;
+  cs.scalars = std::move(names);
+  cs.sweep_cap = 1;
+  return cs;
+}
+
+scenario at_budget(const scenario& sc, int budget, bool warm) {
+  scenario v = sc;
+  v.problem.solver.max_sweeps = budget;
+  v.problem.options.warm_start = warm;
+  return v;
+}
+
 /// The two most accurate formats of each word at the scenario's budget (among those that hold
 /// the data and neither wrap nor go non-finite), after f64 and f32.
 std::vector<std::string> shortlist(const verify::check_report& screen) {
   std::vector<std::string> out = {"f64", "f32"};
-  for (const int bits : {16, 32}) {
+  for (const int bits : word_lengths) {
     std::vector<const verify::representation_check*> word;
     for (const auto& c : screen.representations) {
       if (c.scalar.front() != 'q' || fails_outright(c)) continue;
@@ -38,7 +72,8 @@ std::vector<std::string> shortlist(const verify::check_report& screen) {
     std::stable_sort(word.begin(), word.end(), [](const auto* a, const auto* b) {
       return a->worst_move_error < b->worst_move_error;
     });
-    for (std::size_t i = 0; i < word.size() && i < 2; ++i) out.push_back(word[i]->scalar);
+    for (std::size_t i = 0; i < word.size() && i < shortlisted_per_word; ++i)
+      out.push_back(word[i]->scalar);
   }
   return out;
 }
@@ -217,11 +252,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   r.compiler = tools.cxx_version;
   r.qemu = tools.qemu_version;
 
-  verify::check_settings screen_settings;
-  screen_settings.accuracy = st.accuracy;
-  screen_settings.scalars = {"f64", "f32"};
-  for (const int word : {16, 32})
-    for (const std::string& q : splits(word)) screen_settings.scalars.push_back(q);
+  const verify::check_settings screen_settings = screen_settings_of(st);
   const verify::check_report screen = verify::run_check(sc, screen_settings, st.threads);
   r.needed_budget = std::max(r.scenario_budget, static_cast<int>(screen.sweeps_needed.max));
   const std::vector<std::string> names = shortlist(screen);
@@ -230,12 +261,8 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   // twice and four times that
   const auto judge_at = [&](int budget) {
     for (const bool warm : {false, true}) {
-      scenario v = sc;
-      v.problem.solver.max_sweeps = budget;
-      v.problem.options.warm_start = warm;
-      verify::check_settings cs = screen_settings;
-      cs.scalars = names;
-      cs.sweep_cap = 1; // the sweeps exact arithmetic needs came from the screen: not again
+      const scenario v = at_budget(sc, budget, warm);
+      const verify::check_settings cs = candidate_settings(screen_settings, names);
       const verify::check_report rep = verify::run_check(v, cs, st.threads);
       // the same candidates from the envelope's samples: accurate only when accurate in all
       std::vector<double> mc_worst(rep.representations.size(), r.monte_carlo > 0 ? 0.0 : -1.0);
@@ -276,12 +303,39 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
                        [](const candidate& k) { return k.accurate; });
   };
   if (r.needed_budget > r.scenario_budget) judge_at(r.needed_budget);
-  for (const int factor : {2, 4})
+  for (const int factor : larger_budgets)
     if (!any_accurate()) judge_at(factor * r.needed_budget);
   rank(r.candidates);
   r.summary = summary(r);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+verify::work_estimate estimate_recommend(const scenario& sc, const recommend_settings& st) {
+  const verify::check_settings screen = screen_settings_of(st);
+  verify::work_estimate w = verify::estimate_check(sc, screen, screen.scalars.size());
+  // the sweeps exact arithmetic needs are counted up to the screen's cap
+  const int budget = sc.problem.solver.max_sweeps;
+  const int needed = std::max(budget, screen.sweep_cap);
+  std::vector<int> budgets = {budget};
+  if (needed > budget) budgets.push_back(needed);
+  for (const int factor : larger_budgets) budgets.push_back(factor * needed);
+  const std::size_t candidates = 2 + shortlisted_per_word * word_lengths.size();
+  const verify::check_settings cs =
+      candidate_settings(screen, std::vector<std::string>(candidates, "f64"));
+  const int samples = sc.envelope ? st.monte_carlo : 0;
+  for (const int b : budgets)
+    for (const bool warm : {false, true}) {
+      const scenario v = at_budget(sc, b, warm);
+      const verify::work_estimate one = verify::estimate_check(v, cs, candidates);
+      for (int i = 0; i <= samples; ++i) w += one;
+      if (st.require_proven && !warm && sc.envelope) // (the certificate is for a cold start)
+        for (std::size_t k = 0; k < candidates; ++k)
+          w += verify::estimate_certify(
+              v, proofs::sampled_inputs(v, proofs::range_summary_options()), false);
+    }
+  w.lowered_by = "--monte-carlo or the scenario's solver.max_sweeps";
+  return w;
 }
 
 std::string to_text(const recommendation& r) {

@@ -85,6 +85,14 @@ std::vector<remedy_result> compare_remedies(const scenario& sc, const check_sett
   return out;
 }
 
+work_estimate estimate_remedies(const scenario& sc, const check_settings& settings,
+                                const std::vector<remedy>& remedies) {
+  work_estimate w;
+  for (const remedy& r : remedies)
+    w += estimate_check(with_remedy(sc, r), settings, settings.scalars.size());
+  return w;
+}
+
 nlohmann::json to_json(const std::vector<remedy_result>& results) {
   nlohmann::json out = nlohmann::json::array();
   for (const remedy_result& r : results) {

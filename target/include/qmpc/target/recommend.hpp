@@ -7,6 +7,7 @@
 
 #include <qmpc/target/measure.hpp>
 #include <qmpc/verify/verdict.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -75,6 +76,14 @@ struct recommendation {
 /// at the scenario's budget; the two most accurate of each word go on. Throws toolchain_error
 /// without the cross compiler or QEMU.
 recommendation recommend(const scenario& sc, const recommend_settings& settings);
+
+/// The bound of recommend (verify/work.hpp): the screen of every representation at the
+/// scenario's budget with the sweep cap, then the shortlist (at most two formats of each word
+/// after f64 and f32) cold and warm, on the scenario and its Monte-Carlo samples, at each budget
+/// it may try (the scenario's, the one exact arithmetic needs, twice and four times that: at most
+/// the sweep cap and its multiples), and each candidate's certified ranges when a proof is
+/// required. It leaves out the QEMU runs, which count one step's instructions on the target.
+verify::work_estimate estimate_recommend(const scenario& sc, const recommend_settings& settings);
 
 /// What recommend --require-proven holds a candidate to: "proven" when qmpc certify proves the
 /// cold-started step of this Q format overflow-free over the scenario's envelope, else why not

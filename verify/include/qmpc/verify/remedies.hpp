@@ -5,6 +5,7 @@
 // the worst violations, the budget hits and the verdict, per representation.
 
 #include <qmpc/verify/check.hpp>
+#include <qmpc/verify/work.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -52,6 +53,10 @@ scenario with_remedy(const scenario& sc, const remedy& r);
 /// solver settings and options replaced), the representations on `threads` threads.
 std::vector<remedy_result> compare_remedies(const scenario& sc, const check_settings& settings,
                                             const std::vector<remedy>& remedies, int threads = 1);
+
+/// The bound of compare_remedies (work.hpp): each remedy's check at its own solver settings.
+work_estimate estimate_remedies(const scenario& sc, const check_settings& settings,
+                                const std::vector<remedy>& remedies);
 
 /// The comparison as JSON: per remedy its settings and, per representation, the figures above.
 nlohmann::json to_json(const std::vector<remedy_result>& r);
