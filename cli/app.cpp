@@ -394,10 +394,20 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       const scenario sc = load_scenario(scenario_path);
       for (const auto& w : sc.warnings) err << "qmpc: warning: " << one_line(w) << '\n';
       if (!output_path.empty()) check_output(output_path); // refused before any work
-      const verify::work_estimate work =
+      if (!remedies_target.empty() && !check_remedies)
+        return fail("--target: expected --remedies with it (qmpc cost measures one setting)");
+      std::optional<target::toolchain> tools;
+      const target::target_spec* remedy_target = nullptr;
+      if (!remedies_target.empty()) {
+        remedy_target = &target_named(remedies_target); // toolchain_error: one line, exit 2
+        tools = target::find_toolchain();               // before any work
+      }
+      verify::work_estimate work =
           check_remedies
-              ? verify::estimate_remedies(sc, check_settings, verify::default_remedies(sc))
+              ? verify::estimate_remedies(sc, check_settings, verify::default_remedies(sc),
+                                          tools.has_value())
               : verify::estimate_check(sc, check_settings, check_settings.scalars.size());
+      work.lowered_by = "--steps, --sweep-cap or the scenario's solver.max_sweeps";
       try {
         verify::require_within(work, max_work, "--max-work");
       } catch (const verify::over_work_cap& e) {
@@ -409,14 +419,6 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
         progress = progress_bar(&err, "qmpc check");
       }
       const int threads = check_threads > 0 ? check_threads : default_threads();
-      if (!remedies_target.empty() && !check_remedies)
-        return fail("--target: expected --remedies with it (qmpc cost measures one setting)");
-      std::optional<target::toolchain> tools;
-      const target::target_spec* remedy_target = nullptr;
-      if (!remedies_target.empty()) {
-        remedy_target = &target_named(remedies_target); // toolchain_error: one line, exit 2
-        tools = target::find_toolchain();               // before any work
-      }
       if (check_remedies) {
         auto results =
             verify::compare_remedies(sc, check_settings, verify::default_remedies(sc), threads);

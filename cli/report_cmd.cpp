@@ -63,24 +63,31 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
   rs.accuracy = s.accuracy;
   rs.threads = threads;
   const verify::check_settings remedy_settings = reports::check_settings_of(s, s.scalars);
-  // the report's checks, and the recommendation and the remedies' comparison when asked
-  verify::work_estimate work = reports::estimate_report(scenarios, s);
-  for (const reports::report_scenario& rsc : scenarios) {
-    if (tools) work += target::estimate_recommend(rsc.sc, rs);
-    if (request.remedies)
-      work += verify::estimate_remedies(rsc.sc, remedy_settings, verify::default_remedies(rsc.sc));
-  }
-  verify::require_within(work, request.max_work, "--max-work");
-  if (progress) {
-    err << "qmpc report: " << work.describe() << "\n";
-    s.progress = progress_bar(&err, "qmpc report");
-  }
   if (!request.shard.empty()) {
     try {
       s.shard = reports::parse_shard(request.shard);
     } catch (const std::invalid_argument& e) {
       throw reports::report_error(std::string("--shard: ") + e.what());
     }
+  }
+  // the report's checks (this part's), and the recommendation and the remedies' comparison when
+  // asked
+  verify::work_estimate work = reports::estimate_report(scenarios, s);
+  for (const reports::report_scenario& rsc : scenarios) {
+    if (tools) work += target::estimate_recommend(rsc.sc, rs);
+    if (request.remedies)
+      work += verify::estimate_remedies(rsc.sc, remedy_settings, verify::default_remedies(rsc.sc),
+                                        tools.has_value());
+  }
+  work.lowered_by = "--steps, --monte-carlo or the scenario's solver.max_sweeps";
+  if (tools)
+    work.lowered_by += "; the recommendation (--target) follows the scenario's simulation.steps";
+  verify::require_within(work, request.max_work, "--max-work");
+  if (progress) {
+    err << "qmpc report: " << work.describe() << "\n";
+    s.progress = progress_bar(&err, "qmpc report");
+  }
+  if (!request.shard.empty()) {
     const std::string path =
         request.out.empty() ? fmt::format("qmpc-part-{}-of-{}.json", s.shard.index, s.shard.count)
                             : request.out;

@@ -581,14 +581,14 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
 
 // check --remedies runs one check per setting (compare_remedies), each with its own reference
 // loop and run-on to the sweep cap, at that setting's cost per QP: its bound is the sum of those
-// checks' bounds (2 loops each with one representation). It was the seed's check with one
-// representation per setting, a ninth of it on the quadcopter.
+// checks' bounds (2 loops each with one representation), well above the seed's check with one
+// representation per setting (a ninth of it on the quadcopter).
 TEST(Remedies, TheirBoundCountsEachSettingsOwnCheck) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   verify::check_settings s;
   s.scalars = {"f64"};
   const std::vector<verify::remedy> remedies = verify::default_remedies(sc);
-  const verify::work_estimate w = verify::estimate_remedies(sc, s, remedies);
+  const verify::work_estimate w = verify::estimate_remedies(sc, s, remedies, false);
   EXPECT_EQ(w.loops, 2 * remedies.size());
   EXPECT_EQ(w.steps, 2 * remedies.size() * 150);
   const double seed = verify::estimate_check(sc, s, 1).macs;
@@ -602,6 +602,9 @@ TEST(Remedies, TheirBoundCountsEachSettingsOwnCheck) {
   }
   EXPECT_EQ(w.macs, sum);
   EXPECT_GT(w.macs, 5 * verify::estimate_check(sc, s, remedies.size()).macs);
+  // measured on a target: each setting's loop recorded on the host too
+  const verify::work_estimate measured = verify::estimate_remedies(sc, s, remedies, true);
+  EXPECT_EQ(measured.loops, 3 * remedies.size());
   const outcome refused =
       run_qmpc({"check", std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json", "--remedies",
                 "--max-work", "1"});

@@ -235,14 +235,15 @@ TEST(TargetCommands, ExportWritesTheDirectoryAndReplacesAnEarlierExport) {
 // and the reference, 51 loops), then judges at most 6 candidates (f64, f32, two of each word) cold
 // and warm, on the scenario and its 8 Monte-Carlo samples, at up to four budgets (the scenario's
 // 40, the sweep cap 20000 that bounds the sweeps exact arithmetic needs, 40000 and 80000): 4 x 2
-// x 9 checks of 7 loops, 504. With --require-proven each cold judgement adds 6 candidates'
-// certified ranges (64 samples and a loop each): 24 loops and 1536 QP solves.
+// x 9 checks of 7 loops, 504, and each candidate's loop recorded for the target, 48: 603 loops.
+// With --require-proven each cold judgement adds 6 candidates' certified ranges (64 samples and
+// a loop each): 24 loops and 1536 QP solves.
 TEST(TargetRecommend, ItsBoundCountsEveryBudgetItMayTry) {
   const scenario sc = builtin("quadcopter_rate.json");
   target::recommend_settings st;
   const verify::work_estimate w = target::estimate_recommend(sc, st);
-  EXPECT_EQ(w.loops, 555U);
-  EXPECT_EQ(w.steps, 555U * 150);
+  EXPECT_EQ(w.loops, 603U);
+  EXPECT_EQ(w.steps, 603U * 150);
   EXPECT_EQ(w.qps, 0U);
   // the largest budget's warm judgement alone: 9 checks of 6 representations at 80000 sweeps
   verify::check_settings one;
@@ -250,15 +251,17 @@ TEST(TargetRecommend, ItsBoundCountsEveryBudgetItMayTry) {
   scenario v = sc;
   v.problem.solver.max_sweeps = 80000;
   v.problem.options.warm_start = true;
-  EXPECT_GT(w.macs, 9 * verify::estimate_check(v, one, 6).macs);
+  EXPECT_GT(w.macs, 9 * verify::estimate_check(v, one, 6).macs + 6 * verify::estimate_loop(v).macs);
+  // a recorded loop: 150 steps of 36 x 39 x 80000 + 1053 multiply-accumulates
+  EXPECT_EQ(verify::estimate_loop(v).macs, 150 * (36.0 * 39 * 80000 + 1053 + 36 * 36));
   st.require_proven = true;
   const verify::work_estimate proven = target::estimate_recommend(sc, st);
-  EXPECT_EQ(proven.loops, 579U);
+  EXPECT_EQ(proven.loops, 627U);
   EXPECT_EQ(proven.qps, 1536U);
-  // without an envelope: no samples and no certificates, 51 + 4 x 2 x 7 = 107 loops
+  // without an envelope: no samples and no certificates, 51 + 4 x 2 x (7 + 6) = 155 loops
   scenario bare = sc;
   bare.envelope.reset();
-  EXPECT_EQ(target::estimate_recommend(bare, st).loops, 107U);
+  EXPECT_EQ(target::estimate_recommend(bare, st).loops, 155U);
   // refused before any work, in one line
   const outcome refused = run_qmpc(
       {"recommend", std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json", "--max-work", "1e9"});
@@ -269,8 +272,9 @@ TEST(TargetRecommend, ItsBoundCountsEveryBudgetItMayTry) {
                              "this run may take at most "),
             std::string::npos)
       << refused.err;
-  EXPECT_NE(refused.err.find("in 555 closed loops (83250 steps); lower --monte-carlo or the "
-                             "scenario's solver.max_sweeps, or raise --max-work"),
+  EXPECT_NE(refused.err.find("in 603 closed loops (90450 steps); lower --monte-carlo or the "
+                             "scenario's simulation.steps (its solver.max_sweeps counts only above "
+                             "the sweep cap, 20000), or raise --max-work"),
             std::string::npos)
       << refused.err;
 }

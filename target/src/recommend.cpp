@@ -329,12 +329,17 @@ verify::work_estimate estimate_recommend(const scenario& sc, const recommend_set
       const scenario v = at_budget(sc, b, warm);
       const verify::work_estimate one = verify::estimate_check(v, cs, candidates);
       for (int i = 0; i <= samples; ++i) w += one;
+      // each candidate's closed loop recorded on the host for its target cases (measure_step)
+      for (std::size_t k = 0; k < candidates; ++k) w += verify::estimate_loop(v);
       if (st.require_proven && !warm && sc.envelope) // (the certificate is for a cold start)
         for (std::size_t k = 0; k < candidates; ++k)
           w += verify::estimate_certify(
               v, proofs::sampled_inputs(v, proofs::range_summary_options()), false);
     }
-  w.lowered_by = "--monte-carlo or the scenario's solver.max_sweeps";
+  w.lowered_by =
+      fmt::format("--monte-carlo or the scenario's simulation.steps (its "
+                  "solver.max_sweeps counts only above the sweep cap, {}){}",
+                  screen.sweep_cap, st.require_proven ? ", or leave out --require-proven" : "");
   return w;
 }
 

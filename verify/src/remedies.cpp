@@ -86,10 +86,13 @@ std::vector<remedy_result> compare_remedies(const scenario& sc, const check_sett
 }
 
 work_estimate estimate_remedies(const scenario& sc, const check_settings& settings,
-                                const std::vector<remedy>& remedies) {
+                                const std::vector<remedy>& remedies, bool measured) {
   work_estimate w;
-  for (const remedy& r : remedies)
+  for (const remedy& r : remedies) {
     w += estimate_check(with_remedy(sc, r), settings, settings.scalars.size());
+    if (measured) w += estimate_loop(with_remedy(sc, r));
+  }
+  w.lowered_by = "--steps, --sweep-cap or the scenario's solver.max_sweeps";
   return w;
 }
 

@@ -112,6 +112,15 @@ work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled, bool s
   return w;
 }
 
+work_estimate estimate_loop(const scenario& sc) {
+  const int steps = std::max(sc.steps, 0);
+  work_estimate w;
+  w.loops = 1;
+  w.steps = static_cast<std::uint64_t>(steps);
+  w.macs = steps * cost_of(sc.problem).step;
+  return w;
+}
+
 void require_within(const work_estimate& w, double max_macs, const std::string& option) {
   if (max_macs > 0 && w.macs > max_macs)
     throw over_work_cap(

@@ -80,9 +80,10 @@ recommendation recommend(const scenario& sc, const recommend_settings& settings)
 /// The bound of recommend (verify/work.hpp): the screen of every representation at the
 /// scenario's budget with the sweep cap, then the shortlist (at most two formats of each word
 /// after f64 and f32) cold and warm, on the scenario and its Monte-Carlo samples, at each budget
-/// it may try (the scenario's, the one exact arithmetic needs, twice and four times that: at most
-/// the sweep cap and its multiples), and each candidate's certified ranges when a proof is
-/// required. It leaves out the QEMU runs, which count one step's instructions on the target.
+/// it may try (the scenario's, the one exact arithmetic needs, twice and four times that: the
+/// need is at most the larger of the scenario's budget and the sweep cap), each candidate's
+/// closed loop recorded for its target cases, and its certified ranges when a proof is required.
+/// It leaves out the QEMU runs, which count one step's instructions on the target.
 verify::work_estimate estimate_recommend(const scenario& sc, const recommend_settings& settings);
 
 /// What recommend --require-proven holds a candidate to: "proven" when qmpc certify proves the

@@ -54,9 +54,10 @@ scenario with_remedy(const scenario& sc, const remedy& r);
 std::vector<remedy_result> compare_remedies(const scenario& sc, const check_settings& settings,
                                             const std::vector<remedy>& remedies, int threads = 1);
 
-/// The bound of compare_remedies (work.hpp): each remedy's check at its own solver settings.
+/// The bound of compare_remedies (work.hpp): each remedy's check at its own solver settings, and
+/// with `measured` each setting's closed loop recorded for the target (target::measure_remedies).
 work_estimate estimate_remedies(const scenario& sc, const check_settings& settings,
-                                const std::vector<remedy>& remedies);
+                                const std::vector<remedy>& remedies, bool measured);
 
 /// The comparison as JSON: per remedy its settings and, per representation, the figures above.
 nlohmann::json to_json(const std::vector<remedy_result>& r);

@@ -57,6 +57,10 @@ work_estimate estimate_solve(const scenario& sc, std::size_t representations);
 /// rationals, which grow with the dimensions, not with the budget or the steps.
 work_estimate estimate_certify(const scenario& sc, std::uint64_t sampled, bool self_check);
 
+/// The bound for one representation's closed loop with no judging: every step at the full budget
+/// (the host's record of the steps a target then runs, target::measure_step).
+work_estimate estimate_loop(const scenario& sc);
+
 /// A run refused because its bound exceeds the cap; what() says what to change.
 class over_work_cap : public std::runtime_error {
 public:
