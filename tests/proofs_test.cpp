@@ -551,6 +551,29 @@ TEST(Certificate, AFloatBudgetBeyondTheRoundingBoundsIsRefusedByName) {
   EXPECT_EQ(capped.err, refused.err);
 }
 
+// A certificate file's budget within f64's limit but beyond an int's product with the rows
+// (2^31 - 1 sweeps of 36 rows) is re-derived without overflow and fails on its bounds; one beyond
+// an int is refused by name, not narrowed.
+TEST(Certificate, TheCheckerTakesAnyBudgetAFileStates) {
+  proofs::certify_options o;
+  o.samples = 0;
+  o.corners = false;
+  const proofs::certify_result r = proofs::certify(quadcopter(), parse_scalar_name("f64"), o);
+  const nlohmann::json cert = proofs::certificate_json(r);
+  ASSERT_EQ(failures_of(cert), "");
+  nlohmann::json big = cert;
+  big["step"]["max_sweeps"] = 2147483647;
+  const std::string f = failures_of(big);
+  EXPECT_NE(f, "");
+  EXPECT_EQ(f.find("max_sweeps: expected"), std::string::npos) << f;
+  nlohmann::json beyond = cert;
+  beyond["step"]["max_sweeps"] = 1099511627776;
+  EXPECT_NE(failures_of(beyond).find("step.max_sweeps: expected an integer from -2147483648 to "
+                                     "2147483647, found 1099511627776"),
+            std::string::npos)
+      << failures_of(beyond);
+}
+
 // The bound on the step runs of certify (verify::estimate_certify), derived by hand for the
 // quadcopter: the seed's step at the full budget is 57213 multiply-accumulates (as
 // Cli.MaxWorkRefusesARunBeforeItStarts derives it), each closed-loop step's a-posteriori

@@ -71,6 +71,12 @@ const json& field(const json& j, const std::string& key, const std::string& path
 int int_field(const json& j, const std::string& key, const std::string& path) {
   const json& v = field(j, key, path);
   if (!v.is_number_integer()) throw certificate_error(path + key + ": expected an integer");
+  constexpr auto lo = std::numeric_limits<int>::min();
+  constexpr auto hi = std::numeric_limits<int>::max();
+  if (v.is_number_unsigned() ? v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
+                             : (v.get<std::int64_t>() < lo || v.get<std::int64_t>() > hi))
+    throw certificate_error(path + key + ": expected an integer from " + std::to_string(lo) +
+                            " to " + std::to_string(hi) + ", found " + v.dump());
   return v.get<int>();
 }
 

@@ -571,7 +571,7 @@ private:
   [[nodiscard]] rational binary_g_error(int i, const rational& s) const {
     const std::size_t u = static_cast<std::size_t>(i);
     const int sweeps = d_.max_sweeps;
-    const int N = sweeps * d_.m;
+    const rational N = rational(sweeps) * d_.m; // (the product may not fit an int)
     const rational B = row_sum_bound(i, s);
     const rational pi = u_ * (2 + u_) * 2 * sweeps * s * row_all_[u] +
                         e_ * (1 + u_) * sweeps * row_abs_[u] + N * e_;
