@@ -311,30 +311,46 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
       "sampled run observes next to each bound, and each closed-loop step's distance "
       "to the optimum a posteriori; exit 0 proven, 1 not proven. With --check FILE: "
       "re-derive every bound of a certificate independently; exit 0 pass, 1 fail");
-  certify->add_option("scenario", certify_req.scenario, "scenario file with an envelope");
-  certify->add_option("--scalar", certify_req.scalar,
-                      "the Q format, f32 or f64 (default q15.16; floating point with every "
-                      "operation rounded to nearest)");
-  certify->add_option("--out", certify_req.out,
-                      "write the certificate (JSON: the rounded data as integers, the envelope, "
-                      "each bound with its argument and constants) to this file");
-  certify->add_option("--check", certify_req.check, "check this certificate file instead");
-  certify
-      ->add_option("--word", certify_req.word,
-                   "search every split of this word length for the smallest proven format "
-                   "(default: the format's storage)")
-      ->check(CLI::IsMember({16, 32, 64}));
-  certify->add_flag("--no-word-search", certify_req.no_word, "leave out the search over splits");
-  certify
-      ->add_option("--samples", certify_req.samples,
-                   "interior points of the envelope sampled besides its corners (default 256)")
-      ->check(CLI::Range(0, 10000000));
-  certify->add_option("--seed", certify_req.seed, "the samples' seed (default 1)");
-  certify->add_flag("--no-corners", certify_req.no_corners,
-                    "leave the envelope's corners out of the sampled run");
-  certify->add_flag("--json", certify_req.json, "print the certificate instead of the summary");
-  certify->add_option("--max-work", certify_req.max_work, max_work_help(false))
-      ->check(positive_number());
+  CLI::Option* const certify_scenario =
+      certify->add_option("scenario", certify_req.scenario, "scenario file with an envelope");
+  CLI::Option* const certify_scalar =
+      certify->add_option("--scalar", certify_req.scalar,
+                          "the Q format, f32 or f64 (default q15.16; floating point with every "
+                          "operation rounded to nearest)");
+  CLI::Option* const certify_out = certify->add_option(
+      "--out", certify_req.out,
+      "write the certificate (JSON: the rounded data as integers, the envelope, "
+      "each bound with its argument and constants) to this file");
+  CLI::Option* const certify_check =
+      certify->add_option("--check", certify_req.check, "check this certificate file instead");
+  CLI::Option* const certify_word =
+      certify
+          ->add_option("--word", certify_req.word,
+                       "search every split of this word length for the smallest proven format "
+                       "(default: the format's storage)")
+          ->check(CLI::IsMember({16, 32, 64}));
+  CLI::Option* const certify_no_word = certify->add_flag("--no-word-search", certify_req.no_word,
+                                                         "leave out the search over splits");
+  CLI::Option* const certify_samples =
+      certify
+          ->add_option("--samples", certify_req.samples,
+                       "interior points of the envelope sampled besides its corners (default 256)")
+          ->check(CLI::Range(0, 10000000));
+  CLI::Option* const certify_seed =
+      certify->add_option("--seed", certify_req.seed, "the samples' seed (default 1)");
+  CLI::Option* const certify_no_corners =
+      certify->add_flag("--no-corners", certify_req.no_corners,
+                        "leave the envelope's corners out of the sampled run");
+  CLI::Option* const certify_json =
+      certify->add_flag("--json", certify_req.json, "print the certificate instead of the summary");
+  CLI::Option* const certify_max_work =
+      certify->add_option("--max-work", certify_req.max_work, max_work_help(false))
+          ->check(positive_number());
+  // --check reads a certificate file: what makes one has no meaning beside it
+  for (CLI::Option* o :
+       {certify_scenario, certify_scalar, certify_out, certify_word, certify_no_word,
+        certify_samples, certify_seed, certify_no_corners, certify_json, certify_max_work})
+    certify_check->excludes(o);
 
   const auto fail = [&](const std::string& message) {
     err << "qmpc: " << one_line(message) << '\n';
@@ -351,6 +367,11 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
   } catch (const CLI::CallForAllHelp&) {
     out << app.help("", CLI::AppFormatMode::All);
     return exit_ok;
+  } catch (const CLI::ExcludesError& e) { // CLI11 says "A excludes B"
+    const std::string what = e.what();
+    const std::size_t at = what.find(" excludes ");
+    if (at == std::string::npos) return fail(what);
+    return fail(what.substr(0, at) + ": expected no " + what.substr(at + 10) + " with it");
   } catch (const CLI::ParseError& e) {
     if (app.get_subcommands().empty()) {
       // no subcommand, or a word or option that is none (CLI11 says "A subcommand is required")

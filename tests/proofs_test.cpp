@@ -694,6 +694,19 @@ TEST(Certificate, CommandLine) {
   const outcome checked = run_qmpc({"certify", "--check", file});
   EXPECT_EQ(checked.code, 0) << checked.out << checked.err;
   EXPECT_NE(checked.out.find("pass"), std::string::npos);
+  // --check reads a file: the options that make one are refused beside it, by name
+  for (const auto& [extra, message] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"--scalar", "f32"}, "qmpc: --scalar: expected no --check with it\n"},
+           {{sc}, "qmpc: scenario: expected no --check with it\n"},
+           {{"--max-work", "5"}, "qmpc: --check: expected no --max-work with it\n"},
+           {{"--json"}, "qmpc: --check: expected no --json with it\n"}}) {
+    std::vector<std::string> args = {"certify", "--check", file};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const outcome refused = run_qmpc(args);
+    EXPECT_EQ(refused.code, 2) << message;
+    EXPECT_EQ(refused.out, "");
+    EXPECT_EQ(refused.err, message);
+  }
   // the stop test's norm saturates at a corner of the envelope in q7.24: refuted, exit 1
   const outcome refuted =
       run_qmpc({"certify", sc, "--scalar", "q7.24", "--no-word-search", "--samples", "0"});
