@@ -653,6 +653,51 @@ TEST(Certificate, ExactArithmeticHandDerived) {
   EXPECT_EQ(q.integer_bits_needed(rational(0), rational(15, 16)), 0);
 }
 
+// The largest v' P v over a box's corners (the dual bound's offset, max_dual_offset), walked in
+// Gray-code order, against every corner summed afresh: random rational P (not symmetric) and
+// boxes with negative, zero-width and one-signed ranges; and by hand, P = diag(1, -1) on
+// [-1, 2] x [0, 3] has corners 1, 4, -8, -5, and -I on [1, 2] none above 0.
+TEST(Certificate, TheCornerMaximumIsTheLargestOfEveryCorner) {
+  proofs::rmatrix d(2, 2);
+  d(0, 0) = 1;
+  d(1, 1) = -1;
+  EXPECT_EQ(proofs::max_quadratic_at_corners(d, {{-1, 2}, {0, 3}}), rational(4));
+  proofs::rmatrix neg(1, 1);
+  neg(0, 0) = -1;
+  EXPECT_EQ(proofs::max_quadratic_at_corners(neg, {{1, 2}}), rational(0));
+  const std::uint64_t seed = 20261222;
+  std::cout << "seed " << seed << "\n";
+  std::mt19937_64 rng(seed);
+  const auto small = [&](int range) {
+    return rational(static_cast<long>(rng() % static_cast<std::uint64_t>(2 * range + 1)) - range,
+                    static_cast<long>(1 + rng() % 7));
+  };
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 1 + trial % 6;
+    proofs::rmatrix P(n, n);
+    for (auto& x : P.v) x = small(9);
+    std::vector<proofs::interval> box(static_cast<std::size_t>(n));
+    for (auto& b : box) {
+      const rational a = small(5), c = rng() % 4 == 0 ? a : small(5);
+      b = {proofs::min_of(a, c), proofs::max_of(a, c)};
+    }
+    rational expected = 0;
+    for (unsigned long corner = 0; corner < (1UL << n); ++corner) {
+      rational s = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          const auto end = [&](int k) -> const rational& {
+            const auto& b = box[static_cast<std::size_t>(k)];
+            return ((corner >> k) & 1UL) != 0 ? b.hi : b.lo;
+          };
+          s += end(i) * P(i, j) * end(j);
+        }
+      if (s > expected) expected = s;
+    }
+    EXPECT_EQ(proofs::max_quadratic_at_corners(P, box), expected) << "trial " << trial;
+  }
+}
+
 // The integer bits a value needs, as check says it (in double), against the exact count: the
 // smallest I with -2^I <= v <= 2^I - 2^-F. Values at and next to each format's ends, and a
 // spread of others.

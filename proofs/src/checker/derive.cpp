@@ -491,21 +491,7 @@ private:
       }
     rational best = 0;
     if (nv <= 16) {
-      std::vector<rational> v(static_cast<std::size_t>(nv));
-      for (unsigned long corner = 0; corner < (1UL << nv); ++corner) {
-        for (int j = 0; j < nv; ++j)
-          v[static_cast<std::size_t>(j)] = ((corner >> j) & 1UL) != 0
-                                               ? box[static_cast<std::size_t>(j)].hi
-                                               : box[static_cast<std::size_t>(j)].lo;
-        rational s = 0;
-        for (int i = 0; i < nv; ++i) {
-          if (v[static_cast<std::size_t>(i)] == 0) continue;
-          rational row = 0;
-          for (int j = 0; j < nv; ++j) row += Pr(i, j) * v[static_cast<std::size_t>(j)];
-          s += v[static_cast<std::size_t>(i)] * row;
-        }
-        if (s > best) best = s;
-      }
+      best = max_quadratic_at_corners(Pr, box);
     } else { // too many vertices: sum_ij |P_ij| max|v_i| max|v_j|
       for (int i = 0; i < nv; ++i)
         for (int j = 0; j < nv; ++j)

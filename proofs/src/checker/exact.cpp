@@ -3,6 +3,7 @@
 #include <gmp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
 #include <stdexcept>
 
@@ -320,6 +321,41 @@ rmatrix inverse(const rmatrix& a) {
     }
   }
   return inv;
+}
+
+rational max_quadratic_at_corners(const rmatrix& P, const std::vector<interval>& box) {
+  const int n = P.rows;
+  if (P.cols != n || box.size() != static_cast<std::size_t>(n) || n > 30)
+    throw std::invalid_argument("max_quadratic_at_corners: shapes do not match");
+  const auto at = [](int i) { return static_cast<std::size_t>(i); };
+  std::vector<rational> v(at(n)), pv(at(n)), ptv(at(n)); // v, P v, P' v
+  for (int j = 0; j < n; ++j) v[at(j)] = box[at(j)].lo;
+  rational s = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      pv[at(i)] += P(i, j) * v[at(j)];
+      ptv[at(i)] += P(j, i) * v[at(j)];
+    }
+    s += v[at(i)] * pv[at(i)];
+  }
+  rational best = max_of(rational(0), s);
+  const unsigned long corners = 1UL << n;
+  for (unsigned long c = 1; c < corners; ++c) {
+    const int j = std::countr_zero(c);                    // the coordinate the Gray code changes
+    const bool high = (((c ^ (c >> 1)) >> j) & 1UL) != 0; // its new end
+    const rational& to = high ? box[at(j)].hi : box[at(j)].lo;
+    const rational d = to - v[at(j)];
+    if (d != 0) {
+      s += d * (pv[at(j)] + ptv[at(j)] + d * P(j, j));
+      for (int i = 0; i < n; ++i) {
+        pv[at(i)] += P(i, j) * d;
+        ptv[at(i)] += P(j, i) * d;
+      }
+      v[at(j)] = to;
+    }
+    if (s > best) best = s;
+  }
+  return best;
 }
 
 bool positive_definite(const rmatrix& a) {

@@ -129,5 +129,9 @@ rmatrix transpose(const rmatrix& a);
 rmatrix inverse(const rmatrix& a);
 /// Whether a symmetric matrix is positive definite (exact LDL': every pivot > 0).
 bool positive_definite(const rmatrix& a);
+/// max(0, the largest v' P v over the corners v of the box (v_j = box[j].lo or .hi)), exactly:
+/// the corners in Gray-code order, each from the last by one coordinate's change d, v' P v
+/// moving by d ((P v)_j + (P' v)_j) + d^2 P_jj. P is square, one row per box entry, at most 30.
+rational max_quadratic_at_corners(const rmatrix& P, const std::vector<interval>& box);
 
 } // namespace qmpc::proofs
