@@ -6,6 +6,7 @@
 #include <qmpc/numerics/eigen.hpp>
 #include <qmpc/numerics/fixed_events.hpp>
 #include <qmpc/numerics/io.hpp>
+#include <qmpc/numerics/qvalue.hpp>
 #include <qmpc/numerics/reference.hpp>
 #include <qmpc/numerics/scalar_names.hpp>
 
@@ -72,6 +73,64 @@ TYPED_TEST(ScalarTraits, FromReferenceIsCorrectlyRounded) {
   const double res = tr<T>::resolution();
   const double bound = tr<T>::kind == scalar_kind::multiprecision ? 0.0 : res; // <= 1 unit
   EXPECT_LE(static_cast<double>(err), bound);
+}
+
+// Rounding from the reference takes a double path where that is exact (reference.hpp): the
+// result must be the 50-digit path's, bit for bit, with the same events, on grid points,
+// midpoints and their nearest 50-digit neighbours, at every scale up to and past both limits of
+// the double path (half the range, |x| 2^F = 2^50) and out of range.
+template <class T>
+void expect_rounding_like_the_exact_path(std::mt19937_64& rng, int cases) {
+  using t = scalar_traits<T>;
+  const int f = t::fraction_bits();
+  const double top = std::log2(t::highest()) + 2; // past the range
+  std::uniform_real_distribution<double> scale(-f - 3.0, top);
+  std::uniform_int_distribution<int> offset_kind(0, 5);
+  std::uniform_int_distribution<int> tiny(1, 140);
+  for (int i = 0; i < cases; ++i) {
+    // a grid point of the format at a random scale, or one near the double path's limits
+    const double mag = i % 7 == 0 ? std::ldexp(1.0, std::min(50 - f, static_cast<int>(top) - 3))
+                                  : std::exp2(scale(rng));
+    const double sign = rng() % 2 ? 1.0 : -1.0;
+    reference x = ldexp(reference(std::floor(std::ldexp(mag, f))), -f) * sign;
+    const reference lsb = ldexp(reference(1), -f);
+    switch (offset_kind(rng)) {
+    case 0: break;                                        // on the grid
+    case 1: x += lsb / 2; break;                          // a midpoint
+    case 2: x += lsb / 2 + ldexp(lsb, -tiny(rng)); break; // just above it
+    case 3: x += lsb / 2 - ldexp(lsb, -tiny(rng)); break; // just below it
+    case 4: x += ldexp(lsb, -tiny(rng)); break;           // just above a grid point
+    default: x += lsb * std::uniform_real_distribution<double>(0, 1)(rng); break;
+    }
+    fixed_event_scope fast_events;
+    const T fast = from_reference<T>(x);
+    const auto fast_counts = fast_events.counts();
+    fixed_event_scope exact_events;
+    const T exact = t::template from_floating<reference>(x);
+    const auto exact_counts = exact_events.counts();
+    ASSERT_EQ(t::to_raw(fast), t::to_raw(exact)) << t::name() << " at " << x.str(60);
+    ASSERT_EQ(fast_counts.total(), exact_counts.total()) << t::name() << " at " << x.str(60);
+  }
+}
+
+TEST(ScalarTraits, FixedPointFromTheReferenceRoundsLikeTheExactPath) {
+  std::mt19937_64 rng(test_seed("ScalarTraits.FixedPointFromTheReferenceRoundsLikeTheExactPath"));
+  expect_rounding_like_the_exact_path<counted_fixed<15, 16>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<15, 16, round_nearest_even, wrap>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<7, 24, round_floor>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<3, 12, round_nearest_even, wrap>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<7, 8, round_nearest, checked>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<31, 32>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<31, 32, round_floor, wrap>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<0, 63, round_nearest_even>>(rng, 4000);
+  expect_rounding_like_the_exact_path<counted_fixed<60, 3, round_nearest, wrap>>(rng, 4000);
+  // and the run-time formats, which share the rule
+  for (const char* name : {"q1.14", "q12.19:floor", "q15.16:even:wrap", "q0.31:floor:checked",
+                           "q31.32:even", "q47.16:nearest:wrap", "q0.63"}) {
+    const qformat_context context(parse_scalar_name(name).format);
+    const qformat_scope scope(context);
+    expect_rounding_like_the_exact_path<qvalue>(rng, 2000);
+  }
 }
 
 TYPED_TEST(ScalarTraits, RangeAndResolutionAreConsistent) {

@@ -63,7 +63,7 @@ namespace detail {
 /// (float, half, bfloat16) gives the correctly rounded result (no double-rounding error).
 inline double reference_to_double_odd(const reference& x) {
   double d = mpfr_get_d(x.backend().data(), MPFR_RNDZ);
-  if (std::isfinite(d) && reference(d) != x) {
+  if (std::isfinite(d) && mpfr_cmp_d(x.backend().data(), d) != 0) {
     d = std::bit_cast<double>(std::bit_cast<std::uint64_t>(d) | 1U);
   }
   return d;
@@ -91,6 +91,15 @@ T from_reference(const reference& x) {
   if constexpr (tr::kind == scalar_kind::multiprecision) {
     return x;
   } else if constexpr (tr::kind == scalar_kind::fixed_point) {
+    // Where |x| 2^F < 2^50, x rounded to odd in double lies in the same cell of the format's
+    // grid as x, on the same side of its midpoint, and on a grid point or a midpoint only where x
+    // is (53 bits, two more than the cell's integer and its midpoint need): rounding that double
+    // per the format's rule is rounding x, without a 50-digit operation. Within half the
+    // format's range the result cannot overflow, so no event is lost; elsewhere the exact path.
+    const double odd = detail::reference_to_double_odd(x);
+    if (std::fabs(odd) <= tr::highest() / 2 &&
+        std::fabs(odd) < std::ldexp(1.0, 50 - tr::fraction_bits()))
+      return tr::from_floating(odd);
     return tr::template from_floating<reference>(x);
   } else if constexpr (tr::precision_bits >= 53) {
     return tr::from_double(mpfr_get_d(x.backend().data(), MPFR_RNDN));
