@@ -76,17 +76,19 @@ TYPED_TEST(ScalarTraits, FromReferenceIsCorrectlyRounded) {
 }
 
 // Rounding from the reference takes a double path where that is exact (reference.hpp): the
-// result must be the 50-digit path's, bit for bit, with the same events, on grid points,
-// midpoints and their nearest 50-digit neighbours, at every scale up to and past both limits of
-// the double path (half the range, |x| 2^F = 2^50) and out of range.
+// result must be the 50-digit path's, bit for bit, with the same events and the same first
+// overflow record, on grid points, midpoints and their nearest 50-digit neighbours on either
+// side, at every scale up to and past both limits of the double path (half the range,
+// |x| 2^F = 2^50) and out of range, and on zeros and values far below one LSB (down to 2^-1200
+// LSB, below the doubles: their sign must survive the rounding to odd).
 template <class T>
 void expect_rounding_like_the_exact_path(std::mt19937_64& rng, int cases) {
   using t = scalar_traits<T>;
   const int f = t::fraction_bits();
   const double top = std::log2(t::highest()) + 2; // past the range
   std::uniform_real_distribution<double> scale(-f - 3.0, top);
-  std::uniform_int_distribution<int> offset_kind(0, 5);
-  std::uniform_int_distribution<int> tiny(1, 140);
+  std::uniform_int_distribution<int> offset_kind(0, 6);
+  std::uniform_int_distribution<int> tiny(1, 1200);
   for (int i = 0; i < cases; ++i) {
     // a grid point of the format at a random scale, or one near the double path's limits
     const double mag = i % 7 == 0 ? std::ldexp(1.0, std::min(50 - f, static_cast<int>(top) - 3))
@@ -94,23 +96,33 @@ void expect_rounding_like_the_exact_path(std::mt19937_64& rng, int cases) {
     const double sign = rng() % 2 ? 1.0 : -1.0;
     reference x = ldexp(reference(std::floor(std::ldexp(mag, f))), -f) * sign;
     const reference lsb = ldexp(reference(1), -f);
+    const reference side = rng() % 2 ? lsb : -lsb; // offsets on either side
     switch (offset_kind(rng)) {
-    case 0: break;                                        // on the grid
-    case 1: x += lsb / 2; break;                          // a midpoint
-    case 2: x += lsb / 2 + ldexp(lsb, -tiny(rng)); break; // just above it
-    case 3: x += lsb / 2 - ldexp(lsb, -tiny(rng)); break; // just below it
-    case 4: x += ldexp(lsb, -tiny(rng)); break;           // just above a grid point
-    default: x += lsb * std::uniform_real_distribution<double>(0, 1)(rng); break;
+    case 0: break;                                         // on the grid
+    case 1: x += side / 2; break;                          // a midpoint
+    case 2: x += side / 2 + ldexp(lsb, -tiny(rng)); break; // just above it
+    case 3: x += side / 2 - ldexp(lsb, -tiny(rng)); break; // just below it
+    case 4: x += ldexp(side, -tiny(rng)); break;           // next to a grid point
+    case 5: x = i % 11 == 0 ? reference(0) * sign : ldexp(side, -tiny(rng)); break; // near 0
+    default: x += side * std::uniform_real_distribution<double>(0, 1)(rng); break;
     }
-    fixed_event_scope fast_events;
+    reset_fixed_events();
     const T fast = from_reference<T>(x);
-    const auto fast_counts = fast_events.counts();
-    fixed_event_scope exact_events;
+    const fixed_event_counts fast_counts = fixed_events();
+    const overflow_record fast_record = first_checked_overflow();
+    reset_fixed_events();
     const T exact = t::template from_floating<reference>(x);
-    const auto exact_counts = exact_events.counts();
-    ASSERT_EQ(t::to_raw(fast), t::to_raw(exact)) << t::name() << " at " << x.str(60);
-    ASSERT_EQ(fast_counts.total(), exact_counts.total()) << t::name() << " at " << x.str(60);
+    const fixed_event_counts exact_counts = fixed_events();
+    const overflow_record& exact_record = first_checked_overflow();
+    const std::string at = std::string(t::name()) + " at " + x.str(60);
+    ASSERT_EQ(t::to_raw(fast), t::to_raw(exact)) << at;
+    ASSERT_TRUE(fast_counts == exact_counts) << at;
+    ASSERT_EQ(fast_record.present, exact_record.present) << at;
+    ASSERT_EQ(fast_record.operation, exact_record.operation) << at;
+    ASSERT_EQ(fast_record.lhs, exact_record.lhs) << at;
+    ASSERT_EQ(fast_record.exact_result, exact_record.exact_result) << at;
   }
+  reset_fixed_events();
 }
 
 TEST(ScalarTraits, FixedPointFromTheReferenceRoundsLikeTheExactPath) {
