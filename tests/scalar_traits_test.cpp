@@ -79,8 +79,9 @@ TYPED_TEST(ScalarTraits, FromReferenceIsCorrectlyRounded) {
 // result must be the 50-digit path's, bit for bit, with the same events and the same first
 // overflow record, on grid points, midpoints and their nearest 50-digit neighbours on either
 // side, at every scale up to and past both limits of the double path (half the range,
-// |x| 2^F = 2^50) and out of range, and on zeros and values far below one LSB (down to 2^-1200
-// LSB, below the doubles: their sign must survive the rounding to odd).
+// |x| 2^F = 2^detail::exact_double_rounding_bits) and out of range, and on zeros and values far
+// below one LSB (down to 2^-1200 LSB, below the doubles: their sign must survive the rounding to
+// odd).
 template <class T>
 void expect_rounding_like_the_exact_path(std::mt19937_64& rng, int cases) {
   using t = scalar_traits<T>;
@@ -91,7 +92,8 @@ void expect_rounding_like_the_exact_path(std::mt19937_64& rng, int cases) {
   std::uniform_int_distribution<int> tiny(1, 1200);
   for (int i = 0; i < cases; ++i) {
     // a grid point of the format at a random scale, or one near the double path's limits
-    const double mag = i % 7 == 0 ? std::ldexp(1.0, std::min(50 - f, static_cast<int>(top) - 3))
+    const double mag = i % 7 == 0 ? std::ldexp(1.0, std::min(detail::exact_double_rounding_bits - f,
+                                                             static_cast<int>(top) - 3))
                                   : std::exp2(scale(rng));
     const double sign = rng() % 2 ? 1.0 : -1.0;
     reference x = ldexp(reference(std::floor(std::ldexp(mag, f))), -f) * sign;

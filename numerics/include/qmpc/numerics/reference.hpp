@@ -69,6 +69,11 @@ inline double reference_to_double_odd(const reference& x) {
   return d;
 }
 
+/// from_reference rounds into a Q format through the value rounded to odd in double where
+/// |x| 2^F < 2^exact_double_rounding_bits: a double's 53 bits are then at least two more than the
+/// integer |x| 2^F and its midpoint need.
+inline constexpr int exact_double_rounding_bits = 50;
+
 } // namespace detail
 
 /// x in reference precision, exactly (every scalar's values are exact in 50 digits).
@@ -91,14 +96,14 @@ T from_reference(const reference& x) {
   if constexpr (tr::kind == scalar_kind::multiprecision) {
     return x;
   } else if constexpr (tr::kind == scalar_kind::fixed_point) {
-    // Where |x| 2^F < 2^50, x rounded to odd in double lies in the same cell of the format's
-    // grid as x, on the same side of its midpoint, and on a grid point or a midpoint only where x
-    // is (53 bits, two more than the cell's integer and its midpoint need): rounding that double
-    // per the format's rule is rounding x, without a 50-digit operation. Within half the
-    // format's range the result cannot overflow, so no event is lost; elsewhere the exact path.
+    // Where |x| 2^F < 2^detail::exact_double_rounding_bits, x rounded to odd in double lies in
+    // the same cell of the format's grid as x, on the same side of its midpoint, and on a grid
+    // point or a midpoint only where x is: rounding that double per the format's rule is rounding
+    // x, without a 50-digit operation. Within half the format's range the result cannot overflow,
+    // so no event is lost; elsewhere the exact path.
     const double odd = detail::reference_to_double_odd(x);
     if (std::fabs(odd) <= tr::highest() / 2 &&
-        std::fabs(odd) < std::ldexp(1.0, 50 - tr::fraction_bits()))
+        std::fabs(odd) < std::ldexp(1.0, detail::exact_double_rounding_bits - tr::fraction_bits()))
       return tr::from_floating(odd);
     return tr::template from_floating<reference>(x);
   } else if constexpr (tr::precision_bits >= 53) {
