@@ -2,8 +2,8 @@
 // for fixed<I, F, R, O, counted_events> and the one the tool runs for the same name through
 // qvalue give the same record at every step (dU, lambda, u, du, sweeps, status, the change of
 // lambda and the active set after every sweep, the events) and the same ranges, for every
-// built-in format, on the built-in quadcopter scenario (150 steps) and the constrained double
-// integrator.
+// built-in format, on the built-in quadcopter scenario (150 steps), the constrained double
+// integrator and a small unconstrained plant whose data fit a format without integer bits.
 
 #include "qmpc_test_paths.hpp"
 #include "support/type_list.hpp"
@@ -47,11 +47,27 @@ void same_ranges(const verify::controller_runner& a, const verify::controller_ru
   }
 }
 
+/// A stable two-state plant without limits whose offline data all lie in (-1, 1): the one kind
+/// of loop a format without integer bits (q0.15) can run. (No constrained loop can: 1 / T_ii and
+/// T_ii cannot both be below 1, and a rate limit's row of M holds a 1.)
+scenario fractional_plant() {
+  return parse_scenario(R"({"qmpc_scenario": 1, "name": "fractional plant",
+    "model": {"A": [[0.8, 0.1], [0, 0.6]], "B": [[0.25], [0.5]], "C": [[0.5, 0]]},
+    "horizon": {"prediction": 8, "control": 2}, "weights": {"input_rate": 2},
+    "state": {"xm": [0.2, -0.1], "xm_prev": [0, 0], "u_prev": [0]},
+    "reference": [0.25], "simulation": {"steps": 40}})",
+                        "fractional_plant.json");
+}
+
 TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
   using T = TypeParam;
   const scalar_spec spec = parse_scalar_name(T::format_name());
-  for (const char* file : {"quadcopter_rate.json", "double_integrator_constrained.json"}) {
-    const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/" + file);
+  int loops = 0;
+  for (const char* file :
+       {"quadcopter_rate.json", "double_integrator_constrained.json", "fractional_plant.json"}) {
+    const scenario sc = std::string(file) == "fractional_plant.json"
+                            ? fractional_plant()
+                            : load_scenario(std::string(QMPC_SCENARIO_DIR) + "/" + file);
     const controller_offline off = prepare_controller(sc.problem);
     std::unique_ptr<verify::controller_runner> typed, twin;
     try {
@@ -72,7 +88,9 @@ TYPED_TEST(TwinLoop, ClosedLoopsAreBitIdentical) {
     const std::string what = std::string(file) + " in " + T::format_name();
     EXPECT_EQ(same_loops(sc, *typed, *twin, what), sc.steps);
     same_ranges(*typed, *twin, what);
+    ++loops;
   }
+  EXPECT_GT(loops, 0) << "no loop holds its data in " << T::format_name();
 }
 
 // The trace policy changes no bit: the step with the verifier's recording trace (the runner) and

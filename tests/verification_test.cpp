@@ -238,6 +238,69 @@ TEST(Check, TheEventsLineCountsCheckedOverflows) {
       << text;
 }
 
+// A limit the scenario leaves out is the format's own extreme, exactly and without an event: in a
+// 64-bit Q format the highest value is not a double (q31.32: 2^31 - 2^-32 rounds to 2^31), and
+// converting it counted a saturation that the check then gave to the first quantity of the loop.
+// Nothing in these loops saturates: every quantity's events are zero, as are the steps'.
+TEST(Check, AnAbsentLimitCountsNoEvent) {
+  using T = fixed<31, 32, round_nearest, saturate, counted_events>;
+  const mpc_problem pb = wang_example_1_2(1.0); // no limits
+  {
+    const fixed_event_scope events;
+    const controller_data<T> d = make_controller_data<T>(prepare_controller(pb));
+    EXPECT_EQ(events.counts().total(), 0U);
+    ASSERT_EQ(d.du_hi.size(), 1U);
+    EXPECT_EQ(d.du_lo[0].raw(), T::lowest().raw());
+    EXPECT_EQ(d.du_hi[0].raw(), T::highest().raw());
+    EXPECT_EQ(d.u_lo[0].raw(), T::lowest().raw());
+    EXPECT_EQ(d.u_hi[0].raw(), T::highest().raw());
+  }
+  for (const char* file : {"/double_integrator.json", "/wang_example_1_2.json"}) {
+    verify::check_settings settings;
+    settings.scalars = {"q31.32", "q15.48", "q15.16", "q40.23:floor"};
+    const verify::check_report rep =
+        verify::run_check(load_scenario(std::string(QMPC_SCENARIO_DIR) + file), settings);
+    for (const auto& r : rep.representations) {
+      EXPECT_EQ(r.events.total(), 0U) << file << " " << r.scalar;
+      ASSERT_FALSE(r.ranges.empty()) << file << " " << r.scalar;
+      for (const auto& q : r.ranges)
+        EXPECT_EQ(q.range.events.total(), 0U) << file << " " << r.scalar << " " << q.range.name;
+    }
+  }
+}
+
+// The events a runner gives its quantities are its own loop's: another runner's loop on the same
+// thread between this one's making and its start (q4.11 saturates on the quadcopter) is not
+// counted, so the quantities' events add up to the steps' (nothing saturates in q15.16 there).
+TEST(Runner, TheQuantitiesEventsAreThoseOfItsOwnLoop) {
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  const controller_offline off = prepare_controller(sc.problem);
+  const closed_loop_setup setup = closed_loop_from(sc, 20);
+  const auto loop = [&](verify::controller_runner& run) {
+    run.start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
+              matrix_cast<R>(setup.reference));
+    fixed_event_counts steps;
+    verify::step_record rec;
+    run_plant_loop<R>(sc.problem, setup,
+                      [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+                        run.step(xm, rec);
+                        steps += rec.events;
+                        return rec.u;
+                      });
+    fixed_event_counts quantities;
+    for (const auto& q : run.ranges()) quantities += q.events;
+    return std::pair{steps, quantities};
+  };
+  const auto q15 = verify::make_runner(parse_scalar_name("q15.16"), off);
+  const auto q4 = verify::make_runner(parse_scalar_name("q4.11"), off);
+  const auto [q4_steps, q4_quantities] = loop(*q4);
+  ASSERT_GT(q4_steps.saturations, 0U);
+  EXPECT_EQ(q4_quantities, q4_steps);
+  const auto [q15_steps, q15_quantities] = loop(*q15);
+  EXPECT_EQ(q15_steps.total(), 0U);
+  EXPECT_EQ(q15_quantities, q15_steps);
+}
+
 // A runner computes bit for bit what the bare controller computes (the trace policy changes
 // no value), and records the named quantities of the step: here the q15.16 twin against the
 // typed fixed<15, 16> run without any trace.

@@ -8,6 +8,8 @@
 #include <qmpc/core/hildreth.hpp>
 #include <qmpc/numerics/fixed_events.hpp>
 
+#include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -59,14 +61,23 @@ controller_data<T> make_controller_data(const controller_offline& off) {
       make_hildreth_data<T>(off.solver, off.settings), {}, {}, {}, {}, {}, off.options, {}};
   c.Cm = round_into<T>(off.Cm, "model.C");
   const int p = off.solver.dims.p;
-  const auto limit = [&](const std::optional<vector<double>>& v, double fallback) {
+  // where a limit is absent, the type's own extremes, exactly and without an event: a Q format's
+  // lowest value is a power of two, but its highest one rounds up beyond the format in double
+  // where the format has more than 53 bits (q31.32: 2^31 - 2^-32 is 2^31), and converting that
+  // would count a saturation no step made
+  const T lo = scalar_traits<T>::from_double(scalar_traits<T>::lowest());
+  const T hi = [] {
+    if constexpr (requires { scalar_traits<T>::from_raw_clamped(std::int64_t{}); })
+      return scalar_traits<T>::from_raw_clamped(std::numeric_limits<std::int64_t>::max());
+    else
+      return scalar_traits<T>::from_double(scalar_traits<T>::highest());
+  }();
+  const auto limit = [&](const std::optional<vector<double>>& v, const T& fallback) {
     std::vector<T> out;
     for (int j = 0; j < p; ++j)
-      out.push_back(scalar_traits<T>::from_double(v ? (*v)(j) : fallback));
+      out.push_back(v ? scalar_traits<T>::from_double((*v)(j)) : fallback);
     return out;
   };
-  const double lo = scalar_traits<T>::lowest();
-  const double hi = scalar_traits<T>::highest();
   c.du_lo = limit(off.limits.du_min, lo);
   c.du_hi = limit(off.limits.du_max, hi);
   c.u_lo = limit(off.limits.u_min, lo);

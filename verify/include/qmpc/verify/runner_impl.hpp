@@ -133,6 +133,8 @@ public:
 
   void start(const vector<R>& xm_prev, const vector<R>& u_prev, const vector<R>& r) override {
     [[maybe_unused]] const auto scope = enter(context_);
+    // events before the loop (another runner's on this thread, say) are no quantity's
+    trace_.sync_events();
     round_into(xm_prev, xm_prev_);
     round_into(u_prev, u_prev_);
     round_into(r, r_);
@@ -164,6 +166,7 @@ public:
   void solve(const vector<R>& x, const vector<R>& r, const vector<R>& u_prev,
              step_record& out) override {
     [[maybe_unused]] const auto scope = enter(context_);
+    trace_.sync_events();
     const fixed_event_scope events;
     vector<T> xt, rt, ut;
     round_into(x, xt);
