@@ -216,6 +216,24 @@ TEST(Cli, EveryBuiltInScenarioChecksAndReportsWithTheDefaults) {
   std::filesystem::remove_all(dir);
 }
 
+// check runs the representations (and with --remedies the settings) on several threads: what it
+// prints, text or JSON, is the same bytes whatever their number, one more than the work included.
+TEST(Cli, CheckPrintsTheSameBytesWhateverTheThreads) {
+  for (const std::string& args :
+       {"check " + quad + " --steps 25", "check " + quad + " --steps 25 --json",
+        "check " + narrow + " --remedies --steps 20 --json"}) {
+    std::string err;
+    const run_result one = run(args + " --threads 1", &err);
+    ASSERT_EQ(one.exit_code, 0) << args << ": " << err;
+    ASSERT_GT(one.out.size(), 500U) << args;
+    for (const char* threads : {"2", "5"}) {
+      const run_result more = run(args + " --threads " + threads, &err);
+      ASSERT_EQ(more.exit_code, 0) << args << ": " << err;
+      EXPECT_EQ(more.out, one.out) << args << " --threads " << threads;
+    }
+  }
+}
+
 // A run that may take longer than the cap is refused before it starts, in one line, with nothing
 // written; the estimate is what a terminal shows before the progress bar.
 TEST(Cli, MaxWorkRefusesARunBeforeItStarts) {

@@ -84,6 +84,64 @@ TEST(DualUpdateRunTime, ClosedLoopsAreBitIdenticalToTheFullUpdate) {
   }
 }
 
+// The remedies change how the sweeps use g = T lambda: two-sided rows take both rows' own terms
+// out of two sums a pair, over-relaxation updates from the relaxed candidate, the KKT stop test
+// reads every row's sum after a sweep, the polish follows the sweeps, and the shifted warm start
+// sums g from a moved lambda. With each, the incremental update computes the full one's bits over
+// the quadcopter's closed loop, in typed formats and in one only the run-time twin runs.
+TEST(DualUpdateRemedies, ClosedLoopsAreBitIdenticalToTheFullUpdate) {
+  struct remedy {
+    const char* name;
+    void (*set)(controller_offline&);
+    bool (*in_force)(const verify::controller_image&);
+  };
+  const remedy remedies[] = {
+      {"two-sided rows", [](controller_offline& o) { o.settings.two_sided = true; },
+       [](const verify::controller_image& i) { return !i.partner.empty(); }},
+      {"relaxation 1.5", [](controller_offline& o) { o.settings.relaxation = 1.5; },
+       [](const verify::controller_image& i) { return i.relaxed; }},
+      {"kkt stop 1e-3",
+       [](controller_offline& o) {
+         o.settings.stop = stop_rule::kkt;
+         o.settings.kkt_tolerance = 1e-3;
+       },
+       [](const verify::controller_image& i) { return i.stop == stop_rule::kkt; }},
+      {"polish 5 rounds, 1e-2",
+       [](controller_offline& o) {
+         o.settings.polish_rounds = 5;
+         o.settings.kkt_tolerance = 1e-2;
+       },
+       [](const verify::controller_image& i) { return i.polish_rounds == 5; }},
+      {"shifted warm start",
+       [](controller_offline& o) {
+         o.options.warm_start = true;
+         o.options.shift_warm_start = true;
+       },
+       [](const verify::controller_image& i) { return i.warm_start && !i.shift_from.empty(); }},
+  };
+  const scenario sc = load("quadcopter_rate.json");
+  for (const remedy& rem : remedies) {
+    for (const char* name : {"q15.16", "q7.24:floor", "q12.19"}) {
+      const scalar_spec spec = parse_scalar_name(name);
+      controller_offline inc_off = offline(sc, dual_update::incremental, false);
+      controller_offline full_off = offline(sc, dual_update::full, false);
+      rem.set(inc_off);
+      rem.set(full_off);
+      // q12.19 is not built in: the run-time twin (bit-identical to the typed format elsewhere)
+      const bool typed = std::string(name) != "q12.19";
+      const auto make = [&](const controller_offline& off) {
+        return typed ? make_typed_runner(spec, off) : verify::make_runner(spec, off);
+      };
+      const std::unique_ptr<verify::controller_runner> inc = make(inc_off), full = make(full_off);
+      const std::string what = std::string(rem.name) + " in " + name;
+      ASSERT_TRUE(rem.in_force(inc->image())) << what << ": the step does not have the setting";
+      ASSERT_EQ(inc->image().update, dual_update::incremental) << what;
+      ASSERT_EQ(full->image().update, dual_update::full) << what;
+      EXPECT_EQ(same_loops(sc, *inc, *full, what), sc.steps) << what;
+    }
+  }
+}
+
 /// The closed loop of a controller with the given data, every step's record in raw bits.
 template <class T>
 std::vector<std::vector<std::int64_t>> raw_loop(const scenario& sc, controller_data<T> data) {

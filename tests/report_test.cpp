@@ -167,6 +167,46 @@ TEST_F(Report, WritesEveryFileAndTheContentIsTheCheckEngines) {
   expect_no_temporaries();
 }
 
+// --sweep-word 16: the sweep covers every split of a 16-bit word, q15.0 to q0.15, in the JSON
+// and in its CSV file, each row the check's verdict for that format (two checked on their own).
+TEST_F(Report, TheSixteenBitSweepCoversEverySplitOfTheWord) {
+  const std::string sc = file("s.json", small_scenario());
+  const outcome o = run(args({"report", sc, "--sweep-word", "16", "--out", path("r")}));
+  ASSERT_EQ(o.code, 0) << o.err;
+  const json rep = json::parse(read(dir_ / "r" / "report.json"));
+  const json& sweep = rep.at("scenarios").at(0).at("precision_sweep");
+  ASSERT_EQ(sweep.size(), 16U);
+  for (std::size_t f = 0; f < sweep.size(); ++f) {
+    EXPECT_EQ(sweep[f].at("scalar"), "q" + std::to_string(15 - f) + "." + std::to_string(f));
+    EXPECT_EQ(sweep[f].at("fraction_bits"), static_cast<int>(f));
+    EXPECT_EQ(sweep[f].at("word_bits"), 16);
+  }
+  // q13.2 holds this controller's data (q12.3 and narrower do not: 1 / T_ii needs 13 integer
+  // bits), so its row has a closed loop; q7.8's is the refusal
+  for (const char* name : {"q13.2", "q7.8"}) {
+    verify::check_settings one;
+    one.scalars = {name};
+    const verify::check_report rep1 = verify::run_check(load_scenario(sc), one);
+    const verify::representation_check& r = rep1.representations.at(0);
+    const json& row = sweep[std::string(name) == "q13.2" ? 2 : 8];
+    EXPECT_EQ(row.at("verdict"), to_string(r.result)) << name;
+    EXPECT_EQ(row.at("closed_loop_divergence_u").at("absolute").is_null(), r.unfit.has_value())
+        << name;
+    if (!r.unfit) {
+      EXPECT_EQ(row.at("closed_loop_divergence_u").at("absolute").get<double>(), r.loop_u.absolute);
+    }
+  }
+  // the CSV: a header and one line per split, in the same order
+  std::istringstream csv(read(dir_ / "r" / "scenario-1-precision-sweep.csv"));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(csv, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 17U);
+  for (std::size_t f = 0; f < 16; ++f) {
+    const std::string name = "q" + std::to_string(15 - f) + "." + std::to_string(f);
+    EXPECT_EQ(lines[f + 1].rfind(name + ",", 0), 0U) << lines[f + 1];
+  }
+}
+
 // report --remedies: each scenario's remedies side by side, as check --remedies computes them
 // (the seed's row is the nominal run's own figures), in report.json and as a table.
 // A refuted certificate's bounds assumed that nothing overflowed before them: the Ranges table

@@ -54,6 +54,8 @@ int same_loops(const scenario& sc, verify::controller_runner& a_run,
         b_run.step(xm, b);
         const bool equal = a.dU == b.dU && a.lambda == b.lambda && a.u == b.u && a.du == b.du &&
                            a.sweeps == b.sweeps && a.status == b.status &&
+                           a.polished == b.polished && a.last_dlambda2 == b.last_dlambda2 &&
+                           a.projection_distance == b.projection_distance &&
                            a.dlambda2 == b.dlambda2 &&
                            a.active_fingerprint == b.active_fingerprint && a.events == b.events;
         if (equal) {

@@ -20,8 +20,9 @@ make_typed_runner(const scalar_spec& spec, const controller_offline& off,
                   const verify::runner_options& options = {});
 
 /// Runs the scenario's closed loop with both runners side by side (the plant follows `a`) and
-/// expects every step's record to be the same: dU, lambda, u, du, sweeps, status, dlambda per
-/// sweep, the active-set trace and the events. Returns the steps that were the same.
+/// expects every step's record to be the same: dU, lambda, u, du, sweeps, status, whether it was
+/// polished, the last and every sweep's change of lambda, the projection's distance, the
+/// active-set trace and the events. Returns the steps that were the same.
 int same_loops(const scenario& sc, verify::controller_runner& a, verify::controller_runner& b,
                const std::string& what);
 
