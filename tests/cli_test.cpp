@@ -172,7 +172,8 @@ TEST(Cli, DataThatDoesNotFitIsAFinding) {
 }
 
 // The defaults work on every built-in scenario: check and report succeed, every default
-// representation gets a verdict, and one that cannot hold the data is a fail with the reason.
+// representation gets a verdict, one that cannot hold the data is a fail with the reason, and
+// the report's nominal run says what the check command says.
 // (Under the sanitizers the motor-lag quadcopter is reported without the precision sweep; the
 // other quadcopter keeps it, so the 32-format sweep of a realistic loop runs under them too.)
 TEST(Cli, EveryBuiltInScenarioChecksAndReportsWithTheDefaults) {
@@ -210,7 +211,18 @@ TEST(Cli, EveryBuiltInScenarioChecksAndReportsWithTheDefaults) {
       EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::path(dir) / f)) << f;
     std::ifstream in(std::filesystem::path(dir) / "report.json");
     const nlohmann::json report = nlohmann::json::parse(in);
-    EXPECT_EQ(report.at("scenarios").at(0).at("nominal").at("representations").size(), 4U);
+    const nlohmann::json& nominal = report.at("scenarios").at(0).at("nominal");
+    ASSERT_EQ(nominal.at("representations").size(), 4U) << file;
+    // the report's nominal run is the same check: the same verdict and numbers for each
+    // representation as the check command printed
+    for (std::size_t i = 0; i < 4; ++i) {
+      const nlohmann::json& a = doc.at("representations").at(i);
+      const nlohmann::json& b = nominal.at("representations").at(i);
+      for (const char* key :
+           {"scalar", "verdict", "steps", "budget_hits", "fixed_events", "closed_loop_divergence_u",
+            "worst_move_error", "worst_du_violation", "unfit"})
+        EXPECT_EQ(a.at(key), b.at(key)) << file << " " << scalars[i] << " " << key;
+    }
   }
   EXPECT_GE(scenarios, 6);
   std::filesystem::remove_all(dir);

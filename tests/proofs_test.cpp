@@ -35,6 +35,7 @@
 #include <limits>
 #include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <type_traits>
 
@@ -727,6 +728,19 @@ TEST(Certificate, IntegerBitsNeededAgreesWithTheExactCount) {
           << "v = " << std::hexfloat << v << std::defaultfloat << ", F = " << F;
     }
   }
+}
+
+// The certificate's verdicts are an enum with one word each, which every output prints and a
+// report reads back from its parts; no other word reads as a verdict.
+TEST(Certificate, EachVerdictReadsBackFromItsWord) {
+  std::set<std::string> words;
+  for (const proofs::certificate_verdict v : proofs::certificate_verdicts) {
+    words.insert(proofs::to_string(v));
+    EXPECT_EQ(proofs::parse_certificate_verdict(proofs::to_string(v)), v) << proofs::to_string(v);
+  }
+  EXPECT_EQ(words, (std::set<std::string>{"proven", "refuted", "not proven", "not certifiable"}));
+  for (const char* other : {"", "Proven", "not_proven", "pass", "proven "})
+    EXPECT_FALSE(proofs::parse_certificate_verdict(other).has_value()) << other;
 }
 
 TEST(Certificate, CommandLine) {

@@ -700,6 +700,22 @@ certify_options range_summary_options() {
   return o;
 }
 
+const char* to_string(certificate_verdict v) {
+  switch (v) {
+  case certificate_verdict::proven: return "proven";
+  case certificate_verdict::refuted: return "refuted";
+  case certificate_verdict::not_proven: return "not proven";
+  case certificate_verdict::not_certifiable: return "not certifiable";
+  }
+  return "not proven";
+}
+
+std::optional<certificate_verdict> parse_certificate_verdict(const std::string& word) {
+  for (const certificate_verdict v : certificate_verdicts)
+    if (word == to_string(v)) return v;
+  return std::nullopt;
+}
+
 std::uint64_t sampled_inputs(const scenario& sc, const certify_options& o) {
   const plant_model& m = sc.problem.model;
   const Eigen::Index entries = 2 * m.states() + m.outputs() + m.inputs();
@@ -805,7 +821,7 @@ std::string certify_text(const certify_result& r) {
   if (r.unfit) {
     o << "certificate of one controller step of " << r.scenario << " in " << r.format.name()
       << ": none, the step cannot be run in it\n";
-    o << "verdict: " << r.verdict() << ": " << r.unfit->message << "\n";
+    o << "verdict: " << to_string(r.verdict()) << ": " << r.unfit->message << "\n";
     word_text(o, r);
     return o.str();
   }
@@ -813,7 +829,7 @@ std::string certify_text(const certify_result& r) {
   o << "certificate of one controller step of " << r.data.scenario << " in " << f.name()
     << " over the scenario's envelope (" << r.data.max_sweeps << " sweeps, m = " << r.data.m
     << " rows)\n";
-  o << "verdict: " << r.verdict()
+  o << "verdict: " << to_string(r.verdict())
     << (r.bounds.overflow_free ? " overflow-free in the envelope" : ": " + r.why()) << "\n";
   if (r.refutation && !r.bounds.overflow_free)
     o << "(the bounds' first failure: " << r.bounds.first_failure << ")\n";

@@ -5,7 +5,13 @@
 
 #include "part_shape.hpp"
 
+#include <qmpc/proofs/certify.hpp>
+#include <qmpc/verify/verdict.hpp>
+
+#include <cstddef>
 #include <limits>
+#include <string>
+#include <vector>
 
 namespace qmpc::reports {
 namespace {
@@ -19,7 +25,19 @@ shape maybe_vec() { return nullable(vec()); }
 shape matrix() { return array(vec()); }
 shape strings() { return array(string()); }
 shape maybe_number() { return nullable(number()); }
-shape verdict() { return one_of({"pass", "warn", "fail"}); }
+/// One of the words that to_string gives these values: the engine's own names of its enums.
+template <class E, std::size_t N>
+shape words_of(const E (&values)[N]) {
+  std::vector<std::string> words;
+  for (const E v : values) words.emplace_back(to_string(v));
+  return one_of(std::move(words));
+}
+constexpr verify::verdict verdicts[] = {verify::verdict::pass, verify::verdict::warn,
+                                        verify::verdict::fail};
+constexpr verify::verdict severities[] = {verify::verdict::warn, verify::verdict::fail};
+shape verdict() { return words_of(verdicts); }
+shape severity() { return words_of(severities); }
+shape certificate_verdict_word() { return words_of(proofs::certificate_verdicts); }
 
 shape events() {
   return object({{"saturations", count()},
@@ -91,8 +109,7 @@ shape representation() {
        {"verdict", verdict()},
        {"reasons", strings()},
        {"findings",
-        array(object(
-            {{"rule", string()}, {"severity", one_of({"warn", "fail"})}, {"message", string()}}))},
+        array(object({{"rule", string()}, {"severity", severity()}, {"message", string()}}))},
        {"warnings", strings()},
        {"unfit", nullable(object({{"matrix", string()},
                                   {"row", count()},
@@ -133,7 +150,7 @@ shape representation() {
                                 {"certified_max_abs", maybe_number()},
                                 {"observed_in_envelope_max_abs", maybe_number()}}))},
        {"certificate",
-        nullable(object({{"status", one_of({"proven", "refuted", "not proven", "not certifiable"})},
+        nullable(object({{"status", certificate_verdict_word()},
                          {"first_failure", string()},
                          {"classes", array(object({{"quantity", string()},
                                                    {"bound", number()},
@@ -142,32 +159,31 @@ shape representation() {
 }
 
 shape check_report(std::size_t representations) {
-  return object({{"qmpc_check", integer(1, 1)},
-                 {"scenario", string()},
-                 {"file", string()},
-                 {"steps", count()},
-                 {"max_sweeps", integer(1, int_max)},
-                 {"tolerance", number()},
-                 {"options", strings()},
-                 {"thresholds", object({{"fail_divergence_fraction_of_u_range", number()},
-                                        {"fail_extra_violation_fraction_of_limit", number()},
-                                        {"warn_divergence_fraction_of_u_range", number()},
-                                        {"warn_violation_fraction_of_limit", number()}})},
-                 {"rules", array(object({{"rule", string()},
-                                         {"severity", one_of({"warn", "fail"})},
-                                         {"text", string()}}))},
-                 {"rules_in_words", string()},
-                 {"reference", object({{"constrained_steps", count()},
-                                       {"degenerate_steps", count()},
-                                       {"infeasible_steps", count()},
-                                       {"kkt_certificate_worst", number()},
-                                       {"sweeps_needed", percentiles()},
-                                       {"sweeps_needed_capped", count()},
-                                       {"sweep_cap", integer(1, int_max)},
-                                       {"accuracy_fraction_of_smallest_rate_limit", number()},
-                                       {"y", matrix()},
-                                       {"u", matrix()}})},
-                 {"representations", array(representation(), representations)}});
+  return object(
+      {{"qmpc_check", integer(1, 1)},
+       {"scenario", string()},
+       {"file", string()},
+       {"steps", count()},
+       {"max_sweeps", integer(1, int_max)},
+       {"tolerance", number()},
+       {"options", strings()},
+       {"thresholds", object({{"fail_divergence_fraction_of_u_range", number()},
+                              {"fail_extra_violation_fraction_of_limit", number()},
+                              {"warn_divergence_fraction_of_u_range", number()},
+                              {"warn_violation_fraction_of_limit", number()}})},
+       {"rules", array(object({{"rule", string()}, {"severity", severity()}, {"text", string()}}))},
+       {"rules_in_words", string()},
+       {"reference", object({{"constrained_steps", count()},
+                             {"degenerate_steps", count()},
+                             {"infeasible_steps", count()},
+                             {"kkt_certificate_worst", number()},
+                             {"sweeps_needed", percentiles()},
+                             {"sweeps_needed_capped", count()},
+                             {"sweep_cap", integer(1, int_max)},
+                             {"accuracy_fraction_of_smallest_rate_limit", number()},
+                             {"y", matrix()},
+                             {"u", matrix()}})},
+       {"representations", array(representation(), representations)}});
 }
 
 shape box() { return object({{"min", vec()}, {"max", vec()}}); }

@@ -3,10 +3,13 @@
 
 #include "report_internal.hpp"
 
+#include <qmpc/proofs/certify.hpp>
+
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 namespace qmpc::reports::detail {
@@ -178,13 +181,23 @@ std::vector<std::string> warnings_of(const json& sc) {
   return w;
 }
 
+/// The range certificate's verdict as a report part says it (part_shape.cpp admits only the
+/// certificate's own words).
+proofs::certificate_verdict certificate_status(const json& certificate) {
+  const std::string word = certificate.at("status").get<std::string>();
+  if (const auto v = proofs::parse_certificate_verdict(word)) return *v;
+  throw std::invalid_argument("certificate.status: expected a certificate's verdict, found \"" +
+                              word + "\"");
+}
+
 // "|v| <= B (R x the worst seen in the envelope)", or why there is no bound
 std::string certified_cell(const json& representation, const json& range) {
   const json& c = representation.at("certificate");
   if (c.is_null()) return "none (measured only)";
+  const proofs::certificate_verdict status = certificate_status(c);
   const json& b = range.at("certified_max_abs");
   if (b.is_null())
-    return c.at("status") == "not certifiable"
+    return status == proofs::certificate_verdict::not_certifiable
                ? "none (" + c.at("first_failure").get<std::string>() + ")"
                : std::string("none (the dual bound does not close)");
   const json& seen = range.at("observed_in_envelope_max_abs");
@@ -192,10 +205,10 @@ std::string certified_cell(const json& representation, const json& range) {
                                 ? ""
                                 : fmt::format(" ({:.3g}x the worst seen in the envelope)",
                                               b.get<double>() / seen.get<double>());
-  const std::string status = c.at("status").get<std::string>();
-  if (status != "proven") // each bound assumes that nothing computed before it overflowed
+  // each bound assumes that nothing computed before it overflowed
+  if (status != proofs::certificate_verdict::proven)
     return "|v| <= " + num(b, "{:.4g}") + " only if nothing overflows before it (certificate " +
-           status + ")";
+           proofs::to_string(status) + ")";
   return "|v| <= " + num(b, "{:.4g}") + ratio;
 }
 
@@ -457,12 +470,13 @@ doc::document build_document(const json& report) {
     for (const json& r : nom.at("representations")) {
       const json& c = r.at("certificate");
       if (c.is_null()) continue;
-      const std::string status = c.at("status").get<std::string>();
+      const proofs::certificate_verdict status = certificate_status(c);
       d.note({text("Range certificate of " + r.at("scalar").get<std::string>() +
-                   " over the envelope: " + status +
-                   (status == "proven" ? " overflow-free"
-                                       : ": " + c.at("first_failure").get<std::string>()) +
-                   (status == "not certifiable"
+                   " over the envelope: " + proofs::to_string(status) +
+                   (status == proofs::certificate_verdict::proven
+                        ? " overflow-free"
+                        : ": " + c.at("first_failure").get<std::string>()) +
+                   (status == proofs::certificate_verdict::not_certifiable
                         ? "."
                         : " (qmpc certify writes it with every argument, and --check re-derives "
                           "it)."))});

@@ -125,12 +125,13 @@ void attach_certificate(json& representation, const scenario& sc) {
              {"bound", t.bound},
              {"observed_in_envelope", t.observed > 0 ? json(t.observed) : json(nullptr)}});
       }
-      certificate = {{"status", c.verdict},
+      certificate = {{"status", proofs::to_string(c.verdict)},
                      {"first_failure", c.first_failure},
                      {"classes", std::move(classes)}};
     } catch (const std::exception& e) { // a remedy the certificate does not cover
-      certificate = {
-          {"status", "not certifiable"}, {"first_failure", e.what()}, {"classes", json::array()}};
+      certificate = {{"status", proofs::to_string(proofs::certificate_verdict::not_certifiable)},
+                     {"first_failure", e.what()},
+                     {"classes", json::array()}};
     }
   }
   for (json& q : representation.at("ranges")) {

@@ -122,7 +122,8 @@ std::string why_not(const candidate& k, double accuracy) {
     for (const case_cost& c : k.cost->cases)
       if (!c.bits_match) return "the target's answer differs from the host's: " + c.mismatch;
   }
-  if (!k.certificate.empty() && k.certificate != "proven")
+  if (!k.certificate.empty() &&
+      k.certificate != proofs::to_string(proofs::certificate_verdict::proven))
     return "overflow freedom required: " + k.certificate;
   if (!k.fits) return fmt::format("{:.0f}% of the sample period", 100 * k.period_share);
   return {};
@@ -132,7 +133,9 @@ std::string why_not(const candidate& k, double accuracy) {
 // proven.
 void certify_candidate(candidate& k, const scenario& v) {
   k.certificate = overflow_certificate(v, k.scalar, k.warm_start);
-  if (!k.certificate.empty() && k.certificate != "proven") k.fits = false;
+  if (!k.certificate.empty() &&
+      k.certificate != proofs::to_string(proofs::certificate_verdict::proven))
+    k.fits = false;
 }
 
 void rank(std::vector<candidate>& all) {
@@ -229,9 +232,11 @@ std::string overflow_certificate(const scenario& sc, const std::string& scalar, 
   if (warm_start) return "not certified: the certificate covers the cold-started step";
   try {
     const proofs::range_summary c = proofs::certified_ranges(sc, spec);
-    return c.overflow_free ? "proven" : c.verdict + ": " + c.first_failure;
+    const std::string verdict = proofs::to_string(c.verdict);
+    return c.overflow_free ? verdict : verdict + ": " + c.first_failure;
   } catch (const std::exception& e) {
-    return std::string("not certifiable: ") + e.what();
+    return std::string(proofs::to_string(proofs::certificate_verdict::not_certifiable)) + ": " +
+           e.what();
   }
 }
 

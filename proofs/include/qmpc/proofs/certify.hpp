@@ -17,6 +17,19 @@
 
 namespace qmpc::proofs {
 
+/// What a certificate says of a format: overflow-free in the envelope (proven), a sampled input
+/// of the envelope overflowed (refuted), the bounds do not close (not proven), or the step
+/// cannot be run in the format at all (not certifiable).
+enum class certificate_verdict { proven, refuted, not_proven, not_certifiable };
+/// Every verdict, in that order.
+inline constexpr certificate_verdict certificate_verdicts[] = {
+    certificate_verdict::proven, certificate_verdict::refuted, certificate_verdict::not_proven,
+    certificate_verdict::not_certifiable};
+/// The words every output uses: "proven", "refuted", "not proven", "not certifiable".
+const char* to_string(certificate_verdict v);
+/// The verdict a word names (a report reads it back from its parts); nullopt for any other.
+std::optional<certificate_verdict> parse_certificate_verdict(const std::string& word);
+
 /// The certificate's description of a Q format (its integer/fraction split and policies).
 qformat_exact exact_format(const qformat& f);
 /// What a certificate can be written in, and why not the others (one sentence, for messages).
@@ -94,11 +107,10 @@ struct certify_result {
   std::vector<format_verdict> word;    ///< every split of the word, when asked
   std::optional<std::string> smallest; ///< the proven format with the fewest integer bits
 
-  /// "proven", "refuted" (a sampled input overflowed), "not proven" or "not certifiable" (the
-  /// step cannot be run in the format)
-  [[nodiscard]] std::string verdict() const {
-    if (unfit) return "not certifiable";
-    return bounds.overflow_free ? "proven" : (refutation ? "refuted" : "not proven");
+  [[nodiscard]] certificate_verdict verdict() const {
+    if (unfit) return certificate_verdict::not_certifiable;
+    if (bounds.overflow_free) return certificate_verdict::proven;
+    return refutation ? certificate_verdict::refuted : certificate_verdict::not_proven;
   }
   /// why not proven: why the step cannot be run, the refuting input, or the bounds' first
   /// failure (empty when proven)
@@ -128,7 +140,7 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
 /// the rest (no envelope, a remedy the certificate does not cover).
 struct range_summary {
   bool overflow_free = false;
-  std::string verdict; ///< "proven", "refuted", "not proven" or "not certifiable"
+  certificate_verdict verdict = certificate_verdict::not_proven;
   std::string first_failure;
   std::vector<tightness> classes;
 };
