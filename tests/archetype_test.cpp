@@ -86,11 +86,13 @@ TEST(Archetype, RunsTheControllerBitForBitAsDouble) {
 static_assert(divides<counting>);
 static_assert(!divides<archetype>, "the archetype is the smallest scalar: it does not divide");
 
-/// The products and quotients of one step at the scenario's state, cold, in `counting`.
-std::uint64_t counted_step(const scenario& sc) {
+/// The products and quotients of one step at the scenario's state, cold, in `counting`,
+/// computing the first dU_entries entries of dU (0: all).
+std::uint64_t counted_step(const scenario& sc, int dU_entries = 0) {
   using T = counting;
   const controller_offline off = prepare_controller(sc.problem);
-  const hildreth_data<T> data = make_hildreth_data<T>(off.solver, sc.problem.solver);
+  hildreth_data<T> data = make_hildreth_data<T>(off.solver, sc.problem.solver);
+  data.dU_entries = dU_entries;
   const step_dims& d = data.dims;
   std::vector<T> x_unc(static_cast<std::size_t>(d.nu)), K(static_cast<std::size_t>(d.m)),
       lambda(K.size(), T(0)), dU(x_unc.size()), work(static_cast<std::size_t>(polish_work_size(d)));
@@ -155,6 +157,24 @@ TEST(Archetype, TheWorkEstimateBoundsTheStepsCountedProducts) {
       EXPECT_GE(static_cast<double>(counted), 0.9 * bound) << v.name << ": counted " << counted;
     }
   }
+}
+
+// The step a target runs computes only the moves it applies (hildreth_view::dU_entries = p):
+// exactly (nu - p) m products fewer on a constrained QP, the later entries' E^-1 M' lambda,
+// and none fewer on one without an active limit (dU is the unconstrained optimum, copied).
+TEST(Archetype, TheAppliedMovesAloneSaveTheLaterEntriesProducts) {
+  const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  const controller_offline off = prepare_controller(sc.problem);
+  const std::int64_t p = off.solver.dims.p, nu = off.solver.dims.nu, m = off.solver.dims.m;
+  ASSERT_GT(nu, p);
+  const std::uint64_t all = counted_step(sc), applied = counted_step(sc, static_cast<int>(p));
+  EXPECT_EQ(all - applied, static_cast<std::uint64_t>((nu - p) * m)) << all << " " << applied;
+  EXPECT_EQ(counted_step(sc, static_cast<int>(nu)), all);
+  scenario free = sc; // the unconstrained optimum inside every limit: no sweep, no correction
+  free.x.setZero();
+  free.reference.setZero();
+  free.u_prev.setZero();
+  EXPECT_EQ(counted_step(free, static_cast<int>(p)), counted_step(free));
 }
 
 } // namespace

@@ -165,6 +165,66 @@ std::vector<std::vector<std::int64_t>> raw_loop(const scenario& sc, controller_d
   return out;
 }
 
+// The step a target runs computes only dU's first p entries, the moves it applies
+// (hildreth_view::dU_entries = p): what it applies, its multipliers, sweeps, status and events
+// are those of the step that computes all nu, over whole closed loops, and so are the entries it
+// computes.
+template <class T>
+void expect_applied_moves_alone_change_nothing(const char* file) {
+  const scenario sc = load(file);
+  const controller_offline off = prepare_controller(sc.problem);
+  controller_data<T> all;
+  try {
+    all = make_controller_data<T>(off);
+  } catch (const format_range_error&) {
+    return; // the data do not fit this format
+  }
+  controller_data<T> applied = all;
+  const int p = all.solver.dims.p;
+  applied.solver.dU_entries = p;
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  mpc_controller<T> a(std::move(all), matrix_cast<T>(setup.xm_prev), matrix_cast<T>(setup.u_prev));
+  mpc_controller<T> b(std::move(applied), matrix_cast<T>(setup.xm_prev),
+                      matrix_cast<T>(setup.u_prev));
+  const vector<T> r = matrix_cast<T>(setup.reference);
+  const std::string what = std::string(file) + " in " + std::string(scalar_traits<T>::name());
+  int constrained = 0;
+  run_plant_loop<double>(
+      sc.problem, setup,
+      [&](int k, const vector<double>& xm, const vector<double>&, const vector<double>&) {
+        fixed_event_scope ea;
+        const controller_outcome<T> oa = a.step(matrix_cast<T>(xm), r);
+        const fixed_event_counts events_a = ea.counts();
+        fixed_event_scope eb;
+        const controller_outcome<T> ob = b.step(matrix_cast<T>(xm), r);
+        EXPECT_EQ(eb.counts(), events_a) << what << " step " << k;
+        EXPECT_EQ(ob.sweeps, oa.sweeps) << what << " step " << k;
+        EXPECT_EQ(ob.status, oa.status) << what << " step " << k;
+        EXPECT_EQ(ob.polished, oa.polished) << what << " step " << k;
+        const auto exact = [](const vector<T>& v) { return matrix_cast<R>(v).eval(); };
+        EXPECT_EQ(exact(b.applied_input()), exact(a.applied_input())) << what << " step " << k;
+        EXPECT_EQ(exact(b.applied_move()), exact(a.applied_move())) << what << " step " << k;
+        EXPECT_EQ(exact(b.workspace().lambda), exact(a.workspace().lambda)) << what << " " << k;
+        EXPECT_EQ(exact(b.workspace().dU.head(p)), exact(a.workspace().dU.head(p))) << what;
+        if (oa.sweeps > 0) ++constrained;
+        return matrix_cast<double>(a.applied_input()).eval();
+      });
+  EXPECT_GT(constrained, 0) << what << ": the loop must be constrained for it to matter";
+}
+
+TEST(AppliedMovesAlone, ClosedLoopsApplyTheSameBits) {
+  for (const char* file : loop_scenarios) {
+    expect_applied_moves_alone_change_nothing<
+        fixed<15, 16, round_nearest, saturate, counted_events>>(file);
+    expect_applied_moves_alone_change_nothing<fixed<7, 24, round_floor, saturate, counted_events>>(
+        file);
+    expect_applied_moves_alone_change_nothing<fixed<7, 8, round_nearest, saturate, counted_events>>(
+        file);
+    expect_applied_moves_alone_change_nothing<float>(file);
+    expect_applied_moves_alone_change_nothing<double>(file);
+  }
+}
+
 // Where nothing overflows, a saturating format and the same format wrapping compute the same
 // bits. The saturating one sets lambda_i = 0 where w_i >= 0 without forming -(w_i / T_ii)
 // (products_keep_sign); the wrapping one forms it every time. The same records over whole

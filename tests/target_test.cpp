@@ -97,7 +97,8 @@ TEST(TargetCases, MostSweepsAreTheMostTheTargetComputes) {
   const scenario sc = builtin("double_integrator_constrained.json");
   const std::vector<target::step_case> cases =
       target::recorded_cases(sc, parse_scalar_name("q15.16"));
-  const controller_data<q> data = make_controller_data<q>(prepare_controller(sc.problem));
+  controller_data<q> data = make_controller_data<q>(prepare_controller(sc.problem));
+  data.solver.dU_entries = data.solver.dims.p; // as the exported step: the applied moves
   hildreth_workspace<q> ws(data.solver.dims);
   const auto values = [](const std::vector<std::int64_t>& raw) {
     std::vector<q> v;
@@ -119,6 +120,7 @@ TEST(TargetCases, MostSweepsAreTheMostTheTargetComputes) {
     EXPECT_EQ(o.computed_sweeps, c.computed_sweeps) << c.name;
     EXPECT_LE(c.computed_sweeps, c.sweeps) << c.name;
     fewer = fewer || c.computed_sweeps < c.sweeps;
+    EXPECT_EQ(c.dU.size(), static_cast<std::size_t>(data.solver.dims.p)) << c.name;
     for (std::size_t i = 0; i < c.dU.size(); ++i)
       EXPECT_EQ(ws.dU(static_cast<Eigen::Index>(i)).raw(), c.dU[i]) << c.name << " dU " << i;
   }

@@ -62,7 +62,8 @@ constexpr const char* usage =
 //     outcome.status: unconstrained_optimal, converged or budget_exhausted (the sweep budget
 //     ran out: the move is the budget's answer, not the optimum), outcome.sweeps.
 //   Values are in the type `scalar`; for a Q format make them with scalar::from_double (host)
-//   or from_raw (raw integers).
+//   or from_raw (raw integers). mpc.dU is the move sequence, of which the step computes the
+//   first p entries, the moves it applies (the view's dU_entries; nu computes them all).
 )";
 
 } // namespace
@@ -183,7 +184,8 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
       "     qmpc::dual_update::{}, /* relaxed */ {}, data::omega, qmpc::stop_rule::{},\n"
       "     data::kkt_tolerance, data::lambda_guard, /* partner */ {},\n"
-      "     /* polish_rounds */ {}, data::polish_pivot}},\n"
+      "     /* polish_rounds */ {}, data::polish_pivot,\n"
+      "     /* dU_entries: the moves the controller applies */ p}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
       "    /* warm_start */ {}, /* project_applied_move */ {}, /* shift_from */ {}}};\n\n",
       im.max_sweeps, im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
@@ -202,7 +204,8 @@ struct controller {
   scalar K[at_least_one(m)]{};          // gamma + M E^-1 F
   scalar lambda[at_least_one(m)]{};     // the multipliers (kept for a warm start)
   qmpc::scalar_traits<scalar>::accumulator g[at_least_one(m)]{}; // T lambda, kept by the sweeps
-  scalar dU[at_least_one(nu)]{};        // the whole move sequence
+  scalar dU[at_least_one(nu)]{};        // the move sequence: the step computes its first p
+                                        // entries, the moves it applies (view's dU_entries)
   // the polish's factor, solves and slacks, its rows (guess, active set, next guess, marks) and its
   // slack sums: polish_work_size + 4 * polish_rows_size + m * sizeof(accumulator) bytes, used with
   // solver.polish_rounds > 0

@@ -357,8 +357,10 @@ std::vector<step_case> recorded_cases(const scenario& sc, const scalar_spec& spe
         const verify::controller_image before = runner->image();
         runner->step(xm, rec);
         const verify::controller_image after = runner->image();
+        const auto applied = static_cast<std::ptrdiff_t>(after.dims.p);
         all.push_back({"", k, to_string(rec.status), rec.sweeps, rec.computed_sweeps,
-                       before.xm_prev, before.u_prev, before.lambda, after.xm, before.r, after.dU,
+                       before.xm_prev, before.u_prev, before.lambda, after.xm, before.r,
+                       std::vector<std::int64_t>(after.dU.begin(), after.dU.begin() + applied),
                        after.lambda});
         return rec.u;
       });

@@ -169,6 +169,7 @@ struct hildreth_data {
   std::vector<int> partner; ///< two-sided rows: see hildreth_view (empty: off)
   int polish_rounds = 0;    ///< polish: see hildreth_view (0: off)
   T polish_pivot{};
+  int dU_entries = 0; ///< see hildreth_view (0: all nu)
 
   [[nodiscard]] hildreth_view<T> view() const {
     return {dims,
@@ -192,7 +193,8 @@ struct hildreth_data {
             lambda_guard,
             partner.empty() ? nullptr : partner.data(),
             polish_rounds,
-            polish_pivot};
+            polish_pivot,
+            dU_entries};
   }
 };
 

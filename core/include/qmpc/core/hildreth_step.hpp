@@ -87,6 +87,11 @@ struct hildreth_view {
   int polish_rounds;
   /// polish: a row joins the active set when its LDL' pivot exceeds polish_pivot T_ii
   T polish_pivot;
+  /// The entries of dU the step computes after the sweeps, the first ones: a receding-horizon
+  /// controller applies only the first p (its moves at k), so a target's step need not compute
+  /// the later moves of the sequence, (nu - p) m products a constrained step; each entry it does
+  /// compute has the same bits either way. 0 (the default): all nu.
+  int dU_entries = 0;
 };
 
 namespace detail {
@@ -130,6 +135,12 @@ struct hildreth_outcome {
 };
 
 /// The trace policy that records nothing.
+/// The entries of dU the step computes after the sweeps: the first dU_entries (0: all nu).
+template <class T>
+constexpr int computed_moves(const hildreth_view<T>& d) {
+  return d.dU_entries > 0 && d.dU_entries < d.dims.nu ? d.dU_entries : d.dims.nu;
+}
+
 struct no_trace {
   template <class T>
   constexpr void value(quantity, const T&) noexcept {}
@@ -387,7 +398,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     if (b.K[i] < zero) violated = true;
   }
   if (!violated) {
-    for (int i = 0; i < nu; ++i) {
+    for (int i = 0; i < computed_moves(d); ++i) {
       b.dU[i] = b.x_unc[i];
       trace.value(quantity::dU, b.dU[i]);
     }
@@ -553,7 +564,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     if (d.polish_rounds > 0) out.polished = hildreth_polish(d, b, trace);
   }
   // dU = -E^-1 F - E^-1 M' lambda, (2.5.54)
-  for (int i = 0; i < nu; ++i) {
+  for (int i = 0; i < computed_moves(d); ++i) {
     const T correction = dot(d.EinvMt + i * m, b.lambda, m);
     trace.value(quantity::correction, correction);
     b.dU[i] = b.x_unc[i] - correction;

@@ -66,7 +66,9 @@ struct step_case {
   int sweeps = 0;
   int computed_sweeps = 0; ///< the sweeps the target's step computes (step_record::computed_sweeps)
   std::vector<std::int64_t> xm_prev, u_prev, lambda_before, xm, r; ///< raw, the step's input
-  std::vector<std::int64_t> dU, lambda;                            ///< raw, the host's answer
+  /// raw, the host's answer: dU's first p entries (the moves applied: all the exported step
+  /// computes of dU) and lambda
+  std::vector<std::int64_t> dU, lambda;
 };
 
 /// The cases of a closed loop of the scenario in the representation (its steps, from its start).
