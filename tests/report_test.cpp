@@ -188,6 +188,7 @@ TEST_F(Report, TheSixteenBitSweepCoversEverySplitOfTheWord) {
     one.scalars = {name};
     const verify::check_report rep1 = verify::run_check(load_scenario(sc), one);
     const verify::representation_check& r = rep1.representations.at(0);
+    ASSERT_EQ(r.unfit.has_value(), std::string(name) == "q7.8") << name;
     const json& row = sweep[std::string(name) == "q13.2" ? 2 : 8];
     EXPECT_EQ(row.at("verdict"), to_string(r.result)) << name;
     EXPECT_EQ(row.at("closed_loop_divergence_u").at("absolute").is_null(), r.unfit.has_value())

@@ -83,6 +83,10 @@ TEST(TargetExport, TheHeaderHoldsTheHostsRoundedData) {
     EXPECT_NE(files.front().content.find("representation = \"" + spec.canonical_name() + "\""),
               std::string::npos);
     EXPECT_EQ(files.size(), target::portable_headers().size() + 2) << "header, portable, README";
+    // the step computes the applied moves only (TargetCases and the cost tests hold its bits)
+    EXPECT_NE(files.front().content.find("/* dU_entries: the moves the controller applies */ p}"),
+              std::string::npos)
+        << name;
   }
 }
 

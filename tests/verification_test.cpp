@@ -241,7 +241,8 @@ TEST(Check, TheEventsLineCountsCheckedOverflows) {
 // A limit the scenario leaves out is the format's own extreme, exactly and without an event: in a
 // 64-bit Q format the highest value is not a double (q31.32: 2^31 - 2^-32 rounds to 2^31), and
 // converting it counted a saturation that the check then gave to the first quantity of the loop.
-// Nothing in these loops saturates: every quantity's events are zero, as are the steps'.
+// Nothing in these loops saturates: every quantity's events are zero, as are the steps'. And in a
+// wrapping 64-bit format the highest value converted from double wrapped to the lowest.
 TEST(Check, AnAbsentLimitCountsNoEvent) {
   using T = fixed<31, 32, round_nearest, saturate, counted_events>;
   const mpc_problem pb = wang_example_1_2(1.0); // no limits
@@ -254,6 +255,13 @@ TEST(Check, AnAbsentLimitCountsNoEvent) {
     EXPECT_EQ(d.du_hi[0].raw(), T::highest().raw());
     EXPECT_EQ(d.u_lo[0].raw(), T::lowest().raw());
     EXPECT_EQ(d.u_hi[0].raw(), T::highest().raw());
+    // wrapping, the highest value converted from double wrapped to the lowest: an absent upper
+    // limit clipped every projected move to it
+    using W = fixed<31, 32, round_nearest, wrap, counted_events>;
+    const controller_data<W> w = make_controller_data<W>(prepare_controller(pb));
+    EXPECT_EQ(w.du_hi[0].raw(), W::highest().raw());
+    EXPECT_EQ(w.u_hi[0].raw(), W::highest().raw());
+    EXPECT_EQ(events.counts().total(), 0U);
   }
   for (const char* file : {"/double_integrator.json", "/wang_example_1_2.json"}) {
     verify::check_settings settings;
@@ -266,12 +274,27 @@ TEST(Check, AnAbsentLimitCountsNoEvent) {
       for (const auto& q : r.ranges)
         EXPECT_EQ(q.range.events.total(), 0U) << file << " " << r.scalar << " " << q.range.name;
     }
+    // with the applied move projected onto limits that are absent, a wrapping 64-bit format's
+    // closed loop is the one without the projection
+    scenario projected = load_scenario(std::string(QMPC_SCENARIO_DIR) + file);
+    settings.scalars = {"q31.32:wrap", "q15.48:wrap"};
+    const verify::check_report plain = verify::run_check(projected, settings);
+    projected.problem.options.project_applied_move = true;
+    const verify::check_report clipped = verify::run_check(projected, settings);
+    for (std::size_t i = 0; i < plain.representations.size(); ++i) {
+      const auto& p = plain.representations[i];
+      const auto& c = clipped.representations[i];
+      EXPECT_EQ(c.loop_u.absolute, p.loop_u.absolute) << file << " " << p.scalar;
+      EXPECT_EQ(c.result, p.result) << file << " " << p.scalar;
+      EXPECT_LT(p.loop_u.absolute, 1e-6) << file << " " << p.scalar;
+    }
   }
 }
 
 // The events a runner gives its quantities are its own loop's: another runner's loop on the same
-// thread between this one's making and its start (q4.11 saturates on the quadcopter) is not
-// counted, so the quantities' events add up to the steps' (nothing saturates in q15.16 there).
+// thread between this one's making and its start, or between two of its steps (q4.11 saturates
+// on the quadcopter), is not counted. Here the inputs round into both formats without an event,
+// so each runner's quantities' events add up to its steps' (none at all in q15.16).
 TEST(Runner, TheQuantitiesEventsAreThoseOfItsOwnLoop) {
   const scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
   const controller_offline off = prepare_controller(sc.problem);
@@ -299,6 +322,29 @@ TEST(Runner, TheQuantitiesEventsAreThoseOfItsOwnLoop) {
   const auto [q15_steps, q15_quantities] = loop(*q15);
   EXPECT_EQ(q15_steps.total(), 0U);
   EXPECT_EQ(q15_quantities, q15_steps);
+
+  // taking turns step by step, as two representations side by side do (the plant follows q15.16)
+  const auto a = verify::make_runner(parse_scalar_name("q15.16"), off);
+  const auto b = verify::make_runner(parse_scalar_name("q4.11"), off);
+  for (verify::controller_runner* run : {a.get(), b.get()})
+    run->start(matrix_cast<R>(setup.xm_prev), matrix_cast<R>(setup.u_prev),
+               matrix_cast<R>(setup.reference));
+  fixed_event_counts a_steps, b_steps;
+  verify::step_record ra, rb;
+  run_plant_loop<R>(sc.problem, setup,
+                    [&](int, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+                      a->step(xm, ra);
+                      b->step(xm, rb);
+                      a_steps += ra.events;
+                      b_steps += rb.events;
+                      return ra.u;
+                    });
+  ASSERT_GT(b_steps.saturations, 0U);
+  fixed_event_counts a_quantities, b_quantities;
+  for (const auto& q : a->ranges()) a_quantities += q.events;
+  for (const auto& q : b->ranges()) b_quantities += q.events;
+  EXPECT_EQ(a_quantities, a_steps);
+  EXPECT_EQ(b_quantities, b_steps);
 }
 
 // A runner computes bit for bit what the bare controller computes (the trace policy changes

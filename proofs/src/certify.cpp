@@ -700,16 +700,6 @@ certify_options range_summary_options() {
   return o;
 }
 
-const char* to_string(certificate_verdict v) {
-  switch (v) {
-  case certificate_verdict::proven: return "proven";
-  case certificate_verdict::refuted: return "refuted";
-  case certificate_verdict::not_proven: return "not proven";
-  case certificate_verdict::not_certifiable: return "not certifiable";
-  }
-  return "not proven";
-}
-
 std::optional<certificate_verdict> parse_certificate_verdict(const std::string& word) {
   for (const certificate_verdict v : certificate_verdicts)
     if (word == to_string(v)) return v;

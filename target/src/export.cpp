@@ -62,8 +62,8 @@ constexpr const char* usage =
 //     outcome.status: unconstrained_optimal, converged or budget_exhausted (the sweep budget
 //     ran out: the move is the budget's answer, not the optimum), outcome.sweeps.
 //   Values are in the type `scalar`; for a Q format make them with scalar::from_double (host)
-//   or from_raw (raw integers). mpc.dU is the move sequence, of which the step computes the
-//   first p entries, the moves it applies (the view's dU_entries; nu computes them all).
+//   or from_raw (raw integers). Of the move sequence mpc.dU the step computes the first p
+//   entries, the moves it applies; set the view's dU_entries to 0 to compute all nu.
 )";
 
 } // namespace

@@ -67,7 +67,7 @@ controller_data<T> make_controller_data(const controller_offline& off) {
   // would count a saturation no step made
   const T lo = scalar_traits<T>::from_double(scalar_traits<T>::lowest());
   const T hi = [] {
-    if constexpr (requires { scalar_traits<T>::from_raw_clamped(std::int64_t{}); })
+    if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point && accumulator_width_known<T>)
       return scalar_traits<T>::from_raw_clamped(std::numeric_limits<std::int64_t>::max());
     else
       return scalar_traits<T>::from_double(scalar_traits<T>::highest());

@@ -90,7 +90,7 @@ struct hildreth_view {
   /// The entries of dU the step computes after the sweeps, the first ones: a receding-horizon
   /// controller applies only the first p (its moves at k), so a target's step need not compute
   /// the later moves of the sequence, (nu - p) m products a constrained step; each entry it does
-  /// compute has the same bits either way. 0 (the default): all nu.
+  /// compute has the same bits either way. 0 (the default), or fewer than p: all nu.
   int dU_entries = 0;
 };
 
@@ -134,13 +134,14 @@ struct hildreth_outcome {
   int computed_sweeps = 0;
 };
 
-/// The trace policy that records nothing.
-/// The entries of dU the step computes after the sweeps: the first dU_entries (0: all nu).
+/// The entries of dU the step computes after the sweeps: the first dU_entries, or all nu where
+/// dU_entries is 0 or fewer than the p moves a controller applies.
 template <class T>
 constexpr int computed_moves(const hildreth_view<T>& d) {
-  return d.dU_entries > 0 && d.dU_entries < d.dims.nu ? d.dU_entries : d.dims.nu;
+  return d.dU_entries >= d.dims.p && d.dU_entries < d.dims.nu ? d.dU_entries : d.dims.nu;
 }
 
+/// The trace policy that records nothing.
 struct no_trace {
   template <class T>
   constexpr void value(quantity, const T&) noexcept {}

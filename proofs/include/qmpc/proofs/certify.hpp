@@ -26,7 +26,15 @@ inline constexpr certificate_verdict certificate_verdicts[] = {
     certificate_verdict::proven, certificate_verdict::refuted, certificate_verdict::not_proven,
     certificate_verdict::not_certifiable};
 /// The words every output uses: "proven", "refuted", "not proven", "not certifiable".
-const char* to_string(certificate_verdict v);
+constexpr const char* to_string(certificate_verdict v) {
+  switch (v) {
+  case certificate_verdict::proven: return "proven";
+  case certificate_verdict::refuted: return "refuted";
+  case certificate_verdict::not_proven: return "not proven";
+  case certificate_verdict::not_certifiable: return "not certifiable";
+  }
+  return "?";
+}
 /// The verdict a word names (a report reads it back from its parts); nullopt for any other.
 std::optional<certificate_verdict> parse_certificate_verdict(const std::string& word);
 

@@ -59,7 +59,10 @@ struct quantity_range {
   double min = 0, max = 0; ///< +inf / -inf before the first finite value
   std::uint64_t count = 0;
   std::uint64_t non_finite = 0;
-  fixed_event_counts events; ///< events since the previous observation, attributed to this one
+  /// the events since the previous observation of the same call (start, step or solve: each
+  /// begins afresh, so another runner's never count), attributed to this one; the rounding of a
+  /// call's inputs into the type goes to its first quantity
+  fixed_event_counts events;
 };
 
 /// A named array as the representation stores it: raw bit patterns (a Q format's integer, a
@@ -107,7 +110,8 @@ public:
   /// One QP at the augmented state x, reference r and u(k-1), without the controller.
   virtual void solve(const vector<R>& x, const vector<R>& r, const vector<R>& u_prev,
                      step_record& out) = 0;
-  /// The ranges of the named quantities since the runner was made, in order of first sight.
+  /// The ranges of the named quantities over the runner's loops and QPs, in order of first
+  /// sight.
   [[nodiscard]] virtual std::vector<quantity_range> ranges() const = 0;
   /// The offline data and the state as raw bits (after step(): its input and answer too).
   [[nodiscard]] virtual controller_image image() const = 0;

@@ -133,7 +133,8 @@ public:
 
   void start(const vector<R>& xm_prev, const vector<R>& u_prev, const vector<R>& r) override {
     [[maybe_unused]] const auto scope = enter(context_);
-    // events before the loop (another runner's on this thread, say) are no quantity's
+    // events before the loop (the runner's making, another runner's on this thread) are no
+    // quantity's
     trace_.sync_events();
     round_into(xm_prev, xm_prev_);
     round_into(u_prev, u_prev_);
@@ -142,6 +143,7 @@ public:
 
   void step(const vector<R>& xm, step_record& out) override {
     [[maybe_unused]] const auto scope = enter(context_);
+    trace_.sync_events(); // another runner's step on this thread since this one's last
     round_into(xm, xm_);
     begin(out);
     out.u_prev = exact(u_prev_);
