@@ -9,7 +9,8 @@
 //    is feasible; a converged double answer is within the bound its tolerance implies);
 //  - the divergence `qmpc check` reports is the divergence computed here;
 //  - with the polish (a remedy, on one input in four), a polished double answer is feasible to
-//    the acceptance test's tolerance and has no negative multiplier.
+//    the acceptance test's tolerance and has no negative multiplier;
+//  - the step as exported (computing only the moves it applies) applies the same bits.
 // Setup errors (uncontrollable model, data outside a format) are typed and fine.
 
 #include <qmpc/core/active_set.hpp>
@@ -26,6 +27,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <type_traits>
+#include <vector>
 
 namespace {
 
@@ -222,6 +224,24 @@ void check_problem(const generated& g) {
     if (std::fabs(m.divergence_dU - div) > 1e-12 * (1 + div))
       fail("check reports another divergence", "q15.16");
     if (m.sweeps != outcome.sweeps) fail("check reports other sweeps", "q15.16");
+    // the exported step computes only the moves it applies (dU_entries = p): the same bits of
+    // what it applies and of its multipliers
+    controller_data<q> applied_only = make_controller_data<q>(off);
+    applied_only.solver.dU_entries = applied_only.solver.dims.p;
+    mpc_controller<q> target(std::move(applied_only), matrix_cast<q>(g.xm_prev),
+                             matrix_cast<q>(g.u_prev));
+    const auto target_outcome = target.step(matrix_cast<q>(g.xm), matrix_cast<q>(g.r));
+    const auto raw = [](const vector<q>& v) {
+      std::vector<std::int32_t> out;
+      for (const q& e : v) out.push_back(e.raw());
+      return out;
+    };
+    const Eigen::Index p = ctrl.applied_input().size();
+    if (target_outcome.sweeps != outcome.sweeps || target_outcome.status != outcome.status ||
+        raw(target.applied_input()) != raw(ctrl.applied_input()) ||
+        raw(target.workspace().lambda) != raw(ctrl.workspace().lambda) ||
+        raw(target.workspace().dU.head(p)) != raw(ctrl.workspace().dU.head(p)))
+      fail("the step computing the applied moves only differs", "q15.16");
   } catch (const setup_error&) { // refused by the controller's own setup
   }
 }
