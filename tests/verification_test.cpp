@@ -347,6 +347,30 @@ TEST(Runner, TheQuantitiesEventsAreThoseOfItsOwnLoop) {
   EXPECT_EQ(b_quantities, b_steps);
 }
 
+// A measured state beyond the format saturates where it is rounded into the type, as a target's
+// conversion of its measurement would: the step counts it (so does the first step for the
+// loop's starting values), as solve() counts the rounding of its inputs. q7.8 holds Wang's
+// example (range -128 to 128); the states here are not.
+TEST(Runner, TheRoundingOfAMeasuredStateIsTheSteps) {
+  const controller_offline off = prepare_controller(wang_example_1_2(1.0));
+  const auto run = verify::make_runner(parse_scalar_name("q7.8"), off);
+  run->start(vector<R>::Constant(1, R(300)), vector<R>::Zero(1), vector<R>::Zero(1));
+  verify::step_record first, second, third;
+  run->step(vector<R>::Constant(1, R(200)), first);
+  EXPECT_EQ(first.events.saturations, 2U) << "xm(-1) = 300 and xm(0) = 200";
+  run->step(vector<R>::Constant(1, R(-500)), second);
+  EXPECT_GE(second.events.saturations, 1U);
+  const std::uint64_t measured = second.events.saturations;
+  run->step(vector<R>::Constant(1, R(0.5)), third);
+  fixed_event_counts quantities;
+  for (const auto& q : run->ranges()) quantities += q.events;
+  fixed_event_counts steps = first.events;
+  steps += second.events;
+  steps += third.events;
+  EXPECT_EQ(quantities, steps);
+  EXPECT_GT(measured, 0U);
+}
+
 // A runner computes bit for bit what the bare controller computes (the trace policy changes
 // no value), and records the named quantities of the step: here the q15.16 twin against the
 // typed fixed<15, 16> run without any trace.

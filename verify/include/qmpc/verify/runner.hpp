@@ -50,7 +50,9 @@ struct step_record {
   vector<R> u_prev;                              ///< u(k-1) as the step had it, in the type
   vector<R> dU, lambda;                          ///< the solver's answer
   vector<R> u, du;                               ///< applied input and move (controller steps)
-  fixed_event_counts events;                     ///< fixed-point events during the step
+  /// fixed-point events during the step, the rounding of its measured state into the type
+  /// included (and in the first step after start, that of the loop's starting values)
+  fixed_event_counts events;
 };
 
 /// The values a named quantity took, and the fixed-point events while computing it.

@@ -79,8 +79,9 @@ public:
     record_->dlambda2.push_back(scalar_traits<T>::to_double(dlambda2));
   }
 
-  /// Attributes events from now on (earlier ones are not any quantity's).
-  void sync_events() { last_ = fixed_events(); }
+  /// Attributes events from now on, and `carried` ones from before (earlier ones are not any
+  /// quantity's).
+  void sync_events(const fixed_event_counts& carried = {}) { last_ = fixed_events() - carried; }
   void record_into(step_record* r) { record_ = r; }
 
   [[nodiscard]] std::vector<quantity_range> ranges() const {
@@ -136,22 +137,32 @@ public:
     // events before the loop (the runner's making, another runner's on this thread) are no
     // quantity's
     trace_.sync_events();
+    // the loop's starting values rounded into the type: their events are the first step's
+    const fixed_event_scope events;
     round_into(xm_prev, xm_prev_);
     round_into(u_prev, u_prev_);
     round_into(r, r_);
+    start_events_ = events.counts();
   }
 
   void step(const vector<R>& xm, step_record& out) override {
     [[maybe_unused]] const auto scope = enter(context_);
-    trace_.sync_events(); // another runner's step on this thread since this one's last
+    // another runner's events on this thread since this one's last call are no quantity's; the
+    // loop's starting values' are the first step's
+    trace_.sync_events(start_events_);
+    // the step's events include the rounding of its measured state into the type (a value beyond
+    // the format saturates there, as a target's conversion of its measurement would), as solve()
+    // counts the rounding of its inputs
+    const fixed_event_scope events;
     round_into(xm, xm_);
     begin(out);
     out.u_prev = exact(u_prev_);
-    const fixed_event_scope events;
     const controller_buffers<T> b{ws_.buffers(),  x_.data(), xm_prev_.data(),
                                   u_prev_.data(), u_.data(), du_.data()};
     const controller_outcome<T> o = controller_step(data_.view(), b, xm_.data(), r_.data(), trace_);
     out.events = events.counts();
+    out.events += start_events_;
+    start_events_ = {};
     trace_.record_into(nullptr);
     out.status = o.status;
     out.polished = o.polished;
@@ -290,6 +301,7 @@ private:
   Context context_;
   representation_info info_;
   recording_trace<T> trace_;
+  fixed_event_counts start_events_; ///< start()'s, until the first step counts them
   controller_data<T> data_;
   hildreth_workspace<T> ws_;
   vector<T> x_, xm_, xm_prev_, u_prev_, u_, du_, r_;
