@@ -717,7 +717,6 @@ std::uint64_t sampled_inputs(const scenario& sc, const certify_options& o) {
 range_summary certified_ranges(const scenario& sc, const scalar_spec& s) {
   const certify_result r = certify(sc, s, range_summary_options());
   range_summary out;
-  out.overflow_free = !r.unfit && r.bounds.overflow_free;
   out.verdict = r.verdict();
   out.first_failure = r.why();
   out.classes = r.tight;

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -27,17 +28,15 @@ shape strings() { return array(string()); }
 shape maybe_number() { return nullable(number()); }
 /// One of the words that to_string gives these values: the engine's own names of its enums.
 template <class E, std::size_t N>
-shape words_of(const E (&values)[N]) {
+shape words_of(std::span<const E, N> values) {
   std::vector<std::string> words;
   for (const E v : values) words.emplace_back(to_string(v));
   return one_of(std::move(words));
 }
-constexpr verify::verdict verdicts[] = {verify::verdict::pass, verify::verdict::warn,
-                                        verify::verdict::fail};
-constexpr verify::verdict severities[] = {verify::verdict::warn, verify::verdict::fail};
-shape verdict() { return words_of(verdicts); }
-shape severity() { return words_of(severities); }
-shape certificate_verdict_word() { return words_of(proofs::certificate_verdicts); }
+shape verdict() { return words_of(std::span(verify::verdicts)); }
+/// a rule's severity: a verdict other than pass
+shape severity() { return words_of(std::span(verify::verdicts).subspan(1)); }
+shape certificate_verdict_word() { return words_of(std::span(proofs::certificate_verdicts)); }
 
 shape events() {
   return object({{"saturations", count()},

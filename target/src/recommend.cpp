@@ -233,7 +233,8 @@ std::string overflow_certificate(const scenario& sc, const std::string& scalar, 
   try {
     const proofs::range_summary c = proofs::certified_ranges(sc, spec);
     const std::string verdict = proofs::to_string(c.verdict);
-    return c.overflow_free ? verdict : verdict + ": " + c.first_failure;
+    return c.verdict == proofs::certificate_verdict::proven ? verdict
+                                                            : verdict + ": " + c.first_failure;
   } catch (const std::exception& e) {
     return std::string(proofs::to_string(proofs::certificate_verdict::not_certifiable)) + ": " +
            e.what();

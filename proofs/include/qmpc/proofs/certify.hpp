@@ -147,7 +147,6 @@ certify_result certify(const scenario& sc, const scalar_spec& s, const certify_o
 /// format is the verdict "not certifiable" with no classes; throws what collect() throws for
 /// the rest (no envelope, a remedy the certificate does not cover).
 struct range_summary {
-  bool overflow_free = false;
   certificate_verdict verdict = certificate_verdict::not_proven;
   std::string first_failure;
   std::vector<tightness> classes;

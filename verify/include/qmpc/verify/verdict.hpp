@@ -11,6 +11,8 @@
 namespace qmpc::verify {
 
 enum class verdict : std::uint8_t { pass, warn, fail };
+/// Every verdict, mildest first (a rule's severity is one of those after pass).
+inline constexpr verdict verdicts[] = {verdict::pass, verdict::warn, verdict::fail};
 
 constexpr const char* to_string(verdict v) {
   switch (v) {
