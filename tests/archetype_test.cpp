@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -86,13 +87,12 @@ TEST(Archetype, RunsTheControllerBitForBitAsDouble) {
 static_assert(divides<counting>);
 static_assert(!divides<archetype>, "the archetype is the smallest scalar: it does not divide");
 
-/// The products and quotients of one step at the scenario's state, cold, in `counting`,
-/// computing the first dU_entries entries of dU (0: all).
-std::uint64_t counted_step(const scenario& sc, int dU_entries = 0) {
+/// The products and quotients of one step with these data at the scenario's state, cold, in
+/// `counting`, the trace watching.
+template <class Trace = no_trace>
+std::uint64_t counted_products(const scenario& sc, const hildreth_data<counting>& data,
+                               Trace&& trace = {}) {
   using T = counting;
-  const controller_offline off = prepare_controller(sc.problem);
-  hildreth_data<T> data = make_hildreth_data<T>(off.solver, sc.problem.solver);
-  data.dU_entries = dU_entries;
   const step_dims& d = data.dims;
   std::vector<T> x_unc(static_cast<std::size_t>(d.nu)), K(static_cast<std::size_t>(d.m)),
       lambda(K.size(), T(0)), dU(x_unc.size()), work(static_cast<std::size_t>(polish_work_size(d)));
@@ -107,8 +107,17 @@ std::uint64_t counted_step(const scenario& sc, int dU_entries = 0) {
   };
   const std::vector<T> x = in_t(sc.x), r = in_t(sc.reference), u_prev = in_t(sc.u_prev);
   counting::products = 0;
-  (void)hildreth_step(data.view(), b, x.data(), r.data(), u_prev.data(), false);
+  (void)hildreth_step(data.view(), b, x.data(), r.data(), u_prev.data(), false, trace);
   return counting::products;
+}
+
+/// The products and quotients of one step at the scenario's state, cold, in `counting`,
+/// computing the first dU_entries entries of dU (0: all).
+std::uint64_t counted_step(const scenario& sc, int dU_entries = 0) {
+  const controller_offline off = prepare_controller(sc.problem);
+  hildreth_data<counting> data = make_hildreth_data<counting>(off.solver, sc.problem.solver);
+  data.dU_entries = dU_entries;
+  return counted_products(sc, data);
 }
 
 // qmpc solve's work estimate bounds the multiply-accumulates of the step it runs in each
@@ -157,6 +166,61 @@ TEST(Archetype, TheWorkEstimateBoundsTheStepsCountedProducts) {
       EXPECT_GE(static_cast<double>(counted), 0.9 * bound) << v.name << ": counted " << counted;
     }
   }
+}
+
+/// Counts the sweeps a step computes and, of each pair of w's the two-sided sweep computes, those
+/// with a negative one (that row's multiplier then takes a product, -w / T_ii).
+struct pair_count_trace {
+  int sweeps = 0;
+  int negative_pairs = 0;
+  int w_seen = 0;
+  bool pending_negative = false;
+  void value(quantity q, const counting& v) {
+    if (q != quantity::w) return;
+    const bool negative = v < counting(0);
+    if (w_seen++ % 2 == 0) {
+      pending_negative = negative;
+    } else if (pending_negative || negative) {
+      ++negative_pairs;
+    }
+  }
+  void sweep_done(int, const counting*, int, const counting&) { ++sweeps; }
+};
+
+// Two-sided rows sweep the halved dual: on the quadcopter, whose 36 rows are 18 pairs, a sweep
+// with the full update (every sum afresh) takes 18 (18 + 4) products and one for each pair with
+// a negative w (its multiplier's quotient -w / T_ii), where the seed's sweep takes 36 (36 + 3):
+// each row's sum, its own term, its quotient and the stop test's square. Counted over the whole
+// budget (tolerance 0), against what is computed outside the sweeps.
+TEST(Archetype, TwoSidedRowsSweepTheHalvedDual) {
+  using T = counting;
+  scenario sc = load_scenario(std::string(QMPC_SCENARIO_DIR) + "/quadcopter_rate.json");
+  sc.problem.solver.update = dual_update::full;
+  const controller_offline off = prepare_controller(sc.problem);
+  const auto count = [&](bool two_sided, pair_count_trace& trace) {
+    solver_settings settings = sc.problem.solver;
+    settings.two_sided = two_sided;
+    settings.tolerance = 0; // the whole budget
+    return counted_products(sc, make_hildreth_data<T>(off.solver, settings), trace);
+  };
+  const step_dims& d = off.solver.dims;
+  const std::uint64_t nu = static_cast<std::uint64_t>(d.nu), m = static_cast<std::uint64_t>(d.m),
+                      nx = static_cast<std::uint64_t>(d.nx()), q = static_cast<std::uint64_t>(d.q),
+                      p = static_cast<std::uint64_t>(d.p);
+  const std::uint64_t outside = nu * (nx + q) + m * (p + nx + nu) + nu * m; // x_unc, K, dU
+  pair_count_trace seed, two;
+  const std::uint64_t seed_products = count(false, seed), two_products = count(true, two);
+  ASSERT_EQ(m, 36U);
+  ASSERT_EQ(seed.sweeps, 40);
+  ASSERT_EQ(two.sweeps, 40);
+  const std::uint64_t mp = m / 2, sweeps = 40;
+  EXPECT_EQ(seed_products, outside + sweeps * m * (m + 3));
+  EXPECT_EQ(two_products,
+            outside + sweeps * mp * (mp + 4) + static_cast<std::uint64_t>(two.negative_pairs));
+  EXPECT_GT(two.negative_pairs, 0);
+  std::printf("a sweep: seed %llu products, two-sided rows %.1f\n",
+              static_cast<unsigned long long>(m * (m + 3)),
+              static_cast<double>(two_products - outside) / static_cast<double>(sweeps));
 }
 
 // The step a target runs computes only the moves it applies (hildreth_view::dU_entries = p):

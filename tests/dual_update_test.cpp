@@ -21,7 +21,11 @@
 #include <boost/multiprecision/cpp_int.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 namespace qmpc::test {
 namespace {
@@ -210,6 +214,116 @@ void expect_applied_moves_alone_change_nothing(const char* file) {
         return matrix_cast<double>(a.applied_input()).eval();
       });
   EXPECT_GT(constrained, 0) << what << ": the loop must be constrained for it to matter";
+}
+
+/// Two-sided rows as two rows of the dual, the way a sweep over both rows of each pair computes
+/// them: every w from its own whole row of T (its own and its partner's terms left out), both
+/// multipliers of a pair minimising the dual together, rows in order. An independent statement of
+/// what the pairs' one variable nu_t = lambda_i - lambda_o must compute.
+template <class T>
+std::vector<T> two_row_sweeps(const hildreth_data<T>& d, const vector<T>& K,
+                              hildreth_status& status) {
+  using tr = scalar_traits<T>;
+  const int m = d.dims.m;
+  const auto at = [](int i) { return static_cast<std::size_t>(i); };
+  std::vector<T> lambda(at(m), T(0));
+  const auto w_without = [&](int a, int other) {
+    typename tr::accumulator acc = tr::zero_accumulator();
+    for (int j = 0; j < m; ++j)
+      if (j != a && j != other) tr::mac(acc, d.Tdual[at(a * m + j)], lambda[at(j)]);
+    return tr::round(acc) + K(a);
+  };
+  status = hildreth_status::budget_exhausted;
+  for (int sweep = 0; sweep < d.max_sweeps; ++sweep) {
+    dot_accumulator<T> norm2;
+    const auto set = [&](int i, const T& next) {
+      const T change = next - lambda[at(i)];
+      norm2.add_product(change, change);
+      lambda[at(i)] = next;
+    };
+    for (int i = 0; i < m; ++i) {
+      const int o = d.partner[at(i)];
+      if (o >= 0 && o < i) continue; // with row o
+      const T wi = w_without(i, o);
+      if (o < 0) {
+        const T candidate = -(wi * d.inv_diag[at(i)]);
+        set(i, T(0) < candidate ? candidate : T(0));
+        continue;
+      }
+      const T wo = w_without(o, i);
+      T next_i = T(0), next_o = T(0);
+      if (wi < T(0))
+        next_i = -(wi * d.inv_diag[at(i)]);
+      else if (wo < T(0))
+        next_o = -(wo * d.inv_diag[at(o)]);
+      set(i, next_i);
+      set(o, next_o);
+    }
+    if (norm2.result() < d.tolerance) {
+      status = hildreth_status::converged;
+      break;
+    }
+  }
+  return lambda;
+}
+
+// Two-sided rows sweep the pairs, one variable each (hildreth_view::pair_rows, pair_T): over the
+// closed loops of both constrained scenarios they compute what the two rows of each pair would,
+// in Q formats exactly (their sums are exact and their offline data's opposite rows exact
+// negatives), in double to rounding (the sums are taken in another order).
+template <class T>
+void expect_pairs_compute_both_rows(const char* file) {
+  scenario sc = load(file);
+  sc.problem.solver.two_sided = true;
+  const controller_offline off = prepare_controller(sc.problem);
+  controller_data<T> data;
+  try {
+    data = make_controller_data<T>(off);
+  } catch (const format_range_error&) {
+    return; // the data do not fit this format
+  }
+  ASSERT_FALSE(data.solver.partner.empty());
+  ASSERT_LT(data.solver.pair_rows.size(), static_cast<std::size_t>(data.solver.dims.m)) << file;
+  const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
+  mpc_controller<T> ctrl(data, matrix_cast<T>(setup.xm_prev), matrix_cast<T>(setup.u_prev));
+  const vector<T> r = matrix_cast<T>(setup.reference);
+  const std::string what = std::string(file) + " in " + std::string(scalar_traits<T>::name());
+  int constrained = 0;
+  double worst = 0;
+  run_plant_loop<double>(
+      sc.problem, setup,
+      [&](int k, const vector<double>& xm, const vector<double>&, const vector<double>&) {
+        const controller_outcome<T> o = ctrl.step(matrix_cast<T>(xm), r);
+        if (o.status != hildreth_status::unconstrained_optimal) {
+          ++constrained;
+          hildreth_status status{};
+          const std::vector<T> lambda = two_row_sweeps(data.solver, ctrl.workspace().K, status);
+          EXPECT_EQ(o.status, status) << what << " step " << k;
+          double scale = 1, diff = 0;
+          for (Eigen::Index i = 0; i < ctrl.workspace().lambda.size(); ++i) {
+            const T a = ctrl.workspace().lambda(i), b = lambda[static_cast<std::size_t>(i)];
+            if constexpr (scalar_traits<T>::kind == scalar_kind::fixed_point) {
+              EXPECT_EQ(a.raw(), b.raw()) << what << " step " << k << " row " << i;
+            }
+            scale = std::max(scale, std::fabs(scalar_traits<T>::to_double(b)));
+            diff = std::max(diff, std::fabs(scalar_traits<T>::to_double(a - b)));
+          }
+          worst = std::max(worst, diff / scale);
+        }
+        return matrix_cast<double>(ctrl.applied_input()).eval();
+      });
+  EXPECT_GT(constrained, 0) << what;
+  EXPECT_LE(worst, 1e-9) << what;
+  std::printf("%s: %d constrained steps, largest multiplier difference / size %.3g\n", what.c_str(),
+              constrained, worst);
+}
+
+TEST(TwoSidedPairs, ComputeWhatBothRowsOfEachPairWould) {
+  for (const char* file : loop_scenarios) {
+    expect_pairs_compute_both_rows<fixed<15, 16, round_nearest, saturate, counted_events>>(file);
+    expect_pairs_compute_both_rows<fixed<7, 8, round_nearest, saturate, counted_events>>(file);
+    expect_pairs_compute_both_rows<double>(file);
+  }
 }
 
 TEST(AppliedMovesAlone, ClosedLoopsApplyTheSameBits) {

@@ -328,7 +328,12 @@ TYPED_TEST(TwinBuiltin, MultiplyAccumulateIsBitIdentical) {
       tr::mac(acc, T::from_raw(static_cast<typename T::rep>(a[i])),
               T::from_raw(static_cast<typename T::rep>(b[i])));
     const outcome typed{static_cast<std::int64_t>(tr::round(acc).raw()), fixed_events() - t0};
-    outcome twin;
+    // and its negative, rounded (two-sided rows' opposite row): the lowest sum, which a saturated
+    // or wrapped accumulator may hold, has none
+    const fixed_event_counts t1 = fixed_events();
+    const outcome typed_negative{static_cast<std::int64_t>(tr::round(tr::negate(acc)).raw()),
+                                 fixed_events() - t1};
+    outcome twin, twin_negative;
     {
       const qformat_scope scope(c.context());
       const fixed_event_counts q0 = fixed_events();
@@ -336,11 +341,32 @@ TYPED_TEST(TwinBuiltin, MultiplyAccumulateIsBitIdentical) {
       for (std::size_t i = 0; i < a.size(); ++i)
         qtr::mac(qacc, qvalue::from_raw(a[i]), qvalue::from_raw(b[i]));
       twin = {qtr::round(qacc).raw(), fixed_events() - q0};
+      const fixed_event_counts q1 = fixed_events();
+      twin_negative = {qtr::round(qtr::negate(qacc)).raw(), fixed_events() - q1};
     }
-    c.same(typed, twin,
-           "a dot product of " + std::to_string(n) + " terms, trial " + std::to_string(trial));
+    const std::string what =
+        "a dot product of " + std::to_string(n) + " terms, trial " + std::to_string(trial);
+    c.same(typed, twin, what);
+    c.same(typed_negative, twin_negative, "the negative of " + what);
   }
   EXPECT_EQ(c.failures(), 0);
+  // by hand: the lowest sum has no opposite; it saturates to the highest (one saturation), or
+  // wraps to itself (one wrap), and any other sum's negative is exact
+  typename tr::accumulator low, one;
+  low.value = std::numeric_limits<decltype(low.value)>::min();
+  one.value = 1;
+  const fixed_event_counts e0 = fixed_events();
+  const auto negative_low = tr::negate(low);
+  const fixed_event_counts e = fixed_events() - e0;
+  if (tr::accumulator_wraps()) {
+    EXPECT_EQ(negative_low.value, low.value);
+    EXPECT_EQ(e.wraps, 1U);
+  } else {
+    EXPECT_EQ(negative_low.value, std::numeric_limits<decltype(low.value)>::max());
+    EXPECT_EQ(e.saturations, 1U);
+  }
+  EXPECT_EQ(e.total(), 1U);
+  EXPECT_EQ(tr::negate(one).value, -1);
   // the traits agree on the format's constants
   const qformat_scope scope(c.context());
   EXPECT_EQ(qtr::lowest(), tr::lowest());

@@ -244,7 +244,7 @@ TEST(Remedies, TwoSidedRowsUpdateAPairTogether) {
   (void)hildreth_online(d, ws, x, r, u, true);
   EXPECT_EQ(ws.lambda(0), 7.0);
   EXPECT_EQ(ws.lambda(1), 0.0);
-  d.partner = {1, 0};
+  d.pair_up({1, 0});
   ws.lambda << 0, 3;
   (void)hildreth_online(d, ws, x, r, u, true);
   EXPECT_EQ(ws.lambda(0), 4.0);

@@ -138,6 +138,8 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "// host verification rounded into the type: a target running this step computes, bit for\n"
       "// bit, what `qmpc check` judged in {}.\n//\n{}\n#pragma once\n\n",
       origin, QMPC_VERSION, spec.canonical_name(), usage);
+  if (im.partner.empty()) // the step's code for two-sided rows (a remedy) is left out
+    h += "#ifndef QMPC_STEP_TWO_SIDED\n#define QMPC_STEP_TWO_SIDED 0\n#endif\n";
   h += "#include <qmpc/core/controller_step.hpp>\n";
   if (spec.kind == scalar_spec::family::fixed) h += "#include <qmpc/numerics/fixed.hpp>\n";
   h += "\nnamespace qmpc_controller {\n\n";
@@ -171,10 +173,14 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
     h += "};\n";
   }
   if (!im.partner.empty()) {
-    h += "inline constexpr int partner[] = {";
-    for (std::size_t i = 0; i < im.partner.size(); ++i)
-      h += fmt::format("{}{}", i ? ", " : "", im.partner[i]);
-    h += "};\n";
+    const auto int_array = [&](const char* name, const std::vector<int>& v) {
+      h += fmt::format("inline constexpr int {}[] = {{", name);
+      for (std::size_t i = 0; i < v.size(); ++i) h += fmt::format("{}{}", i ? ", " : "", v[i]);
+      h += "};\n";
+    };
+    int_array("partner", im.partner);
+    int_array("pair_rows", im.pair_rows);
+    int_array("pair_of", im.pair_of);
   }
   h += "} // namespace data\n\n";
   h += fmt::format(
@@ -184,13 +190,21 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
       "     qmpc::dual_update::{}, /* relaxed */ {}, data::omega, qmpc::stop_rule::{},\n"
       "     data::kkt_tolerance, data::lambda_guard, /* partner */ {},\n"
+      "     /* pair_rows, pair_of, pair_T, pairs */ {},\n"
       "     /* polish_rounds */ {}, data::polish_pivot,\n"
       "     /* dU_entries: the moves the controller applies */ p}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
       "    /* warm_start */ {}, /* project_applied_move */ {}, /* shift_from */ {}}};\n\n",
       im.max_sweeps, im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
-      im.partner.empty() ? "nullptr" : "data::partner", im.polish_rounds, im.warm_start,
-      im.project_applied_move, im.shift_from.empty() ? "nullptr" : "data::shift_from");
+      im.partner.empty() ? "nullptr" : "data::partner",
+      im.partner.empty()
+          ? "nullptr, nullptr, nullptr, 0"
+          : fmt::format("data::pair_rows, data::pair_of, data::pair_T, {}", im.pair_rows.size()),
+      im.polish_rounds, im.warm_start, im.project_applied_move,
+      im.shift_from.empty() ? "nullptr" : "data::shift_from");
+  if (!im.partner.empty())
+    h += "static_assert(QMPC_STEP_TWO_SIDED, \"two-sided rows: the step needs their code "
+         "(QMPC_STEP_TWO_SIDED 1)\");\n\n";
   h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
 
 /// The controller's state and buffers (static storage; nothing is allocated).

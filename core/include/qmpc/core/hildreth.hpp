@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace qmpc {
@@ -165,11 +166,37 @@ struct hildreth_data {
   T omega{};
   stop_rule stop = stop_rule::dlambda;
   T kkt_tolerance{};
-  T lambda_guard{};         ///< fixed point: see hildreth_view
-  std::vector<int> partner; ///< two-sided rows: see hildreth_view (empty: off)
-  int polish_rounds = 0;    ///< polish: see hildreth_view (0: off)
+  T lambda_guard{};                    ///< fixed point: see hildreth_view
+  std::vector<int> partner;            ///< two-sided rows: see hildreth_view (empty: off)
+  std::vector<int> pair_rows, pair_of; ///< two-sided rows: see hildreth_view (pair_up)
+  std::vector<T> pair_T;               ///< two-sided rows: the pairs' dual Hessian (pair_up)
+  int polish_rounds = 0;               ///< polish: see hildreth_view (0: off)
   T polish_pivot{};
   int dU_entries = 0; ///< see hildreth_view (0: all nu)
+
+  /// Two-sided rows (a remedy): rows i and opposite[i] (-1: none; see opposite_rows) become one
+  /// dual variable; the pairs and their dual Hessian are taken from Tdual (set it first).
+  void pair_up(std::vector<int> opposite) {
+    partner = std::move(opposite);
+    const int m = dims.m;
+    pair_rows.clear();
+    pair_of.assign(static_cast<std::size_t>(m), -1);
+    for (int i = 0; i < m; ++i) {
+      const int o = partner[static_cast<std::size_t>(i)];
+      const auto at = static_cast<std::size_t>(i);
+      if (o >= 0 && o < i) {
+        pair_of[at] = pair_of[static_cast<std::size_t>(o)];
+      } else {
+        pair_of[at] = static_cast<int>(pair_rows.size());
+        pair_rows.push_back(i);
+      }
+    }
+    const auto mp = pair_rows.size();
+    pair_T.assign(mp * mp, T{});
+    for (std::size_t t = 0; t < mp; ++t)
+      for (std::size_t u = 0; u < mp; ++u)
+        pair_T[t * mp + u] = Tdual[static_cast<std::size_t>(pair_rows[t] * m + pair_rows[u])];
+  }
 
   [[nodiscard]] hildreth_view<T> view() const {
     return {dims,
@@ -192,6 +219,10 @@ struct hildreth_data {
             kkt_tolerance,
             lambda_guard,
             partner.empty() ? nullptr : partner.data(),
+            pair_rows.data(),
+            pair_of.data(),
+            pair_T.data(),
+            static_cast<int>(pair_rows.size()),
             polish_rounds,
             polish_pivot,
             dU_entries};
@@ -271,7 +302,12 @@ hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_set
   if (d.stop == stop_rule::kkt || settings.polish_rounds > 0)
     d.kkt_tolerance = scalar_traits<T>::from_double(settings.kkt_tolerance);
   d.lambda_guard = dual_lambda_guard<T>(d.Tdual, d.neg_diag, d.dims.m);
-  if (settings.two_sided) d.partner = opposite_rows(h.M);
+  if (settings.two_sided) {
+    if (d.relaxed) // the pair's joint update has no relaxed form
+      throw setup_error("solver.two_sided",
+                        "expected false with a relaxation (the two-sided update is not relaxed)");
+    d.pair_up(opposite_rows(h.M));
+  }
   if (settings.polish_rounds > 0) {
     if constexpr (!divides<T>) {
       throw setup_error("solver.polish_rounds", std::string("the polish divides; ") +

@@ -27,6 +27,13 @@
 #define QMPC_STEP_INLINE
 #endif
 
+// Two-sided rows (a remedy) in the step: firmware that does not use them leaves their code out
+// with QMPC_STEP_TWO_SIDED 0 (qmpc export defines it so where the scenario has none; the view's
+// partner must then be nullptr, which the exported header asserts).
+#ifndef QMPC_STEP_TWO_SIDED
+#define QMPC_STEP_TWO_SIDED 1
+#endif
+
 namespace qmpc {
 
 enum class hildreth_status : std::uint8_t {
@@ -80,8 +87,18 @@ struct hildreth_view {
   /// Unused in floating point.
   T lambda_guard;
   /// A remedy, two-sided rows: partner[i] is the row of M opposite to row i (-1: none), and each
-  /// such pair is updated together, as one two-sided limit. nullptr: the seed's row-by-row sweep.
+  /// such pair is one two-sided limit with one dual variable. nullptr: the seed's row-by-row sweep.
   const int* partner;
+  /// two-sided rows: the sweeps run over `pairs` rows of the dual, one per pair of opposite rows
+  /// (its first row stands for it) and one per unpaired row. pair_rows[t]: the row of M standing
+  /// for pair t (ascending); pair_of[i]: the pair of row i (m entries); pair_T: the pairs' dual
+  /// Hessian, pairs x pairs, pair_T[t][u] = T(pair_rows[t], pair_rows[u]). Pair t's variable is
+  /// nu_t = lambda_i - lambda_o (its own row's multiplier less its opposite's): T lambda on the
+  /// standing rows is pair_T nu, and on an opposite row its negative.
+  const int* pair_rows;
+  const int* pair_of;
+  const T* pair_T;
+  int pairs;
   /// A remedy, polish: after the sweeps, up to this many rounds of solving the KKT system on a
   /// guessed active set (hildreth_polish). 0: the seed, none.
   int polish_rounds;
@@ -110,13 +127,25 @@ struct step_accumulator {
                                            detail::no_accumulator>::accumulator;
 };
 
+/// -acc in T's accumulator, exactly (the fixed-point formats' negate; elsewhere the
+/// accumulator is a value of its type).
+template <class T>
+constexpr typename step_accumulator<T>::type
+negated(const typename step_accumulator<T>::type& acc) {
+  if constexpr (requires { scalar_traits<T>::negate(acc); }) {
+    return scalar_traits<T>::negate(acc);
+  } else {
+    return -acc;
+  }
+}
+
 /// The buffers the step writes.
 template <class T>
 struct hildreth_buffers {
   T* x_unc;                              // nu: -E^-1 F
   T* K;                                  // m: gamma + M E^-1 F = gamma - M x_unc
   T* lambda;                             // m (kept between calls for a warm start)
-  typename step_accumulator<T>::type* g; // m: T lambda (dual_update::incremental)
+  typename step_accumulator<T>::type* g; // m: T lambda (incremental; two-sided: pair_T nu, pairs)
   T* dU;                                 // nu: the move sequence
   T* polish_work;   // polish: polish_work_size (L, D, y, lambda_A, slack); unused without it
   int* polish_rows; // polish: polish_rows_size (the guess, the active set, the next guess, marks)
@@ -362,6 +391,254 @@ constexpr bool ends_repeats() {
 template <class T, class Trace>
 inline constexpr bool repeats_are_exact = ends_repeats<T, Trace>();
 
+namespace detail {
+/// The step once K is known and a row is violated: the sweeps, the polish, dU. Paired: over the
+/// pairs of two-sided rows (a remedy; hildreth_view::pair_rows), else the seed's rows; each
+/// instance holds only its own code.
+template <bool Paired, class T, class Trace>
+QMPC_STEP_INLINE inline hildreth_outcome<T> sweeps_and_moves(const hildreth_view<T>& d,
+                                                             const hildreth_buffers<T>& b,
+                                                             bool warm_start, Trace& trace) {
+  const int m = d.dims.m;
+  const T zero = T(0);
+  if (!warm_start)
+    for (int i = 0; i < m; ++i) b.lambda[i] = zero;
+
+  // The data's pointers in locals: stores into the buffers (or an event counter) cannot move
+  // them, so the compiler keeps them in registers through the sweeps.
+  const T* const Tdual = d.Tdual;
+  const T* const neg_diag = d.neg_diag;
+  const T* const inv_diag = d.inv_diag;
+  T* const lambda = b.lambda;
+  const T* const Kv = b.K;
+  using traits = scalar_traits<T>;
+  using acc_t = typename traits::accumulator;
+  acc_t* const g = b.g;
+  constexpr bool guarded = accumulator_can_overflow<T>;
+  const auto nonzero = [&](const T& v) { return zero < v || v < zero; };
+  const auto beyond_guard = [&](const T& v) {
+    if constexpr (guarded) return d.lambda_guard < v;
+    return false;
+  };
+  bool incremental = d.update == dual_update::incremental;
+  if (incremental) { // g = T lambda for the starting lambda (two-sided: g = pair_T nu)
+    for (int k = 0; k < m; ++k) {
+      g[k] = traits::zero_accumulator();
+      if (warm_start && beyond_guard(lambda[k])) incremental = false;
+    }
+    // (column by column, skipping the zero multipliers: each g_k still sums its terms in the
+    // order of j, so the bits are those of the row-by-row sum)
+    if (incremental && warm_start)
+      for (int j = 0; j < m; ++j) {
+        if (!nonzero(lambda[j])) continue;
+        if constexpr (!Paired) {
+          for (int k = 0; k < m; ++k) traits::mac(g[k], Tdual[k * m + j], lambda[j]);
+        } else { // lambda_j is its pair's nu, or (an opposite row) its negative
+          const int u = d.pair_of[j];
+          const T v = d.pair_rows[u] == j ? lambda[j] : -lambda[j];
+          for (int t = 0; t < d.pairs; ++t) traits::mac(g[t], d.pair_T[t * d.pairs + u], v);
+        }
+      }
+  }
+
+  // T(i,:) lambda: g_i, kept up to date (incremental), or summed afresh (full)
+  const auto row_sum = [&](int i) {
+    if (incremental) return g[i];
+    acc_t acc = traits::zero_accumulator();
+    for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
+    return acc;
+  };
+  // two-sided rows: T(pair_rows[t],:) lambda = pair_T(t,:) nu, kept up to date or summed afresh
+  // (nu_u = lambda_i - lambda_o is exact: at most one of them is positive, or both are
+  // multipliers of the same sign)
+  const auto pair_sum = [&](int t) {
+    if (incremental) return g[t];
+    acc_t acc = traits::zero_accumulator();
+    for (int u = 0; u < d.pairs; ++u) {
+      const int i = d.pair_rows[u];
+      const int o = d.partner[i];
+      traits::mac(acc, d.pair_T[t * d.pairs + u], o < 0 ? lambda[i] : lambda[i] - lambda[o]);
+    }
+    return acc;
+  };
+
+  // Where w_i >= 0, -(w_i / T_ii) <= 0 and (2.5.58) gives lambda_i = 0: the step sets it without
+  // the multiply where that is exact, in a type that states that its product of two values >= 0
+  // cannot come out negative (products_keep_sign), with every 1 / T_ii >= 0. Over-relaxation
+  // needs the candidate itself.
+  bool zero_where_w_nonnegative = !d.relaxed && products_keep_sign<T>();
+  for (int i = 0; i < m && zero_where_w_nonnegative; ++i)
+    if (inv_diag[i] < zero) zero_where_w_nonnegative = false;
+
+  // two-sided rows (a remedy): the sweeps run over the pairs (hildreth_view::pair_rows)
+  const int* const partner = d.partner;
+  const int* const pair_rows = d.pair_rows;
+  const T* const pair_T = d.pair_T;
+  const int mp = d.pairs;
+  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero, false, 0};
+  constexpr bool may_end_repeats = repeats_are_exact<T, Trace>;
+  // a trace that watches the sweeps sees the multipliers they start from (no_trace has no such
+  // member: nothing to compile)
+  if constexpr (requires { trace.sweeps_start(lambda, m); }) trace.sweeps_start(lambda, m);
+  for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
+    dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
+    if constexpr (!Paired) {
+      // lambda_i = next: the stop test's sum, and g = T lambda kept up to date
+      const auto update = [&](int i, const T& next) QMPC_STEP_INLINE {
+        const T change = next - lambda[i];
+        lambda[i] = next;
+        trace.value(quantity::lambda, next);
+        norm2.add_product(change, change);
+        if (incremental && nonzero(change)) {
+          if (beyond_guard(next)) {
+            incremental = false; // every later w from scratch, as `full` computes it
+          } else {
+            // within the guard no sum leaves the accumulator: the overflow test can go
+            if constexpr (requires(acc_t & a) { traits::mac_in_range(a, change, change); }) {
+              for (int k = 0; k < m; ++k) traits::mac_in_range(g[k], Tdual[k * m + i], change);
+            } else {
+              for (int k = 0; k < m; ++k) traits::mac(g[k], Tdual[k * m + i], change);
+            }
+          }
+        }
+      };
+      // one row: w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
+      const auto row_update = [&](int i) QMPC_STEP_INLINE {
+        acc_t acc = row_sum(i);
+        traits::mac(acc, neg_diag[i], lambda[i]);
+        const T w = traits::round(acc) + Kv[i];
+        trace.value(quantity::w, w);
+        if (zero_where_w_nonnegative && !(w < zero)) {
+          update(i, zero); // (2.5.58), as -(w * inv_diag[i]) <= 0 here
+          return;
+        }
+        const T candidate = -(w * inv_diag[i]);
+        T next = zero < candidate ? candidate : zero; // (2.5.58)
+        if (d.relaxed) {
+          const T relaxed = lambda[i] + d.omega * (candidate - lambda[i]);
+          next = zero < relaxed ? relaxed : zero;
+        }
+        update(i, next);
+      };
+      for (int i = 0; i < m; ++i) row_update(i); // the seed's sweep
+    } else {
+      // two-sided rows: lambda_i = next, row i pair t's own row or (lower) its opposite; g =
+      // pair_T nu gains column t times the change of nu_t (the change, or for the opposite row
+      // its negative: exact, both multipliers lie in [0, highest])
+      const auto pair_update = [&](int i, int t, bool lower, const T& next) QMPC_STEP_INLINE {
+        const T before = lambda[i];
+        const T change = next - before;
+        lambda[i] = next;
+        trace.value(quantity::lambda, next);
+        norm2.add_product(change, change);
+        if (incremental && nonzero(change)) {
+          if (beyond_guard(next)) {
+            incremental = false;
+          } else {
+            const T c = lower ? before - next : change; // exact: both lie in [0, highest]
+            if constexpr (requires(acc_t & a) { traits::mac_in_range(a, change, change); }) {
+              for (int k = 0; k < mp; ++k) traits::mac_in_range(g[k], pair_T[k * mp + t], c);
+            } else {
+              for (int k = 0; k < mp; ++k) traits::mac(g[k], pair_T[k * mp + t], c);
+            }
+          }
+        }
+      };
+      for (int t = 0; t < mp; ++t) {
+        const int i = pair_rows[t];
+        const int o = partner[i];
+        if (o < 0) { // an unpaired row: (2.5.58), as the seed's sweep computes it
+          acc_t acc = pair_sum(t);
+          traits::mac(acc, neg_diag[i], lambda[i]);
+          const T w = traits::round(acc) + Kv[i];
+          trace.value(quantity::w, w);
+          const T candidate = -(w * inv_diag[i]);
+          pair_update(i, t, false, zero < candidate ? candidate : zero);
+          continue;
+        }
+        // two-sided rows (a remedy): rows i and o limit M_i dU from both sides, one dual variable
+        // nu = lambda_i - lambda_o. With s = T(i,:) lambda - T_ii lambda_i - T_io lambda_o (both
+        // rows' own terms out; T_io = -T_ii), w'_i = s + K_i and w'_o = -s + K_o: lambda_i =
+        // -w'_i / T_ii where w'_i < 0, else lambda_o = -w'_o / T_oo where w'_o < 0, the other (or
+        // both) zero (w'_i + w'_o = gamma_i + gamma_o > 0: at most one of them is negative).
+        acc_t acc = pair_sum(t);
+        traits::mac(acc, neg_diag[i], lambda[i]);
+        traits::mac(acc, pair_T[t * mp + t], lambda[o]);
+        const T wi = traits::round(acc) + Kv[i];
+        trace.value(quantity::w, wi);
+        const T wo = traits::round(negated<T>(acc)) + Kv[o];
+        trace.value(quantity::w, wo);
+        T next_i = zero, next_o = zero;
+        if (wi < zero)
+          next_i = -(wi * inv_diag[i]);
+        else if (wo < zero)
+          next_o = -(wo * inv_diag[o]);
+        pair_update(i, t, false, next_i);
+        pair_update(o, t, true, next_o);
+      }
+    }
+    out.last_dlambda2 = norm2.result();
+    out.sweeps = sweep;
+    out.computed_sweeps = sweep;
+    trace.value(quantity::dlambda2, out.last_dlambda2);
+    trace.sweep_done(sweep, lambda, m, out.last_dlambda2);
+    // a trace that watches the sweeps (the verifier's count of sweeps needed) may end them; the
+    // status then stays budget_exhausted. no_trace has no such member: nothing to compile.
+    if constexpr (requires { trace.stop_requested(); }) {
+      if (trace.stop_requested()) break;
+    }
+    bool stop = out.last_dlambda2 < d.tolerance;
+    if (d.stop == stop_rule::kkt) { // every row's slack s = T lambda + K within the tolerance
+      const auto optimal = [&](const T& slack, const T& lambda_i) QMPC_STEP_INLINE {
+        const T residual = slack < zero ? -slack : (zero < lambda_i ? slack : zero);
+        return residual < d.kkt_tolerance;
+      };
+      stop = true;
+      if constexpr (!Paired) {
+        for (int i = 0; i < m && stop; ++i)
+          stop = optimal(traits::round(row_sum(i)) + Kv[i], lambda[i]);
+      } else {
+        for (int t = 0; t < mp && stop; ++t) { // an opposite row's slack: -T(i,:) lambda + K_o
+          const int i = pair_rows[t];
+          const int o = partner[i];
+          const acc_t sum = pair_sum(t);
+          stop = optimal(traits::round(sum) + Kv[i], lambda[i]) &&
+                 (o < 0 || optimal(traits::round(negated<T>(sum)) + Kv[o], lambda[o]));
+        }
+      }
+    }
+    if (stop) {
+      out.status = hildreth_status::converged;
+      break;
+    }
+    if constexpr (may_end_repeats) {
+      if (norm2.sum().value == 0) { // no lambda_i changed: every later sweep repeats this one
+        out.sweeps = d.max_sweeps;
+        break;
+      }
+    }
+  }
+  if constexpr (divides<T>) {
+    if (d.polish_rounds > 0) out.polished = hildreth_polish(d, b, trace);
+  }
+  // dU = -E^-1 F - E^-1 M' lambda, (2.5.54)
+  for (int i = 0; i < computed_moves(d); ++i) {
+    const T correction = dot(d.EinvMt + i * m, b.lambda, m);
+    trace.value(quantity::correction, correction);
+    b.dU[i] = b.x_unc[i] - correction;
+    trace.value(quantity::dU, b.dU[i]);
+  }
+  return out;
+}
+
+/// Two-sided rows' sweeps, the instance of their own.
+template <class T, class Trace>
+hildreth_outcome<T> two_sided_sweeps(const hildreth_view<T>& d, const hildreth_buffers<T>& b,
+                                     bool warm_start, Trace& trace) {
+  return sweeps_and_moves<true>(d, b, warm_start, trace);
+}
+} // namespace detail
+
 /// One QP: Hildreth's sweeps from lambda = 0 (or, with warm_start, from the buffers' lambda).
 template <class T, class Trace>
 hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buffers<T>& b,
@@ -406,172 +683,10 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
     return {hildreth_status::unconstrained_optimal, 0, zero, false, 0};
   }
-  if (!warm_start)
-    for (int i = 0; i < m; ++i) b.lambda[i] = zero;
-
-  // The data's pointers in locals: stores into the buffers (or an event counter) cannot move
-  // them, so the compiler keeps them in registers through the sweeps.
-  const T* const Tdual = d.Tdual;
-  const T* const neg_diag = d.neg_diag;
-  const T* const inv_diag = d.inv_diag;
-  T* const lambda = b.lambda;
-  const T* const Kv = b.K;
-  using traits = scalar_traits<T>;
-  using acc_t = typename traits::accumulator;
-  acc_t* const g = b.g;
-  constexpr bool guarded = accumulator_can_overflow<T>;
-  const auto nonzero = [&](const T& v) { return zero < v || v < zero; };
-  const auto beyond_guard = [&](const T& v) {
-    if constexpr (guarded) return d.lambda_guard < v;
-    return false;
-  };
-  bool incremental = d.update == dual_update::incremental;
-  if (incremental) { // g = T lambda for the starting lambda
-    for (int k = 0; k < m; ++k) {
-      g[k] = traits::zero_accumulator();
-      if (warm_start && beyond_guard(lambda[k])) incremental = false;
-    }
-    // (column by column, skipping the zero multipliers: each g_k still sums its terms in the
-    // order of j, so the bits are those of the row-by-row sum)
-    if (incremental && warm_start)
-      for (int j = 0; j < m; ++j)
-        if (nonzero(lambda[j]))
-          for (int k = 0; k < m; ++k) traits::mac(g[k], Tdual[k * m + j], lambda[j]);
+  if constexpr (QMPC_STEP_TWO_SIDED != 0) {
+    if (d.partner != nullptr) return detail::two_sided_sweeps(d, b, warm_start, trace);
   }
-
-  // T(i,:) lambda: g_i, kept up to date (incremental), or summed afresh (full)
-  const auto row_sum = [&](int i) {
-    if (incremental) return g[i];
-    acc_t acc = traits::zero_accumulator();
-    for (int j = 0; j < m; ++j) traits::mac(acc, Tdual[i * m + j], lambda[j]);
-    return acc;
-  };
-
-  // Where w_i >= 0, -(w_i / T_ii) <= 0 and (2.5.58) gives lambda_i = 0: the step sets it without
-  // the multiply where that is exact, in a type that states that its product of two values >= 0
-  // cannot come out negative (products_keep_sign), with every 1 / T_ii >= 0. Over-relaxation
-  // needs the candidate itself.
-  bool zero_where_w_nonnegative = !d.relaxed && products_keep_sign<T>();
-  for (int i = 0; i < m && zero_where_w_nonnegative; ++i)
-    if (inv_diag[i] < zero) zero_where_w_nonnegative = false;
-
-  const int* const partner = d.partner;
-  hildreth_outcome<T> out{hildreth_status::budget_exhausted, 0, zero, false, 0};
-  constexpr bool may_end_repeats = repeats_are_exact<T, Trace>;
-  // a trace that watches the sweeps sees the multipliers they start from (no_trace has no such
-  // member: nothing to compile)
-  if constexpr (requires { trace.sweeps_start(lambda, m); }) trace.sweeps_start(lambda, m);
-  for (int sweep = 1; sweep <= d.max_sweeps; ++sweep) {
-    dot_accumulator<T> norm2; // ||lambda - lambda_prev||^2: each lambda_i changes once a sweep
-    // lambda_i = next: the stop test's sum, and g = T lambda kept up to date
-    const auto update = [&](int i, const T& next) QMPC_STEP_INLINE {
-      const T change = next - lambda[i];
-      lambda[i] = next;
-      trace.value(quantity::lambda, next);
-      norm2.add_product(change, change);
-      if (incremental && nonzero(change)) {
-        if (beyond_guard(next)) {
-          incremental = false; // every later w from scratch, as `full` computes it
-        } else {
-          // within the guard no sum leaves the accumulator: the overflow test can go
-          if constexpr (requires(acc_t & a) { traits::mac_in_range(a, change, change); }) {
-            for (int k = 0; k < m; ++k) traits::mac_in_range(g[k], Tdual[k * m + i], change);
-          } else {
-            for (int k = 0; k < m; ++k) traits::mac(g[k], Tdual[k * m + i], change);
-          }
-        }
-      }
-    };
-    // one row: w = T(i,:) lambda - T_ii lambda_i + K_i;  lambda_i = max(0, -w / T_ii), (2.5.58)
-    const auto row_update = [&](int i) QMPC_STEP_INLINE {
-      acc_t acc = row_sum(i);
-      traits::mac(acc, neg_diag[i], lambda[i]);
-      const T w = traits::round(acc) + Kv[i];
-      trace.value(quantity::w, w);
-      if (zero_where_w_nonnegative && !(w < zero)) {
-        update(i, zero); // (2.5.58), as -(w * inv_diag[i]) <= 0 here
-        return;
-      }
-      const T candidate = -(w * inv_diag[i]);
-      T next = zero < candidate ? candidate : zero; // (2.5.58)
-      if (d.relaxed) {
-        const T relaxed = lambda[i] + d.omega * (candidate - lambda[i]);
-        next = zero < relaxed ? relaxed : zero;
-      }
-      update(i, next);
-    };
-    for (int i = 0; i < m && partner == nullptr; ++i) row_update(i); // the seed's sweep
-    for (int i = 0; i < m && partner != nullptr; ++i) {
-      const int o = partner[i];
-      if (o < 0) {
-        row_update(i);
-        continue;
-      }
-      if (o < i) continue; // updated with row o
-      // two-sided rows (a remedy): rows i and o limit M_i dU from both sides; both multipliers
-      // minimise the dual together. With w'_i = T(i,:) lambda - T_ii lambda_i - T_io lambda_o +
-      // K_i (both rows' own terms out), and w'_o likewise: lambda_i = -w'_i / T_ii where w'_i <
-      // 0, else lambda_o = -w'_o / T_oo where w'_o < 0, the other (or both) zero (w'_i + w'_o =
-      // gamma_i + gamma_o > 0: at most one of them is negative).
-      const auto without_pair = [&](int a, int other) QMPC_STEP_INLINE {
-        acc_t acc = row_sum(a);
-        traits::mac(acc, neg_diag[a], lambda[a]);
-        traits::mac(acc, -Tdual[a * m + other], lambda[other]);
-        const T w = traits::round(acc) + Kv[a];
-        trace.value(quantity::w, w);
-        return w;
-      };
-      const T wi = without_pair(i, o);
-      const T wo = without_pair(o, i);
-      T next_i = zero, next_o = zero;
-      if (wi < zero)
-        next_i = -(wi * inv_diag[i]);
-      else if (wo < zero)
-        next_o = -(wo * inv_diag[o]);
-      update(i, next_i);
-      update(o, next_o);
-    }
-    out.last_dlambda2 = norm2.result();
-    out.sweeps = sweep;
-    out.computed_sweeps = sweep;
-    trace.value(quantity::dlambda2, out.last_dlambda2);
-    trace.sweep_done(sweep, lambda, m, out.last_dlambda2);
-    // a trace that watches the sweeps (the verifier's count of sweeps needed) may end them; the
-    // status then stays budget_exhausted. no_trace has no such member: nothing to compile.
-    if constexpr (requires { trace.stop_requested(); }) {
-      if (trace.stop_requested()) break;
-    }
-    bool stop = out.last_dlambda2 < d.tolerance;
-    if (d.stop == stop_rule::kkt) { // every row's slack s = T lambda + K within the tolerance
-      stop = true;
-      for (int i = 0; i < m && stop; ++i) {
-        const T slack = traits::round(row_sum(i)) + Kv[i];
-        const T residual = slack < zero ? -slack : (zero < lambda[i] ? slack : zero);
-        stop = residual < d.kkt_tolerance;
-      }
-    }
-    if (stop) {
-      out.status = hildreth_status::converged;
-      break;
-    }
-    if constexpr (may_end_repeats) {
-      if (norm2.sum().value == 0) { // no lambda_i changed: every later sweep repeats this one
-        out.sweeps = d.max_sweeps;
-        break;
-      }
-    }
-  }
-  if constexpr (divides<T>) {
-    if (d.polish_rounds > 0) out.polished = hildreth_polish(d, b, trace);
-  }
-  // dU = -E^-1 F - E^-1 M' lambda, (2.5.54)
-  for (int i = 0; i < computed_moves(d); ++i) {
-    const T correction = dot(d.EinvMt + i * m, b.lambda, m);
-    trace.value(quantity::correction, correction);
-    b.dU[i] = b.x_unc[i] - correction;
-    trace.value(quantity::dU, b.dU[i]);
-  }
-  return out;
+  return detail::sweeps_and_moves<false>(d, b, warm_start, trace);
 }
 
 /// The step without diagnostics: what a target runs.

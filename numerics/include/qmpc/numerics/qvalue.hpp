@@ -382,6 +382,36 @@ struct scalar_traits<qvalue> {
     }
     acc.value = sum;
   }
+  /// -acc, as the typed format's negate: the lowest sum saturates or wraps.
+  static accumulator negate(const accumulator& acc) {
+    const qformat_context& c = detail::qcontext();
+    const bool wraps = c.format().overflow == overflow_mode::wrap;
+    accumulator out;
+    if (c.format().storage_bits() <= 32) {
+      std::int64_t v{};
+      if (__builtin_sub_overflow(std::int64_t{0}, static_cast<std::int64_t>(acc.value), &v)) {
+        if (wraps) {
+          counted_events::wrap();
+        } else {
+          counted_events::saturation();
+          v = INT64_MAX;
+        }
+      }
+      out.value = v;
+      return out;
+    }
+    int128 v{};
+    if (__builtin_sub_overflow(int128{0}, acc.value, &v)) {
+      if (wraps) {
+        counted_events::wrap();
+      } else {
+        counted_events::saturation();
+        v = static_cast<int128>(~static_cast<uint128>(0) >> 1);
+      }
+    }
+    out.value = v;
+    return out;
+  }
   static qvalue round(const accumulator& acc) {
     const qformat_context& c = detail::qcontext();
     return qvalue::from_raw(

@@ -185,6 +185,20 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
     using wide = detail::wider_t<typename T::rep>;
     acc.value += static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b.raw()));
   }
+  /// -acc, exact; the lowest sum, which has no opposite, saturates or wraps (per O) as a sum
+  /// leaving the accumulator does (the two-sided rows' opposite row, core/hildreth_step.hpp).
+  static constexpr accumulator negate(const accumulator& acc) {
+    acc_rep v{};
+    if (__builtin_sub_overflow(acc_rep{0}, acc.value, &v)) {
+      if constexpr (std::same_as<O, wrap>) {
+        E::wrap(); // v holds the two's-complement result
+      } else {
+        E::saturation();
+        v = max_acc();
+      }
+    }
+    return {v};
+  }
   /// The accumulated sum rounded once (per R) into the format (range per O).
   static constexpr T round(const accumulator& acc) {
     return T::from_raw(T::finish(detail::round_shift<R>(acc.value, F), "mac", 0.0, 0.0, 0, 0));

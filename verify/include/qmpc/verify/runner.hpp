@@ -80,7 +80,7 @@ struct raw_array {
 struct controller_image {
   step_dims dims;
   std::vector<raw_array> data; ///< Kx, Kr, M, g0, Gu, Gx, Tdual, neg_diag, inv_diag, EinvMt,
-                               ///< Cm, du_lo, du_hi, u_lo, u_hi
+                               ///< Cm, du_lo, du_hi, u_lo, u_hi (two-sided rows: and pair_T)
   std::int64_t tolerance = 0;  ///< the stop test's tolerance in the type
   int max_sweeps = 0;
   dual_update update = dual_update::incremental;
@@ -91,9 +91,10 @@ struct controller_image {
   std::int64_t lambda_guard = 0; ///< fixed point: hildreth_view::lambda_guard
   bool warm_start = false;
   bool project_applied_move = false;
-  std::vector<int> shift_from; ///< the shifted warm start's map (empty: none)
-  std::vector<int> partner;    ///< two-sided rows: hildreth_view::partner (empty: off)
-  int polish_rounds = 0;       ///< polish: hildreth_view::polish_rounds (0: off)
+  std::vector<int> shift_from;         ///< the shifted warm start's map (empty: none)
+  std::vector<int> partner;            ///< two-sided rows: hildreth_view::partner (empty: off)
+  std::vector<int> pair_rows, pair_of; ///< two-sided rows: hildreth_view's (data holds pair_T)
+  int polish_rounds = 0;               ///< polish: hildreth_view::polish_rounds (0: off)
   std::int64_t polish_pivot = 0;
   std::vector<std::int64_t> xm_prev, u_prev, lambda, r; ///< the state the next step starts from
   std::vector<std::int64_t> xm, dU;                     ///< the last step's input and move sequence

@@ -237,6 +237,12 @@ public:
     im.project_applied_move = data_.options.project_applied_move;
     im.shift_from = data_.shift_from;
     im.partner = s.partner;
+    im.pair_rows = s.pair_rows;
+    im.pair_of = s.pair_of;
+    if (!s.partner.empty()) {
+      const auto pairs = static_cast<int>(s.pair_rows.size());
+      im.data.push_back(array("pair_T", pairs, pairs, s.pair_T));
+    }
     im.polish_rounds = s.polish_rounds;
     im.polish_pivot = raw_bits(&s.polish_pivot, 1).front();
     im.xm_prev = raw_bits(xm_prev_);
