@@ -63,6 +63,18 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
     if (t.single_fpu && name == "f32") {
       EXPECT_GT(most.mnemonics.count("vmul.f32"), 0U) << t.name;
     }
+    // a Q format of 32-bit storage multiplies through the long multiply-accumulate: where the
+    // target has one, a term of a sum is one long multiply, with no 32-bit multiplies beside it
+    // (the dual update once took umull, mul and mla a term: 45045 multiplies beside 25953 long
+    // ones on the quadcopter's M4F step with 40 sweeps)
+    if (name == "q15.16" && t.name != "cortex-m0plus") {
+      const auto count = [&](const char* c) {
+        const auto it = most.classes.find(c);
+        return it == most.classes.end() ? std::uint64_t{0} : it->second;
+      };
+      EXPECT_GT(count("long multiply"), 0U) << t.name;
+      EXPECT_LT(10 * count("multiply"), count("long multiply")) << t.name;
+    }
     if (name == "f64" && !t.double_fpu) { // libgcc's two names of one function
       EXPECT_EQ(fns.count("__aeabi_dmul") + fns.count("__muldf3"), 1U) << t.name;
     }

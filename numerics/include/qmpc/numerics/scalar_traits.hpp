@@ -183,7 +183,18 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
   /// incremental dual update, under its guard): the same result without the overflow test.
   static constexpr void mac_in_range(accumulator& acc, T a, T b) {
     using wide = detail::wider_t<typename T::rep>;
+#if defined(__GNUC__) && defined(__arm__)
+    // The dual update's b is a multiplier's change, which GCC knows as the result of a clamp in
+    // the wide type; on 32-bit ARM it then multiplied by that whole wide value (a Cortex-M4 in
+    // q15.16: umull, mul and mla a term, where one smlal does). An empty asm statement, which
+    // changes nothing, hides where the raw integer came from: the product is one widening
+    // multiply-accumulate. (A 64-bit host multiplies in one instruction either way.)
+    typename T::rep b_raw = b.raw();
+    if (!std::is_constant_evaluated()) asm("" : "+r"(b_raw));
+    acc.value += static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b_raw));
+#else
     acc.value += static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b.raw()));
+#endif
   }
   /// -acc, exact; the lowest sum, which has no opposite, saturates or wraps (per O) as a sum
   /// leaving the accumulator does (the two-sided rows' opposite row, core/hildreth_step.hpp).
