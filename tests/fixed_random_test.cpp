@@ -9,7 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -139,6 +141,37 @@ TYPED_TEST(FixedRandom, SqrtIsCorrectlyRounded) {
         want)
         << a;
   }
+}
+
+// The 32 x 32 -> 64 product a Cortex-M0+ computes from four 16 x 16 ones (fixed_arith.hpp,
+// mul_by_halves): the 64-bit product on every pair of the values around the halves' and the
+// word's edges, and on a million random pairs (the random ones printed by their seed).
+static_assert(detail::mul_by_halves(-1, -1) == 1);
+static_assert(detail::mul_by_halves(INT32_MIN, INT32_MIN) == std::int64_t{1} << 62);
+static_assert(detail::mul_by_halves(INT32_MIN, INT32_MAX) == std::int64_t{INT32_MIN} * INT32_MAX);
+
+TEST(MulByHalves, IsTheExactProduct) {
+  std::vector<std::int32_t> edges = {INT32_MIN, INT32_MIN + 1, INT32_MAX - 1, INT32_MAX};
+  for (const std::int64_t e : {0LL, 1LL << 15, 1LL << 16, 1LL << 31})
+    for (const std::int64_t d : {-2LL, -1LL, 0LL, 1LL, 2LL})
+      for (const std::int64_t sign : {-1LL, 1LL}) {
+        const std::int64_t v = sign * (e + d);
+        if (v >= INT32_MIN && v <= INT32_MAX) edges.push_back(static_cast<std::int32_t>(v));
+      }
+  int wrong = 0;
+  for (const std::int32_t a : edges)
+    for (const std::int32_t b : edges)
+      if (detail::mul_by_halves(a, b) != std::int64_t{a} * b && ++wrong < 5)
+        ADD_FAILURE() << a << " * " << b << ": " << detail::mul_by_halves(a, b);
+  std::mt19937_64 rng(test_seed("MulByHalves.IsTheExactProduct"));
+  std::uniform_int_distribution<std::int32_t> any(INT32_MIN, INT32_MAX);
+  for (int i = 0; i < 1000000; ++i) {
+    const std::int32_t a = any(rng) >> (i % 31), b = any(rng) >> (i % 29);
+    if (detail::mul_by_halves(a, b) != std::int64_t{a} * b && ++wrong < 5)
+      ADD_FAILURE() << a << " * " << b << ": " << detail::mul_by_halves(a, b);
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(edges.size(), 30U);
 }
 
 } // namespace

@@ -75,6 +75,11 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
       EXPECT_GT(count("long multiply"), 0U) << t.name;
       EXPECT_LT(10 * count("multiply"), count("long multiply")) << t.name;
     }
+    // without a long multiply (the M0+) the 32 x 32 -> 64 product is four 16 x 16 ones in place,
+    // not a call to the 64 x 64 helper (which took two thirds of the q15.16 step there)
+    if (name == "q15.16" && t.name == "cortex-m0plus") {
+      EXPECT_EQ(fns.count("__aeabi_lmul") + fns.count("__muldi3"), 0U);
+    }
     if (name == "f64" && !t.double_fpu) { // libgcc's two names of one function
       EXPECT_EQ(fns.count("__aeabi_dmul") + fns.count("__muldf3"), 1U) << t.name;
     }

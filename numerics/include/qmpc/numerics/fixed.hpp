@@ -310,7 +310,7 @@ public:
     return from_raw(finish(static_cast<wide>(static_cast<wide>(a.raw_) - b.raw_), "-", a, b));
   }
   friend constexpr fixed operator*(fixed a, fixed b) noexcept {
-    const wide p = static_cast<wide>(static_cast<wide>(a.raw_) * static_cast<wide>(b.raw_));
+    const wide p = detail::mul_wide(a.raw_, b.raw_);
     return from_raw(finish(detail::round_shift<R>(p, F), "*", a, b));
   }
   /// Division by zero saturates toward the sign of the dividend (0 / 0 = 0) and is counted.

@@ -56,6 +56,44 @@ inline constexpr bool has_int128 = false; // 64-bit storage is host-only (fixed.
 template <class S>
 using wider_t = typename wider<S>::type;
 
+/// a * b, exact, from four 16 x 16 -> 32 products in 32-bit arithmetic: a = ah 2^16 + al with al
+/// in [0, 2^16) (b likewise), a b = ah bh 2^32 + (ah bl + al bh) 2^16 + al bl, each partial
+/// product within 32 bits, the middle ones split between the two words with their carries. What
+/// a target without a long multiply (ARMv6-M: Cortex-M0, M0+) computes in place of a call to the
+/// 64 x 64 multiply helper, __aeabi_lmul; tested against the 64-bit product on the host.
+#if defined(__ARM_ARCH_6M__)
+__attribute__((noinline)) // one copy: inlined into the sweeps it made them spill registers
+#endif
+constexpr std::int64_t
+mul_by_halves(std::int32_t a, std::int32_t b) noexcept {
+  const std::int32_t ah = a >> 16; // arithmetic (C++20)
+  const std::int32_t bh = b >> 16;
+  const std::uint32_t al = static_cast<std::uint32_t>(a) & 0xFFFFU;
+  const std::uint32_t bl = static_cast<std::uint32_t>(b) & 0xFFFFU;
+  const std::uint32_t low = al * bl;
+  const std::int32_t mid_a = ah * static_cast<std::int32_t>(bl);
+  const std::int32_t mid_b = static_cast<std::int32_t>(al) * bh;
+  const std::uint32_t part_a = static_cast<std::uint32_t>(mid_a) << 16;
+  const std::uint32_t part_b = static_cast<std::uint32_t>(mid_b) << 16;
+  const std::uint32_t sum = low + part_a;
+  const std::uint32_t bottom = sum + part_b;
+  const std::uint32_t carries =
+      static_cast<std::uint32_t>(sum < part_a) + static_cast<std::uint32_t>(bottom < part_b);
+  const std::uint32_t top = static_cast<std::uint32_t>(ah * bh) +
+                            static_cast<std::uint32_t>(mid_a >> 16) +
+                            static_cast<std::uint32_t>(mid_b >> 16) + carries;
+  return static_cast<std::int64_t>((static_cast<std::uint64_t>(top) << 32) | bottom);
+}
+
+/// a * b in twice the storage's width, exact.
+template <class S>
+constexpr wider_t<S> mul_wide(S a, S b) noexcept {
+#if defined(__ARM_ARCH_6M__)
+  if constexpr (std::is_same_v<S, std::int32_t>) return mul_by_halves(a, b);
+#endif
+  return static_cast<wider_t<S>>(static_cast<wider_t<S>>(a) * static_cast<wider_t<S>>(b));
+}
+
 /// The unsigned type of the same width (__int128 is not integral for the standard library in
 /// strict C++20 mode, so std::make_unsigned cannot be used).
 template <class W>

@@ -166,8 +166,7 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
   static constexpr void mac(accumulator& acc, T a, T b) {
     // the exact product in twice the storage (one 32-bit multiply for 16-bit storage, one
     // 32 x 32 -> 64 for 32-bit), then widened into the accumulator
-    using wide = detail::wider_t<typename T::rep>;
-    const auto p = static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b.raw()));
+    const auto p = static_cast<acc_rep>(detail::mul_wide(a.raw(), b.raw()));
     acc_rep sum{};
     if (__builtin_add_overflow(acc.value, p, &sum)) {
       if constexpr (std::same_as<O, wrap>) {
@@ -182,7 +181,6 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
   /// mac where the caller has proven that the sum stays within the accumulator (the step's
   /// incremental dual update, under its guard): the same result without the overflow test.
   static constexpr void mac_in_range(accumulator& acc, T a, T b) {
-    using wide = detail::wider_t<typename T::rep>;
 #if defined(__GNUC__) && defined(__arm__)
     // The dual update's b is a multiplier's change, which GCC knows as the result of a clamp in
     // the wide type; on 32-bit ARM it then multiplied by that whole wide value (a Cortex-M4 in
@@ -191,9 +189,9 @@ struct scalar_traits<fixed<I, F, R, O, E>> {
     // multiply-accumulate. (A 64-bit host multiplies in one instruction either way.)
     typename T::rep b_raw = b.raw();
     if (!std::is_constant_evaluated()) asm("" : "+r"(b_raw));
-    acc.value += static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b_raw));
+    acc.value += static_cast<acc_rep>(detail::mul_wide(a.raw(), b_raw));
 #else
-    acc.value += static_cast<acc_rep>(static_cast<wide>(static_cast<wide>(a.raw()) * b.raw()));
+    acc.value += static_cast<acc_rep>(detail::mul_wide(a.raw(), b.raw()));
 #endif
   }
   /// -acc, exact; the lowest sum, which has no opposite, saturates or wraps (per O) as a sum
