@@ -218,19 +218,19 @@ void expect_applied_moves_alone_change_nothing(const char* file) {
 
 /// Two-sided rows as two rows of the dual, the way a sweep over both rows of each pair computes
 /// them: every w from its own whole row of T (its own and its partner's terms left out), both
-/// multipliers of a pair minimising the dual together, rows in order. An independent statement of
-/// what the pairs' one variable nu_t = lambda_i - lambda_o must compute.
+/// multipliers of a pair minimising the dual together, rows in order, from lambda (cold: zero),
+/// to the stop test of the data (||dlambda||^2, or every row's KKT residual). An independent
+/// statement of what the pairs' one variable nu_t = lambda_i - lambda_o must compute.
 template <class T>
-std::vector<T> two_row_sweeps(const hildreth_data<T>& d, const vector<T>& K,
+std::vector<T> two_row_sweeps(const hildreth_data<T>& d, const vector<T>& K, std::vector<T> lambda,
                               hildreth_status& status) {
   using tr = scalar_traits<T>;
   const int m = d.dims.m;
   const auto at = [](int i) { return static_cast<std::size_t>(i); };
-  std::vector<T> lambda(at(m), T(0));
-  const auto w_without = [&](int a, int other) {
+  const auto sum_without = [&](int a, int first, int second) {
     typename tr::accumulator acc = tr::zero_accumulator();
     for (int j = 0; j < m; ++j)
-      if (j != a && j != other) tr::mac(acc, d.Tdual[at(a * m + j)], lambda[at(j)]);
+      if (j != first && j != second) tr::mac(acc, d.Tdual[at(a * m + j)], lambda[at(j)]);
     return tr::round(acc) + K(a);
   };
   status = hildreth_status::budget_exhausted;
@@ -244,13 +244,13 @@ std::vector<T> two_row_sweeps(const hildreth_data<T>& d, const vector<T>& K,
     for (int i = 0; i < m; ++i) {
       const int o = d.partner[at(i)];
       if (o >= 0 && o < i) continue; // with row o
-      const T wi = w_without(i, o);
+      const T wi = sum_without(i, i, o);
       if (o < 0) {
         const T candidate = -(wi * d.inv_diag[at(i)]);
         set(i, T(0) < candidate ? candidate : T(0));
         continue;
       }
-      const T wo = w_without(o, i);
+      const T wo = sum_without(o, o, i);
       T next_i = T(0), next_o = T(0);
       if (wi < T(0))
         next_i = -(wi * d.inv_diag[at(i)]);
@@ -259,7 +259,16 @@ std::vector<T> two_row_sweeps(const hildreth_data<T>& d, const vector<T>& K,
       set(i, next_i);
       set(o, next_o);
     }
-    if (norm2.result() < d.tolerance) {
+    bool stop = norm2.result() < d.tolerance;
+    if (d.stop == stop_rule::kkt) {
+      stop = true;
+      for (int i = 0; i < m; ++i) {
+        const T slack = sum_without(i, -1, -1); // T(i,:) lambda + K_i
+        const T residual = slack < T(0) ? -slack : (T(0) < lambda[at(i)] ? slack : T(0));
+        stop = stop && residual < d.kkt_tolerance;
+      }
+    }
+    if (stop) {
       status = hildreth_status::converged;
       break;
     }
@@ -267,37 +276,62 @@ std::vector<T> two_row_sweeps(const hildreth_data<T>& d, const vector<T>& K,
   return lambda;
 }
 
+/// A setting of the two-sided rows' closed loop (TwoSidedPairs).
+struct pairs_case {
+  const char* file;
+  bool one_sided_inputs; ///< no u_min: the input rows stay unpaired
+  bool warm;
+  bool kkt_stop;
+};
+
 // Two-sided rows sweep the pairs, one variable each (hildreth_view::pair_rows, pair_T): over the
 // closed loops of both constrained scenarios they compute what the two rows of each pair would,
 // in Q formats exactly (their sums are exact and their offline data's opposite rows exact
-// negatives), in double to rounding (the sums are taken in another order).
+// negatives), in double to rounding (the sums are taken in another order); cold and warm, with
+// either stop test, and with rows left unpaired.
 template <class T>
-void expect_pairs_compute_both_rows(const char* file) {
-  scenario sc = load(file);
+void expect_pairs_compute_both_rows(const pairs_case& pc) {
+  scenario sc = load(pc.file);
   sc.problem.solver.two_sided = true;
-  const controller_offline off = prepare_controller(sc.problem);
+  if (pc.one_sided_inputs) sc.problem.limits.u_min.reset();
+  if (pc.kkt_stop) {
+    sc.problem.solver.stop = stop_rule::kkt;
+    sc.problem.solver.kkt_tolerance = 1e-4;
+  }
+  controller_offline off = prepare_controller(sc.problem);
+  off.options.warm_start = pc.warm;
   controller_data<T> data;
   try {
     data = make_controller_data<T>(off);
   } catch (const format_range_error&) {
     return; // the data do not fit this format
   }
-  ASSERT_FALSE(data.solver.partner.empty());
-  ASSERT_LT(data.solver.pair_rows.size(), static_cast<std::size_t>(data.solver.dims.m)) << file;
+  const std::size_t m = static_cast<std::size_t>(data.solver.dims.m);
+  const std::size_t unpaired = static_cast<std::size_t>(
+      std::count(data.solver.partner.begin(), data.solver.partner.end(), -1));
+  ASSERT_EQ(data.solver.pair_rows.size(), (m + unpaired) / 2) << pc.file;
+  EXPECT_EQ(unpaired > 0, pc.one_sided_inputs) << pc.file;
   const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
   mpc_controller<T> ctrl(data, matrix_cast<T>(setup.xm_prev), matrix_cast<T>(setup.u_prev));
   const vector<T> r = matrix_cast<T>(setup.reference);
-  const std::string what = std::string(file) + " in " + std::string(scalar_traits<T>::name());
+  const std::string what = std::string(pc.file) + " in " + std::string(scalar_traits<T>::name()) +
+                           (pc.one_sided_inputs ? ", no u_min" : "") + (pc.warm ? ", warm" : "") +
+                           (pc.kkt_stop ? ", KKT stop" : "");
   int constrained = 0;
   double worst = 0;
   run_plant_loop<double>(
       sc.problem, setup,
       [&](int k, const vector<double>& xm, const vector<double>&, const vector<double>&) {
+        std::vector<T> start(m, T(0));
+        if (pc.warm)
+          for (std::size_t i = 0; i < m; ++i)
+            start[i] = ctrl.workspace().lambda(static_cast<Eigen::Index>(i));
         const controller_outcome<T> o = ctrl.step(matrix_cast<T>(xm), r);
         if (o.status != hildreth_status::unconstrained_optimal) {
           ++constrained;
           hildreth_status status{};
-          const std::vector<T> lambda = two_row_sweeps(data.solver, ctrl.workspace().K, status);
+          const std::vector<T> lambda =
+              two_row_sweeps(data.solver, ctrl.workspace().K, start, status);
           EXPECT_EQ(o.status, status) << what << " step " << k;
           double scale = 1, diff = 0;
           for (Eigen::Index i = 0; i < ctrl.workspace().lambda.size(); ++i) {
@@ -319,10 +353,15 @@ void expect_pairs_compute_both_rows(const char* file) {
 }
 
 TEST(TwoSidedPairs, ComputeWhatBothRowsOfEachPairWould) {
-  for (const char* file : loop_scenarios) {
-    expect_pairs_compute_both_rows<fixed<15, 16, round_nearest, saturate, counted_events>>(file);
-    expect_pairs_compute_both_rows<fixed<7, 8, round_nearest, saturate, counted_events>>(file);
-    expect_pairs_compute_both_rows<double>(file);
+  std::vector<pairs_case> cases;
+  for (const char* file : loop_scenarios)
+    for (const bool one_sided : {false, true})
+      for (const auto& [warm, kkt] : {std::pair{false, false}, {true, false}, {false, true}})
+        cases.push_back({file, one_sided, warm, kkt});
+  for (const pairs_case& pc : cases) {
+    expect_pairs_compute_both_rows<fixed<15, 16, round_nearest, saturate, counted_events>>(pc);
+    expect_pairs_compute_both_rows<fixed<7, 8, round_nearest, saturate, counted_events>>(pc);
+    expect_pairs_compute_both_rows<double>(pc);
   }
 }
 

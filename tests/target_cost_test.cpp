@@ -64,7 +64,8 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
       EXPECT_GT(most.mnemonics.count("vmul.f32"), 0U) << t.name;
     }
     // a Q format of 32-bit storage multiplies through the long multiply-accumulate: where the
-    // target has one, a term of a sum is one long multiply, with no 32-bit multiplies beside it
+    // target has one, a term of a sum is one long multiply, with hardly a 32-bit multiply beside
+    // it (fewer than one in ten)
     // (the dual update once took umull, mul and mla a term: 45045 multiplies beside 25953 long
     // ones on the quadcopter's M4F step with 40 sweeps)
     if (name == "q15.16" && t.name != "cortex-m0plus") {
@@ -75,8 +76,9 @@ TEST_P(TargetCost, TheTargetComputesTheHostsBits) {
       EXPECT_GT(count("long multiply"), 0U) << t.name;
       EXPECT_LT(10 * count("multiply"), count("long multiply")) << t.name;
     }
-    // without a long multiply (the M0+) the 32 x 32 -> 64 product is four 16 x 16 ones in place,
-    // not a call to the 64 x 64 helper (which took two thirds of the q15.16 step there)
+    // without a long multiply (the M0+) the 32 x 32 -> 64 product is four 16 x 16 ones in a
+    // function of the step's own, not a call to the 64 x 64 helper (which took two thirds of the
+    // q15.16 step there)
     if (name == "q15.16" && t.name == "cortex-m0plus") {
       EXPECT_EQ(fns.count("__aeabi_lmul") + fns.count("__muldi3"), 0U);
     }

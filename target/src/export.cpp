@@ -138,8 +138,6 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "// host verification rounded into the type: a target running this step computes, bit for\n"
       "// bit, what `qmpc check` judged in {}.\n//\n{}\n#pragma once\n\n",
       origin, QMPC_VERSION, spec.canonical_name(), usage);
-  if (im.partner.empty()) // the step's code for two-sided rows (a remedy) is left out
-    h += "#ifndef QMPC_STEP_TWO_SIDED\n#define QMPC_STEP_TWO_SIDED 0\n#endif\n";
   h += "#include <qmpc/core/controller_step.hpp>\n";
   if (spec.kind == scalar_spec::family::fixed) h += "#include <qmpc/numerics/fixed.hpp>\n";
   h += "\nnamespace qmpc_controller {\n\n";
@@ -202,9 +200,13 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
           : fmt::format("data::pair_rows, data::pair_of, data::pair_T, {}", im.pair_rows.size()),
       im.polish_rounds, im.warm_start, im.project_applied_move,
       im.shift_from.empty() ? "nullptr" : "data::shift_from");
-  if (!im.partner.empty())
-    h += "static_assert(QMPC_STEP_TWO_SIDED, \"two-sided rows: the step needs their code "
-         "(QMPC_STEP_TWO_SIDED 1)\");\n\n";
+  if (im.partner.empty()) // the step without the two-sided rows' code (a remedy)
+    h += "// no two-sided rows: the step leaves their code out\n"
+         "inline constexpr qmpc::step_rows rows = qmpc::step_rows::seed_only;\n"
+         "static_assert(view.solver.partner == nullptr, \"step_rows::seed_only: no two-sided "
+         "rows\");\n\n";
+  else
+    h += "inline constexpr qmpc::step_rows rows = qmpc::step_rows::any; // two-sided rows\n\n";
   h += R"(constexpr int at_least_one(int k) { return k > 0 ? k : 1; }
 
 /// The controller's state and buffers (static storage; nothing is allocated).
@@ -239,7 +241,7 @@ struct controller {
     const qmpc::hildreth_buffers<scalar> solver{x_unc, K,           lambda,      g,
                                                 dU,    polish_work, polish_rows, polish_sums};
     const qmpc::controller_buffers<scalar> b{solver, x, xm_prev, u_prev, u, du};
-    return qmpc::controller_step(view, b, xm, r);
+    return qmpc::controller_step<scalar, rows>(view, b, xm, r);
   }
 };
 

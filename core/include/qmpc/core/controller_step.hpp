@@ -46,7 +46,7 @@ struct controller_outcome {
   int computed_sweeps = 0; ///< the sweeps computed (hildreth_outcome::computed_sweeps)
 };
 
-template <class T, class Trace>
+template <class T, class Trace, step_rows Rows = step_rows::any>
 controller_outcome<T> controller_step(const controller_view<T>& d, const controller_buffers<T>& b,
                                       const T* xm, const T* r, Trace& trace) {
   const int n = d.solver.dims.n;
@@ -68,7 +68,7 @@ controller_outcome<T> controller_step(const controller_view<T>& d, const control
       lambda[i] = d.shift_from[i] >= 0 ? lambda[d.shift_from[i]] : T(0);
   }
   const hildreth_outcome<T> h =
-      hildreth_step(d.solver, b.solver, b.x, r, b.u_prev, d.warm_start, trace);
+      hildreth_step<T, Trace, Rows>(d.solver, b.solver, b.x, r, b.u_prev, d.warm_start, trace);
   const auto clamp = [](const T& v, const T& lo, const T& hi) {
     return v < lo ? lo : (hi < v ? hi : v);
   };
@@ -91,12 +91,13 @@ controller_outcome<T> controller_step(const controller_view<T>& d, const control
   return {h.status, h.sweeps, h.last_dlambda2, moved, h.polished, h.computed_sweeps};
 }
 
-/// The step without diagnostics: what a target runs.
-template <class T>
+/// The step without diagnostics: what a target runs (step_rows::seed_only: without the
+/// two-sided rows' code, for data without them).
+template <class T, step_rows Rows = step_rows::any>
 controller_outcome<T> controller_step(const controller_view<T>& d, const controller_buffers<T>& b,
                                       const T* xm, const T* r) {
   no_trace none;
-  return controller_step(d, b, xm, r, none);
+  return controller_step<T, no_trace, Rows>(d, b, xm, r, none);
 }
 
 } // namespace qmpc

@@ -177,8 +177,17 @@ struct hildreth_data {
   /// Two-sided rows (a remedy): rows i and opposite[i] (-1: none; see opposite_rows) become one
   /// dual variable; the pairs and their dual Hessian are taken from Tdual (set it first).
   void pair_up(std::vector<int> opposite) {
-    partner = std::move(opposite);
     const int m = dims.m;
+    if (opposite.size() != static_cast<std::size_t>(m))
+      throw setup_error("solver.two_sided",
+                        "expected a partner for each of the " + std::to_string(m) + " rows");
+    for (int i = 0; i < m; ++i) {
+      const int o = opposite[static_cast<std::size_t>(i)];
+      if (o != -1 && (o < 0 || o >= m || o == i || opposite[static_cast<std::size_t>(o)] != i))
+        throw setup_error("solver.two_sided", "row " + std::to_string(i + 1) +
+                                                  ": expected no partner or one that pairs back");
+    }
+    partner = std::move(opposite);
     pair_rows.clear();
     pair_of.assign(static_cast<std::size_t>(m), -1);
     for (int i = 0; i < m; ++i) {
@@ -199,6 +208,8 @@ struct hildreth_data {
   }
 
   [[nodiscard]] hildreth_view<T> view() const {
+    if (partner.size() != pair_of.size()) // partner set without its pairs: no sweep would run
+      throw setup_error("solver.two_sided", "expected the pairs built with pair_up");
     return {dims,
             Kx.data(),
             Kr.data(),

@@ -27,14 +27,13 @@
 #define QMPC_STEP_INLINE
 #endif
 
-// Two-sided rows (a remedy) in the step: firmware that does not use them leaves their code out
-// with QMPC_STEP_TWO_SIDED 0 (qmpc export defines it so where the scenario has none; the view's
-// partner must then be nullptr, which the exported header asserts).
-#ifndef QMPC_STEP_TWO_SIDED
-#define QMPC_STEP_TWO_SIDED 1
-#endif
-
 namespace qmpc {
+
+/// The rows the step's code handles: `any` (the seed's rows and two-sided ones, a remedy), or
+/// `seed_only`, which leaves the two-sided rows' code out, for firmware that does not use them
+/// (qmpc export's step where the scenario has none; the view's partner must then be nullptr,
+/// which the exported header asserts). A template argument: each is a step of its own name.
+enum class step_rows : std::uint8_t { any, seed_only };
 
 enum class hildreth_status : std::uint8_t {
   unconstrained_optimal, ///< the unconstrained optimum -E^-1 F satisfies every row
@@ -449,8 +448,8 @@ QMPC_STEP_INLINE inline hildreth_outcome<T> sweeps_and_moves(const hildreth_view
     return acc;
   };
   // two-sided rows: T(pair_rows[t],:) lambda = pair_T(t,:) nu, kept up to date or summed afresh
-  // (nu_u = lambda_i - lambda_o is exact: at most one of them is positive, or both are
-  // multipliers of the same sign)
+  // (nu_u = lambda_i - lambda_o is exact where one of them is zero, as the sweeps leave them; in
+  // a Q format always: both lie in [0, highest])
   const auto pair_sum = [&](int t) {
     if (incremental) return g[t];
     acc_t acc = traits::zero_accumulator();
@@ -552,6 +551,10 @@ QMPC_STEP_INLINE inline hildreth_outcome<T> sweeps_and_moves(const hildreth_view
           traits::mac(acc, neg_diag[i], lambda[i]);
           const T w = traits::round(acc) + Kv[i];
           trace.value(quantity::w, w);
+          if (zero_where_w_nonnegative && !(w < zero)) {
+            pair_update(i, t, false, zero); // as the seed's sweep: -(w * inv_diag[i]) <= 0
+            continue;
+          }
           const T candidate = -(w * inv_diag[i]);
           pair_update(i, t, false, zero < candidate ? candidate : zero);
           continue;
@@ -598,7 +601,9 @@ QMPC_STEP_INLINE inline hildreth_outcome<T> sweeps_and_moves(const hildreth_view
         for (int i = 0; i < m && stop; ++i)
           stop = optimal(traits::round(row_sum(i)) + Kv[i], lambda[i]);
       } else {
-        for (int t = 0; t < mp && stop; ++t) { // an opposite row's slack: -T(i,:) lambda + K_o
+        // an opposite row's slack: -T(i,:) lambda + K_o (the rows in the pairs' order: where a
+        // sum saturates, the events counted can differ from a test row by row; the answer cannot)
+        for (int t = 0; t < mp && stop; ++t) {
           const int i = pair_rows[t];
           const int o = partner[i];
           const acc_t sum = pair_sum(t);
@@ -640,7 +645,7 @@ hildreth_outcome<T> two_sided_sweeps(const hildreth_view<T>& d, const hildreth_b
 } // namespace detail
 
 /// One QP: Hildreth's sweeps from lambda = 0 (or, with warm_start, from the buffers' lambda).
-template <class T, class Trace>
+template <class T, class Trace, step_rows Rows = step_rows::any>
 hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buffers<T>& b,
                                   const T* x, const T* r, const T* u_prev, bool warm_start,
                                   Trace& trace) {
@@ -683,7 +688,7 @@ hildreth_outcome<T> hildreth_step(const hildreth_view<T>& d, const hildreth_buff
     for (int i = 0; i < m; ++i) b.lambda[i] = zero;
     return {hildreth_status::unconstrained_optimal, 0, zero, false, 0};
   }
-  if constexpr (QMPC_STEP_TWO_SIDED != 0) {
+  if constexpr (Rows == step_rows::any) {
     if (d.partner != nullptr) return detail::two_sided_sweeps(d, b, warm_start, trace);
   }
   return detail::sweeps_and_moves<false>(d, b, warm_start, trace);
