@@ -90,6 +90,33 @@ TEST(TargetExport, TheHeaderHoldsTheHostsRoundedData) {
   }
 }
 
+// Two-sided rows: the header holds the pairs' dual Hessian, the pairs and, where the polish reads
+// it, T; without the polish T stays on the host (the step reads the pairs' alone). A controller
+// without them runs the step that leaves their code out.
+TEST(TargetExport, TwoSidedRowsShipThePairsDualHessian) {
+  const auto header = [](bool two_sided, int polish_rounds) {
+    scenario sc = builtin("quadcopter_rate.json");
+    sc.problem.solver.two_sided = two_sided;
+    sc.problem.solver.polish_rounds = polish_rounds;
+    sc.problem.solver.kkt_tolerance = 1e-2;
+    return target::export_controller(sc, parse_scalar_name("q15.16")).front().content;
+  };
+  const std::string seed = header(false, 0), two = header(true, 0), polished = header(true, 50);
+  const auto has = [](const std::string& h, const std::string& what) {
+    return h.find(what) != std::string::npos;
+  };
+  EXPECT_TRUE(has(seed, "scalar Tdual[1296]"));
+  EXPECT_FALSE(has(seed, "pair_T["));
+  EXPECT_TRUE(has(seed, "rows = qmpc::step_rows::seed_only"));
+  EXPECT_TRUE(has(two, "scalar pair_T[324]"));
+  EXPECT_TRUE(has(two, "pair_rows[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 18,"));
+  EXPECT_FALSE(has(two, "scalar Tdual["));
+  EXPECT_TRUE(has(two, "nullptr, data::neg_diag"));
+  EXPECT_TRUE(has(two, "rows = qmpc::step_rows::any"));
+  EXPECT_TRUE(has(polished, "scalar Tdual[1296]"));
+  EXPECT_TRUE(has(polished, "scalar pair_T[324]"));
+}
+
 // The cases that `qmpc cost` measures carry the sweeps the target's step computes: the bare step
 // in the typed format (no trace, events not counted), run from each case's recorded state, ends
 // its sweeps where the host's record says, and the case "most sweeps" is the first step of the

@@ -155,7 +155,10 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
     h +=
         "constexpr scalar raw(long long r) { return scalar::from_raw(static_cast<scalar::rep>(r)); "
         "}\n";
-  for (const verify::raw_array& a : im.data) h += array_definition(spec, a);
+  // two-sided rows without the polish sweep the pairs' dual Hessian alone: T stays on the host
+  const bool tdual_unused = !im.partner.empty() && im.polish_rounds == 0;
+  for (const verify::raw_array& a : im.data)
+    if (!(tdual_unused && a.name == "Tdual")) h += array_definition(spec, a);
   h += fmt::format("inline constexpr scalar tolerance = {};\n", value_literal(spec, im.tolerance));
   h += fmt::format("inline constexpr scalar lambda_guard = {};\n",
                    value_literal(spec, im.lambda_guard));
@@ -185,7 +188,7 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "// the offline data as the step reads them; {} sweeps at most\n"
       "inline constexpr qmpc::controller_view<scalar> view{{\n"
       "    {{{{n, q, p, nu, m}}, data::Kx, data::Kr, data::M, data::g0, data::Gu, data::Gx,\n"
-      "     data::Tdual, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
+      "     {}, data::neg_diag, data::inv_diag, data::EinvMt, data::tolerance, {},\n"
       "     qmpc::dual_update::{}, /* relaxed */ {}, data::omega, qmpc::stop_rule::{},\n"
       "     data::kkt_tolerance, data::lambda_guard, /* partner */ {},\n"
       "     /* pair_rows, pair_of, pair_T, pairs */ {},\n"
@@ -193,7 +196,9 @@ std::string controller_header(const verify::controller_image& im, const scalar_s
       "     /* dU_entries: the moves the controller applies */ p}},\n"
       "    data::Cm, data::du_lo, data::du_hi, data::u_lo, data::u_hi,\n"
       "    /* warm_start */ {}, /* project_applied_move */ {}, /* shift_from */ {}}};\n\n",
-      im.max_sweeps, im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
+      im.max_sweeps,
+      tdual_unused ? "/* Tdual: the pairs' alone are read */ nullptr" : "data::Tdual",
+      im.max_sweeps, to_string(im.update), im.relaxed, to_string(im.stop),
       im.partner.empty() ? "nullptr" : "data::partner",
       im.partner.empty()
           ? "nullptr, nullptr, nullptr, 0"
