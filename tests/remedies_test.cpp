@@ -506,6 +506,18 @@ TEST(Remedies, TwoSidedRowsAreNamedAndRefusedWithARelaxation) {
   } catch (const scenario_error& e) {
     EXPECT_NE(std::string(e.what()).find("solver.two_sided"), std::string::npos) << e.what();
   }
+  // and by the data's builder, with the same words, where the settings come from elsewhere
+  solver_settings both = sc.problem.solver;
+  both.relaxation = 1.5;
+  const hildreth_matrices h = make_hildreth_matrices(build_qp<R>(sc.problem));
+  try {
+    (void)make_hildreth_data<double>(h, both);
+    ADD_FAILURE() << "accepted";
+  } catch (const setup_error& e) {
+    EXPECT_NE(std::string(e.what()).find(solver_settings::two_sided_with_relaxation),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Remedies, CheckComparesThemSideBySide) {

@@ -376,8 +376,7 @@ scenario parse_scenario(const std::string& text, const std::string& file) {
       if (!s["two_sided"].is_boolean()) rd.fail("solver.two_sided", "expected true or false");
       pb.solver.two_sided = s["two_sided"].get<bool>();
       if (pb.solver.two_sided && pb.solver.relaxation != 1)
-        rd.fail("solver.two_sided",
-                "expected false with a relaxation (the two-sided update is not relaxed)");
+        rd.fail("solver.two_sided", solver_settings::two_sided_with_relaxation);
     }
     if (s.contains("polish_rounds"))
       pb.solver.polish_rounds = rd.integer(s["polish_rounds"], "solver.polish_rounds", 0, 100);

@@ -315,8 +315,7 @@ hildreth_data<T> make_hildreth_data(const hildreth_matrices& h, const solver_set
   d.lambda_guard = dual_lambda_guard<T>(d.Tdual, d.neg_diag, d.dims.m);
   if (settings.two_sided) {
     if (d.relaxed) // the pair's joint update has no relaxed form
-      throw setup_error("solver.two_sided",
-                        "expected false with a relaxation (the two-sided update is not relaxed)");
+      throw setup_error("solver.two_sided", solver_settings::two_sided_with_relaxation);
     d.pair_up(opposite_rows(h.M));
   }
   if (settings.polish_rounds > 0) {

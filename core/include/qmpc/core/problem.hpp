@@ -62,6 +62,9 @@ struct solver_settings {
   /// each pair of opposite rows (du_min/du_max, u_min/u_max, y limits) updated together as one
   /// two-sided limit (hildreth_view::partner)
   bool two_sided = false;
+  /// Why two_sided is refused beside a relaxation (the scenario's reader and the data's builder)
+  static constexpr const char* two_sided_with_relaxation =
+      "expected false with a relaxation (the two-sided update is not relaxed)";
   /// after the sweeps, up to this many rounds of solving the KKT system on a guessed active set,
   /// kept when it is a KKT point within kkt_tolerance (hildreth_polish); 0: none
   int polish_rounds = 0;
