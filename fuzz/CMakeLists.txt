@@ -1,6 +1,7 @@
 # Unity builds (the presets turn them on) pay where a library's sources share heavy
 # instantiations; a harness's sources share little and compile better in parallel, one
-# by one (measured: numerics_tests as one unity source, 277 s under the sanitizers).
+# by one (measured: the five numeric test sources as one unity source, 277 s under the
+# sanitizers).
 set(CMAKE_UNITY_BUILD OFF)
 # Fuzz harnesses. With QMPC_BUILD_FUZZERS (clang) they link a fuzzing engine
 # (QMPC_FUZZ_ENGINE, default libFuzzer; OSS-Fuzz and ClusterFuzzLite pass $LIB_FUZZING_ENGINE,

@@ -1,6 +1,7 @@
 # Unity builds (the presets turn them on) pay where a library's sources share heavy
 # instantiations; a test program's sources share little and compile better in parallel, one
-# by one (measured: numerics_tests as one unity source, 277 s under the sanitizers).
+# by one (measured: the five numeric test sources as one unity source, 277 s under the
+# sanitizers).
 set(CMAKE_UNITY_BUILD OFF)
 find_package(GTest REQUIRED)
 find_package(rapidcheck REQUIRED)
@@ -109,8 +110,13 @@ function(qmpc_test name)
   endforeach()
 endfunction()
 
-qmpc_test(numerics_tests COST 90 SHARDS 6 HEAVY fixed_exhaustive_test.cpp fixed_random_test.cpp scalar_traits_test.cpp
-          fixed_properties_test.cpp qvalue_twin_test.cpp)
+# The fixed-point arithmetic against its exact references, operand by operand (exhaustive over
+# 16-bit formats): its time is in the arithmetic it compiles itself, so HEAVY. The traits and the
+# properties, which run in under a second, stay at the tests' level (under the sanitizers, -O0:
+# at -O1 their two sources took 25 s to compile).
+qmpc_test(fixed_arithmetic_tests COST 90 SHARDS 6 HEAVY fixed_exhaustive_test.cpp
+          fixed_random_test.cpp qvalue_twin_test.cpp products_sign_test.cpp)
+qmpc_test(numerics_tests scalar_traits_test.cpp fixed_properties_test.cpp)
 
 # find_package(qmpc) from an installed tree, proven by a separate consumer project.
 add_test(NAME install.find_package_consumer

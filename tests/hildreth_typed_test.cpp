@@ -3,6 +3,7 @@
 // integrator: the difference must stay within a bound stated per type from its resolution.
 
 #include "support/problems.hpp"
+#include "support/scalar_suite.hpp"
 #include "support/seed.hpp"
 
 #include <qmpc/core/controller.hpp>
@@ -19,14 +20,7 @@ class HildrethTyped : public ::testing::Test {};
 using solver_scalars =
     ::testing::Types<double, float, Eigen::half, reference, fixed<15, 16>, fixed<7, 24>,
                      fixed<7, 24, round_floor>, fixed<31, 32>, fixed<15, 16, round_nearest, wrap>>;
-class names {
-public:
-  template <class T>
-  static std::string GetName(int) {
-    return test_name(std::string(scalar_traits<T>::name()));
-  }
-};
-TYPED_TEST_SUITE(HildrethTyped, solver_scalars, names);
+TYPED_TEST_SUITE(HildrethTyped, solver_scalars, scalar_test_names);
 
 mpc_problem constrained_example(bool double_integrator) {
   mpc_problem pb = wang_example_1_2(10.0);
