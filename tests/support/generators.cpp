@@ -45,16 +45,13 @@ plant_model gen_plant(int n, int p, int q, bool integrators) {
     if (j > 0)
       for (int i = 0; i < n - 1 - j; ++i) Bm(i, j) = grid(-10, 10, 20.0);
   }
-  const matrix<double> G = (matrix<double>::Identity(n, n) - Am).partialPivLu().solve(Bm);
   matrix<double> D(q, p); // full row rank: 3 I plus entries in [-1, 1] on the left block
   for (int i = 0; i < q; ++i)
     for (int j = 0; j < p; ++j) D(i, j) = grid(-10, 10, 10.0) + (i == j ? 3.0 : 0.0);
   matrix<double> Y(q, n);
   for (int i = 0; i < q; ++i)
     for (int j = 0; j < n; ++j) Y(i, j) = grid(-10, 10, 50.0);
-  const matrix<double> Gp = G.completeOrthogonalDecomposition().pseudoInverse();
-  const matrix<double> Cm = D * Gp + Y * (matrix<double>::Identity(n, n) - G * Gp);
-  return {Am, Bm, Cm};
+  return {Am, Bm, output_with_dc_gain(Am, Bm, D, Y)};
 }
 
 rc::Gen<problem_case> gen_problem_case() {

@@ -28,6 +28,15 @@ matrix<double> companion_matrix(const vector<double>& poles) {
   return Am;
 }
 
+matrix<double> output_with_dc_gain(const matrix<double>& Am, const matrix<double>& Bm,
+                                   const matrix<double>& D, const matrix<double>& Y) {
+  const auto n = Am.rows();
+  const matrix<double> G =
+      (matrix<double>::Identity(n, n) - Am).partialPivLu().solve(Bm); // DC map, n x p
+  const matrix<double> Gp = G.completeOrthogonalDecomposition().pseudoInverse();
+  return D * Gp + Y * (matrix<double>::Identity(n, n) - G * Gp);
+}
+
 /// A stable plant in companion form (always controllable from the first input) with distinct
 /// poles in (-0.9, 0.9), and an output matrix chosen so that Cm (I - Am)^-1 Bm has full row
 /// rank: no transmission zero at 1. Rate and input limits contain u(k-1) = 0.
@@ -41,15 +50,12 @@ mpc_problem random_problem(std::mt19937_64& rng, int n, int p, int q, int Np, in
   matrix<double> Bm(n, p);
   for (auto& v : Bm.reshaped()) v = g(rng) * 0.3;
   Bm.col(0) = vector<double>::Unit(n, n - 1);
-  const matrix<double> G =
-      (matrix<double>::Identity(n, n) - Am).partialPivLu().solve(Bm); // DC map, n x p
   matrix<double> D(q, p);
   for (auto& v : D.reshaped()) v = g(rng);
   D.leftCols(q) += 3.0 * matrix<double>::Identity(q, q); // full row rank
-  const matrix<double> Gp = G.completeOrthogonalDecomposition().pseudoInverse();
   matrix<double> Y(q, n);
   for (auto& v : Y.reshaped()) v = g(rng) * 0.2;
-  const matrix<double> Cm = D * Gp + Y * (matrix<double>::Identity(n, n) - G * Gp);
+  const matrix<double> Cm = output_with_dc_gain(Am, Bm, D, Y);
   mpc_problem pb;
   pb.model = {Am, Bm, Cm};
   pb.prediction_horizon = Np;
@@ -90,3 +96,11 @@ manufactured_qp manufacture_qp(std::mt19937_64& rng, int nv, int m, int active) 
 }
 
 } // namespace qmpc::test
+
+namespace qmpc {
+template qp_structure<double> build_qp<double>(const mpc_problem&);
+template qp_instance<double> instantiate<double>(const qp_structure<double>&, const vector<double>&,
+                                                 const vector<double>&, const vector<double>&);
+template hildreth_result<double> hildreth_literal<double>(const qp_instance<double>&,
+                                                          const solver_settings&);
+} // namespace qmpc
