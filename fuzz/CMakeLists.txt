@@ -1,15 +1,16 @@
 # Unity builds (the presets turn them on) pay where a library's sources share heavy
 # instantiations; a harness's sources share little and compile better in parallel, one
-# by one (measured: the five numeric test sources as one unity source, 277 s under the
-# sanitizers).
+# by one (measured: the numeric tests, five sources then, as one unity source, 277 s under
+# the sanitizers).
 set(CMAKE_UNITY_BUILD OFF)
 # Fuzz harnesses. With QMPC_BUILD_FUZZERS (clang) they link a fuzzing engine
 # (QMPC_FUZZ_ENGINE, default libFuzzer; OSS-Fuzz and ClusterFuzzLite pass $LIB_FUZZING_ENGINE,
-# AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests each
-# corpus file and each past crash is replayed by a ctest test: by the fuzzer, in its smoke
-# (fuzz_smoke.NAME: the committed inputs, then a fixed number of mutations), where one is built;
-# by the harness linked with replay_main.cpp elsewhere (fuzz_replay.NAME; QMPC_FUZZ_REPLAY: the
-# test command's release build leaves it to the sanitizer build's fuzzers).
+# AFL++ builds with afl-clang-fast++ and -fsanitize=fuzzer). In every build with tests (unless
+# QMPC_FUZZ_REPLAY is off, as in the test command's release build) each corpus file and each
+# past crash is replayed by a ctest test: by the fuzzer, in its smoke (fuzz_smoke.NAME: the
+# committed inputs, then a fixed number of mutations), where one is built; by the harness
+# linked with replay_main.cpp elsewhere (fuzz_replay.NAME; the test command's release build
+# leaves it to the sanitizer build's fuzzers).
 set(QMPC_FUZZ_ENGINE "-fsanitize=fuzzer" CACHE STRING "Link flags of the fuzzing engine")
 # The ctest smoke: after the committed inputs, a fixed number of executions from a fixed seed, so
 # that a build mutates the same inputs however fast the machine (a few seconds each under the

@@ -1,7 +1,7 @@
 # Unity builds (the presets turn them on) pay where a library's sources share heavy
 # instantiations; a test program's sources share little and compile better in parallel, one
-# by one (measured: the five numeric test sources as one unity source, 277 s under the
-# sanitizers).
+# by one (measured: the numeric tests, five sources then, as one unity source, 277 s under
+# the sanitizers).
 set(CMAKE_UNITY_BUILD OFF)
 find_package(GTest REQUIRED)
 find_package(rapidcheck REQUIRED)

@@ -22,7 +22,9 @@
 // 1 is the seed's sweep), "stop": "kkt" with "kkt_tolerance" (stop on optimality instead of
 // ||dlambda||^2; default 1e-4, in the rows' own units), "two_sided": true (each pair of opposite
 // rows, a lower and an upper limit of the same thing, updated together as one two-sided limit;
-// not with a relaxation); in "options", "shift_warm_start": true
+// not with a relaxation), "polish_rounds": 1 to 100 (after the sweeps, the KKT system solved on
+// a guessed active set, at most that many rounds; the answer kept only when it is a KKT point
+// within "kkt_tolerance"; 0, the default, is none); in "options", "shift_warm_start": true
 // (with "warm_start") starts each row from the previous lambda of the same limit one move
 // later: the horizon shifted by one sample.
 
