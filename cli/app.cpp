@@ -445,7 +445,7 @@ int run_app(int argc, char** argv, std::ostream& out, std::ostream& err, bool er
             verify::compare_remedies(sc, check_settings, verify::default_remedies(sc), threads);
         if (remedy_target != nullptr)
           target::measure_remedies(sc, results, parse_scalar_name(check_settings.scalars.front()),
-                                   *remedy_target, *tools);
+                                   *remedy_target, *tools, threads);
         text = json ? verify::to_json(results).dump(2) + "\n" : reports::to_text(results);
       } else {
         const verify::check_report rep = verify::run_check(sc, check_settings, threads, progress);

@@ -7,6 +7,7 @@
 #include <qmpc/reports/gate.hpp>
 #include <qmpc/target/measure.hpp>
 #include <qmpc/target/recommend.hpp>
+#include <qmpc/verify/remedies.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -134,6 +135,36 @@ TEST(TargetCostRepeatability, TheSameStepCountsTheSameTwice) {
     EXPECT_EQ(a.cases[i].functions, b.cases[i].functions);
   }
   EXPECT_EQ(a.size.code_bytes, b.size.code_bytes);
+}
+
+// Measurements on several threads (qmpc check --remedies --target, qmpc recommend) each compile
+// and run in a directory of their own: the same counts as one after another, each remedy's its
+// own (two-sided rows sweep fewer rows than the seed).
+TEST(TargetCostRepeatability, RemediesMeasuredOnTwoThreadsCountAsOnOne) {
+  const target::toolchain tools = target::find_toolchain();
+  const scenario sc = builtin("double_integrator_constrained.json");
+  const target::target_spec& t = target::find_target("cortex-m4f");
+  std::vector<verify::remedy> remedies;
+  for (const verify::remedy& r : verify::default_remedies(sc))
+    if (r.name == "seed" || r.name == "two-sided rows" || r.name == "relaxation 1.5")
+      remedies.push_back(r);
+  ASSERT_EQ(remedies.size(), 3U);
+  verify::check_settings settings;
+  settings.scalars = {"q15.16"};
+  const std::vector<verify::remedy_result> checked =
+      verify::compare_remedies(sc, settings, remedies, 1);
+  std::vector<verify::remedy_result> one = checked, two = checked;
+  target::measure_remedies(sc, one, parse_scalar_name("q15.16"), t, tools, 1);
+  target::measure_remedies(sc, two, parse_scalar_name("q15.16"), t, tools, 2);
+  for (std::size_t i = 0; i < remedies.size(); ++i) {
+    ASSERT_TRUE(one[i].cost && two[i].cost) << remedies[i].name;
+    EXPECT_TRUE(one[i].cost->bits_match && two[i].cost->bits_match) << remedies[i].name;
+    EXPECT_GT(one[i].cost->instructions, 0U) << remedies[i].name;
+    EXPECT_EQ(one[i].cost->instructions, two[i].cost->instructions) << remedies[i].name;
+    EXPECT_EQ(one[i].cost->modelled_cycles, two[i].cost->modelled_cycles) << remedies[i].name;
+  }
+  EXPECT_NE(one[0].cost->instructions, one[1].cost->instructions);
+  EXPECT_NE(one[1].cost->instructions, one[2].cost->instructions);
 }
 
 // Code beside the step (a function it never runs) moves its counts by less than the gate's 3%.

@@ -7,6 +7,7 @@
 #include <qmpc/core/controller.hpp>
 #include <qmpc/target/export.hpp>
 #include <qmpc/target/measure.hpp>
+#include <qmpc/verify/check.hpp>
 #include <qmpc/verify/runner.hpp>
 
 #include <fmt/format.h>
@@ -456,13 +457,15 @@ measurement measure_step(const scenario& sc_in, const scalar_spec& spec, const t
 }
 
 void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
-                      const scalar_spec& spec, const target_spec& target, const toolchain& tools) {
-  for (verify::remedy_result& r : results) {
+                      const scalar_spec& spec, const target_spec& target, const toolchain& tools,
+                      int threads) {
+  verify::parallel_for(results.size(), threads, [&](std::size_t i) {
+    verify::remedy_result& r = results[i];
     const measurement m = measure_step(verify::with_remedy(sc, r.setting), spec, target, tools);
     const case_cost& most = m.cases.back(); // the loop's step with the most sweeps
     r.cost = verify::remedy_cost{target.name, spec.canonical_name(), most.instructions,
                                  most.modelled_cycles, m.bits_match};
-  }
+  });
 }
 
 } // namespace qmpc::target

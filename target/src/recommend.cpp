@@ -269,26 +269,45 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
     for (const bool warm : {false, true}) {
       const scenario v = at_budget(sc, budget, warm);
       const verify::check_settings cs = candidate_settings(screen_settings, names);
-      const verify::check_report rep = verify::run_check(v, cs, st.threads);
-      // the same candidates from the envelope's samples: accurate only when accurate in all
+      // the scenario's own check and, with the same candidates, one per envelope sample (a
+      // candidate is accurate only when accurate in all): independent checks, one a thread (a
+      // check's reference loop runs before its representations, which threads inside one
+      // check would wait for); the reports in order whatever the thread count
+      std::vector<verify::check_report> checks(1 + static_cast<std::size_t>(r.monte_carlo));
+      const int inner = checks.size() == 1 ? st.threads : 1; // alone, its representations
+      verify::parallel_for(checks.size(), st.threads, [&](std::size_t i) {
+        checks[i] =
+            verify::run_check(i == 0 ? v : draw_from_envelope(v, st.seed, i - 1), cs, inner);
+      });
+      const verify::check_report& rep = checks.front();
       std::vector<double> mc_worst(rep.representations.size(), r.monte_carlo > 0 ? 0.0 : -1.0);
       std::vector<bool> mc_bad(rep.representations.size(), false);
-      for (int i = 0; i < r.monte_carlo; ++i) {
-        const verify::check_report s = verify::run_check(
-            draw_from_envelope(v, st.seed, static_cast<std::uint64_t>(i)), cs, st.threads);
+      for (std::size_t k = 1; k < checks.size(); ++k) {
+        const verify::check_report& s = checks[k];
         for (std::size_t j = 0; j < s.representations.size(); ++j) {
           const verify::representation_check& c = s.representations[j];
           mc_worst[j] = std::max(mc_worst[j], c.worst_move_error);
           if (fails_outright(c) || c.result == verify::verdict::fail) mc_bad[j] = true;
         }
       }
+      std::vector<candidate> judged_here;
+      std::vector<std::size_t> runs; // every candidate that runs is measured, accurate or not
       for (std::size_t j = 0; j < rep.representations.size(); ++j) {
         const verify::representation_check& c = rep.representations[j];
         candidate k = judged(c, budget, warm, budget == r.scenario_budget, st.accuracy);
         k.mc_worst_move_error = mc_worst[j];
         if (r.monte_carlo > 0 && (mc_bad[j] || mc_worst[j] > st.accuracy)) k.accurate = false;
-        if (!fails_outright(c)) { // every candidate that runs is measured, accurate or not
-          k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
+        if (!fails_outright(c)) runs.push_back(judged_here.size());
+        judged_here.push_back(std::move(k));
+      }
+      // each measurement is a compile and a QEMU run of its own (its own scratch directory):
+      // on st.threads threads, the results in the candidates' order
+      verify::parallel_for(runs.size(), st.threads, [&](std::size_t i) {
+        candidate& k = judged_here[runs[i]];
+        k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
+      });
+      for (candidate& k : judged_here) {
+        if (k.cost) {
           for (const case_cost& cc : k.cost->cases) {
             k.instructions = std::max(k.instructions, cc.instructions);
             k.modelled_cycles = std::max(k.modelled_cycles, cc.modelled_cycles);

@@ -122,8 +122,10 @@ nlohmann::json to_json(const measurement& m);
 
 /// Each remedy's step measured on the target in the representation: the instructions of its
 /// closed loop's step with the most sweeps (what qmpc check --remedies --target and qmpc report
-/// --remedies --target show).
+/// --remedies --target show). The remedies are measured on `threads` threads (each measurement
+/// compiles and runs in a scratch directory of its own); the results do not depend on it.
 void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
-                      const scalar_spec& spec, const target_spec& target, const toolchain& tools);
+                      const scalar_spec& spec, const target_spec& target, const toolchain& tools,
+                      int threads = 1);
 
 } // namespace qmpc::target
