@@ -123,5 +123,24 @@ TEST(Scenario, UnknownFieldsAreWarningsThatNameThem) {
   EXPECT_EQ(sc.warnings[0], "f: colour: unknown field, ignored");
 }
 
+// The reader fills every box of an envelope (those it was not given with the scenario's own
+// values); an envelope built in code with a box missing is refused by name, not read past its end.
+TEST(Scenario, AnEnvelopeWithABoxMissingIsRefusedByName) {
+  scenario sc = load_scenario(dir + "/quadcopter_rate.json");
+  ASSERT_TRUE(sc.envelope);
+  const scenario drawn = draw_from_envelope(sc, 1, 0);
+  EXPECT_EQ(drawn.reference.size(), sc.reference.size());
+  sc.envelope->u_prev = {};
+  try {
+    (void)draw_from_envelope(sc, 1, 0);
+    ADD_FAILURE() << "an envelope without u_prev was drawn from";
+  } catch (const scenario_error& e) {
+    EXPECT_NE(std::string(e.what()).find("quadcopter_rate.json: envelope.u_prev: expected min and "
+                                         "max of 3 entries each, found 0 and 0"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 } // namespace
 } // namespace qmpc::test

@@ -165,6 +165,7 @@ TEST(TargetCostRepeatability, RemediesMeasuredOnTwoThreadsCountAsOnOne) {
   }
   EXPECT_NE(one[0].cost->instructions, one[1].cost->instructions);
   EXPECT_NE(one[1].cost->instructions, one[2].cost->instructions);
+  EXPECT_NE(one[0].cost->instructions, one[2].cost->instructions);
 }
 
 // Code beside the step (a function it never runs) moves its counts by less than the gate's 3%.
@@ -240,19 +241,46 @@ TEST(TargetCostInTheGate, MoreSweepsAreARegressionOfTheInstructions) {
 // The recommendation on a small problem: every candidate that runs is measured and computes the
 // host's bits; the fitting ones come first, cheapest first; what fits is accurate and within
 // the period; the summary names the first of them.
+// JSON without the fields that time the run (the only ones a thread count may change)
+nlohmann::json untimed(nlohmann::json j) {
+  if (j.is_object()) {
+    j.erase("seconds");
+    for (auto& [key, value] : j.items()) value = untimed(value);
+  } else if (j.is_array()) {
+    for (auto& value : j) value = untimed(value);
+  }
+  return j;
+}
+
+// On the constrained Wang example with an envelope for its reference and two Monte-Carlo samples:
+// the ranking, each candidate's measurement its own, and the same answer on one thread as on two
+// (the checks of a budget and the measurements run one a thread).
 TEST(TargetRecommend, RanksMeasuredCandidatesAndSaysWhy) {
+  nlohmann::json doc;
+  std::ifstream(std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2_constrained.json") >> doc;
+  doc["envelope"] = {{"reference", {{"min", {0.5}}, {"max", {1.5}}}}};
+  const std::string file =
+      std::string(QMPC_TEST_TMP) + "/wang_envelope_" + std::to_string(getpid()) + ".json";
+  std::ofstream(file) << doc.dump();
+  const scenario sc = load_scenario(file);
+  std::filesystem::remove(file);
+  ASSERT_TRUE(sc.envelope);
   target::recommend_settings st;
   st.target = "cortex-m4f";
-  st.monte_carlo = 0;
+  st.monte_carlo = 2;
   st.threads = 2;
-  const target::recommendation r =
-      target::recommend(builtin("wang_example_1_2_constrained.json"), st);
+  const target::recommendation r = target::recommend(sc, st);
   ASSERT_FALSE(r.candidates.empty());
+  EXPECT_EQ(r.monte_carlo, 2);
+  st.threads = 1;
+  EXPECT_EQ(untimed(target::to_json(target::recommend(sc, st))), untimed(target::to_json(r)));
   bool seen_unfit = false;
   double last = 0;
   for (const target::candidate& k : r.candidates) {
+    EXPECT_GE(k.mc_worst_move_error, 0) << k.scalar; // judged on the samples too
     if (k.cost) {
       EXPECT_TRUE(k.cost->bits_match) << k.scalar;
+      EXPECT_EQ(k.cost->representation, parse_scalar_name(k.scalar).canonical_name());
     }
     EXPECT_EQ(k.fits, k.accurate && k.cost && k.cost->bits_match && k.period_share <= 1)
         << k.scalar;

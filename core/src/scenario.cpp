@@ -17,6 +17,7 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace qmpc {
 namespace {
@@ -472,6 +473,19 @@ scenario draw_from_envelope(const scenario& sc, std::uint64_t seed, std::uint64_
     return v;
   };
   const scenario_envelope& e = *sc.envelope;
+  const plant_model& m = sc.problem.model;
+  // every box whole (the reader fills a box it was not given with the scenario's own values; a
+  // scenario built in code must do the same)
+  for (const auto& [box, field, size] :
+       {std::tuple{&e.state, "envelope.state", m.states()},
+        std::tuple{&e.state_increment, "envelope.state_increment", m.states()},
+        std::tuple{&e.reference, "envelope.reference", m.outputs()},
+        std::tuple{&e.u_prev, "envelope.u_prev", m.inputs()}})
+    if (box->min.size() != size || box->max.size() != size)
+      throw scenario_error(sc.file, field,
+                           "expected min and max of " + std::to_string(size) +
+                               " entries each, found " + std::to_string(box->min.size()) + " and " +
+                               std::to_string(box->max.size()));
   scenario out = sc;
   const vector<double> xm = draw(e.state);
   const vector<double> dxm = draw(e.state_increment);

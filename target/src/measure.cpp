@@ -7,6 +7,7 @@
 #include <qmpc/core/controller.hpp>
 #include <qmpc/target/export.hpp>
 #include <qmpc/target/measure.hpp>
+#include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
 #include <qmpc/verify/runner.hpp>
 
@@ -416,6 +417,8 @@ measurement measure_step(const scenario& sc_in, const scalar_spec& spec, const t
   for (const auto& command : {compile_command(tools, t, dir.path(), options.extra_flags),
                               link_command(tools, t, dir.path())}) {
     const process_result built = run_process(command);
+    // a stop (SIGINT, SIGTERM) reaches the compiler too: say the stop, not its failure
+    verify::throw_if_cancelled();
     if (built.exit_code != 0)
       throw toolchain_error(
           fmt::format("{} for {} failed: {}", command.front(), t.name, first_line(built.output)));
@@ -426,6 +429,7 @@ measurement measure_step(const scenario& sc_in, const scalar_spec& spec, const t
        "-semihosting", "-kernel", (dir.path() / "step.elf").string(), "-plugin",
        (fs::path(tools.target_dir) / "qmpc_qemu_count.so").string() + ",out=" + counts.string()},
       120);
+  verify::throw_if_cancelled();
   if (ran.exit_code != 0 || ran.output.find("done\n") == std::string::npos)
     throw toolchain_error(fmt::format("the step on {} ({}) did not finish: exit {}, '{}'", t.name,
                                       t.machine, ran.exit_code, first_line(ran.output)));
@@ -466,6 +470,7 @@ void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& re
     r.cost = verify::remedy_cost{target.name, spec.canonical_name(), most.instructions,
                                  most.modelled_cycles, m.bits_match};
   });
+  verify::throw_if_cancelled(); // a stop during the last measurement writes nothing
 }
 
 } // namespace qmpc::target

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -29,6 +30,9 @@ process_result run_process(const std::vector<std::string>& argv, int timeout_sec
     throw toolchain_error(argv.front() + ": could not start (" + std::strerror(errno) + ")");
   }
   if (pid == 0) { // the child: both streams into the pipe, stdin from /dev/null
+    // killed when the thread that started it ends: a qmpc that a second signal ended at once
+    // (its handler resets) leaves no compiler or QEMU running (the thread waits for its child)
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
     const int null = open("/dev/null", O_RDONLY);
     if (null >= 0) dup2(null, 0);
     dup2(fds[1], 1);

@@ -3,6 +3,7 @@
 #include <qmpc/proofs/certify.hpp>
 #include <qmpc/target/export.hpp>
 #include <qmpc/target/recommend.hpp>
+#include <qmpc/verify/cancel.hpp>
 #include <qmpc/verify/check.hpp>
 
 #include <fmt/format.h>
@@ -253,7 +254,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   r.accuracy = st.accuracy;
   r.require_proven = st.require_proven;
   r.scenario_budget = sc.problem.solver.max_sweeps;
-  r.monte_carlo = sc.envelope ? st.monte_carlo : 0;
+  r.monte_carlo = sc.envelope ? std::max(0, st.monte_carlo) : 0;
   r.seed = st.seed;
   r.compiler = tools.cxx_version;
   r.qemu = tools.qemu_version;
@@ -272,24 +273,35 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
       // the scenario's own check and, with the same candidates, one per envelope sample (a
       // candidate is accurate only when accurate in all): independent checks, one a thread (a
       // check's reference loop runs before its representations, which threads inside one
-      // check would wait for); the reports in order whatever the thread count
-      std::vector<verify::check_report> checks(1 + static_cast<std::size_t>(r.monte_carlo));
-      const int inner = checks.size() == 1 ? st.threads : 1; // alone, its representations
-      verify::parallel_for(checks.size(), st.threads, [&](std::size_t i) {
-        checks[i] =
-            verify::run_check(i == 0 ? v : draw_from_envelope(v, st.seed, i - 1), cs, inner);
+      // check would wait for), the threads left over inside each; of a sample's check only
+      // what the candidates are judged by is kept (per representation the worst move error and
+      // whether it failed), in order whatever the thread count
+      const std::size_t jobs = 1 + static_cast<std::size_t>(r.monte_carlo);
+      const int threads = std::max(1, st.threads);
+      const int outer =
+          static_cast<int>(std::min<std::size_t>(jobs, static_cast<std::size_t>(threads)));
+      const int inner = std::max(1, threads / outer); // the rest, inside each check
+      verify::check_report rep;
+      std::vector<std::vector<std::pair<double, bool>>> sample(jobs - 1);
+      verify::parallel_for(jobs, threads, [&](std::size_t i) {
+        if (i == 0) {
+          rep = verify::run_check(v, cs, inner);
+          return;
+        }
+        const verify::check_report s =
+            verify::run_check(draw_from_envelope(v, st.seed, i - 1), cs, inner);
+        for (const verify::representation_check& c : s.representations)
+          sample[i - 1].emplace_back(c.worst_move_error,
+                                     fails_outright(c) || c.result == verify::verdict::fail);
       });
-      const verify::check_report& rep = checks.front();
+      verify::throw_if_cancelled();
       std::vector<double> mc_worst(rep.representations.size(), r.monte_carlo > 0 ? 0.0 : -1.0);
       std::vector<bool> mc_bad(rep.representations.size(), false);
-      for (std::size_t k = 1; k < checks.size(); ++k) {
-        const verify::check_report& s = checks[k];
-        for (std::size_t j = 0; j < s.representations.size(); ++j) {
-          const verify::representation_check& c = s.representations[j];
-          mc_worst[j] = std::max(mc_worst[j], c.worst_move_error);
-          if (fails_outright(c) || c.result == verify::verdict::fail) mc_bad[j] = true;
+      for (const auto& s : sample)
+        for (std::size_t j = 0; j < s.size(); ++j) {
+          mc_worst[j] = std::max(mc_worst[j], s[j].first);
+          if (s[j].second) mc_bad[j] = true;
         }
-      }
       std::vector<candidate> judged_here;
       std::vector<std::size_t> runs; // every candidate that runs is measured, accurate or not
       for (std::size_t j = 0; j < rep.representations.size(); ++j) {
@@ -306,6 +318,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
         candidate& k = judged_here[runs[i]];
         k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
       });
+      verify::throw_if_cancelled();
       for (candidate& k : judged_here) {
         if (k.cost) {
           for (const case_cost& cc : k.cost->cases) {
