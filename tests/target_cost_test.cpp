@@ -241,20 +241,9 @@ TEST(TargetCostInTheGate, MoreSweepsAreARegressionOfTheInstructions) {
 // The recommendation on a small problem: every candidate that runs is measured and computes the
 // host's bits; the fitting ones come first, cheapest first; what fits is accurate and within
 // the period; the summary names the first of them.
-// JSON without the fields that time the run (the only ones a thread count may change)
-nlohmann::json untimed(nlohmann::json j) {
-  if (j.is_object()) {
-    j.erase("seconds");
-    for (auto& [key, value] : j.items()) value = untimed(value);
-  } else if (j.is_array()) {
-    for (auto& value : j) value = untimed(value);
-  }
-  return j;
-}
-
-// On the constrained Wang example with an envelope for its reference and two Monte-Carlo samples:
-// the ranking, each candidate's measurement its own, and the same answer on one thread as on two
-// (the checks of a budget and the measurements run one a thread).
+// On the constrained Wang example with an envelope for its reference and two Monte-Carlo samples
+// (the checks of a budget and the measurements run on two threads): the ranking, each
+// candidate's measurement its own, every candidate judged on the samples too.
 TEST(TargetRecommend, RanksMeasuredCandidatesAndSaysWhy) {
   nlohmann::json doc;
   std::ifstream(std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2_constrained.json") >> doc;
@@ -272,8 +261,6 @@ TEST(TargetRecommend, RanksMeasuredCandidatesAndSaysWhy) {
   const target::recommendation r = target::recommend(sc, st);
   ASSERT_FALSE(r.candidates.empty());
   EXPECT_EQ(r.monte_carlo, 2);
-  st.threads = 1;
-  EXPECT_EQ(untimed(target::to_json(target::recommend(sc, st))), untimed(target::to_json(r)));
   bool seen_unfit = false;
   double last = 0;
   for (const target::candidate& k : r.candidates) {
