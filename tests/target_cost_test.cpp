@@ -238,21 +238,16 @@ TEST(TargetCostInTheGate, MoreSweepsAreARegressionOfTheInstructions) {
   fs::remove_all(dir);
 }
 
-// The recommendation on a small problem: every candidate that runs is measured and computes the
-// host's bits; the fitting ones come first, cheapest first; what fits is accurate and within
-// the period; the summary names the first of them.
-// On the constrained Wang example with an envelope for its reference and two Monte-Carlo samples
-// (the checks of a budget and the measurements run on two threads): the ranking, each
-// candidate's measurement its own, every candidate judged on the samples too.
+// The recommendation on a small problem, the constrained Wang example with an envelope for its
+// reference and two Monte-Carlo samples (a budget's checks and the measurements run on two
+// threads): every candidate that runs is measured in its own representation and computes the
+// host's bits, and is judged on the samples too; the fitting ones come first, cheapest first;
+// what fits is accurate and within the period; the summary names the first of them.
 TEST(TargetRecommend, RanksMeasuredCandidatesAndSaysWhy) {
   nlohmann::json doc;
   std::ifstream(std::string(QMPC_SCENARIO_DIR) + "/wang_example_1_2_constrained.json") >> doc;
   doc["envelope"] = {{"reference", {{"min", {0.5}}, {"max", {1.5}}}}};
-  const std::string file =
-      std::string(QMPC_TEST_TMP) + "/wang_envelope_" + std::to_string(getpid()) + ".json";
-  std::ofstream(file) << doc.dump();
-  const scenario sc = load_scenario(file);
-  std::filesystem::remove(file);
+  const scenario sc = parse_scenario(doc.dump(), "wang_envelope.json");
   ASSERT_TRUE(sc.envelope);
   target::recommend_settings st;
   st.target = "cortex-m4f";

@@ -313,8 +313,8 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
         judged_here.push_back(std::move(k));
       }
       // each measurement is a compile and a QEMU run of its own (its own scratch directory):
-      // on st.threads threads, the results in the candidates' order
-      verify::parallel_for(runs.size(), st.threads, [&](std::size_t i) {
+      // on the same threads, the results in the candidates' order
+      verify::parallel_for(runs.size(), threads, [&](std::size_t i) {
         candidate& k = judged_here[runs[i]];
         k.cost = measure_step(v, parse_scalar_name(k.scalar), t, tools);
       });
