@@ -1,8 +1,19 @@
 # Unity builds (the presets turn them on) pay where a library's sources share heavy
-# instantiations; a test program's sources share little and compile better in parallel, one
-# by one (measured: the numeric tests, five sources then, as one unity source, 277 s under
-# the sanitizers).
+# instantiations. A test program's sources share less; what decides is the compiler. GCC
+# instantiates, in every source that uses the precompiled header, the templates that the
+# header's inline functions name (gtest's, RapidCheck's, the JSON library's...): about 5000
+# functions, 1.9 s before the first line of the test. So with GCC each test program is one
+# unity source (QMPC_TEST_UNITY): a from-scratch release build's compile jobs took 376 s
+# against 404 s. Clang does that work once, in the header (-fpch-instantiate-templates, which
+# CMake passes): the sanitizer build's test sources took 173 s as one a program against 177 s
+# one by one, so there they stay apart and an edit recompiles one source.
 set(CMAKE_UNITY_BUILD OFF)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(qmpc_test_unity_default ON)
+else()
+  set(qmpc_test_unity_default OFF)
+endif()
+option(QMPC_TEST_UNITY "Compile each test program as one source" ${qmpc_test_unity_default})
 find_package(GTest REQUIRED)
 find_package(rapidcheck REQUIRED)
 
@@ -60,6 +71,9 @@ target_link_libraries(qmpc_test_support PRIVATE qmpc_build_flags GTest::gtest GT
 target_compile_options(qmpc_test_support PRIVATE ${QMPC_TEST_OPTIMIZATION})
 target_link_libraries(qmpc_test_support PRIVATE qmpc_shared_host_step)
 target_precompile_headers(qmpc_test_support REUSE_FROM qmpc_test_pch)
+if(QMPC_TEST_UNITY)
+  set_target_properties(qmpc_test_support PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 set_target_properties(qmpc_test_support PROPERTIES QMPC_NO_FUZZ_COVERAGE ON)
 
 # qmpc_test(NAME [COST N] [SHARDS N] [HEAVY] SOURCES...): ctest runs the program in SHARDS
@@ -82,6 +96,9 @@ function(qmpc_test name)
   endif()
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   set_target_properties(${name} PROPERTIES QMPC_NO_FUZZ_COVERAGE ON) # never fuzzed
+  if(QMPC_TEST_UNITY)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(${name} PRIVATE qmpc_build_flags GTest::gtest_main GTest::gmock
                         rapidcheck rapidcheck_gtest qmpc_test_support ${qmpc_test_libs})
@@ -125,19 +142,20 @@ add_test(NAME install.find_package_consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -DCXX=${CMAKE_CXX_COMPILER}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 
-qmpc_test(core_tests core_test.cpp)
-qmpc_test(hildreth_tests hildreth_typed_test.cpp)
+# A program per area, not per source: with GCC each program is one unity source, and each saves
+# the 1.9 s that every source pays for the precompiled header (see the top of this file).
+# The model, the step in every representation, the scenarios and the archetype scalar:
+qmpc_test(core_tests core_test.cpp hildreth_typed_test.cpp scenario_test.cpp archetype_test.cpp)
 qmpc_test(no_malloc_tests no_malloc_test.cpp) # its own program: it replaces operator new
-qmpc_test(scenario_tests scenario_test.cpp)
 qmpc_test(verification_tests COST 30 SHARDS 2 verification_test.cpp verification_properties_test.cpp remedies_test.cpp)
 qmpc_test(twin_loop_tests COST 20 SHARDS 2 twin_loop_test.cpp dual_update_test.cpp support/typed_runner.cpp)
 
 if(QMPC_BUILD_CLI)
-  qmpc_test(cli_tests COST 100 SHARDS 3 cli_test.cpp process_test.cpp)
+  # the command line: its commands, the catalogue of bad inputs, the output module, processes
+  qmpc_test(cli_tests COST 100 SHARDS 3 cli_test.cpp bad_input_test.cpp output_test.cpp
+            process_test.cpp)
   add_dependencies(cli_tests qmpc)
-  qmpc_test(bad_input_tests bad_input_test.cpp)
   qmpc_test(report_tests COST 45 SHARDS 2 report_test.cpp)
-  qmpc_test(output_tests output_test.cpp)
   qmpc_test(gate_tests COST 40 SHARDS 2 gate_test.cpp)
   qmpc_test(target_tests target_test.cpp)
   qmpc_test(proofs_tests COST 95 SHARDS 4 proofs_test.cpp)
@@ -244,8 +262,7 @@ if(NOT QMPC_TARGET_TESTS STREQUAL "OFF")
   endif()
 endif()
 
-# ---- genericity ---------------------------------------------------------------------------------
-qmpc_test(archetype_tests archetype_test.cpp)
+# ---- genericity (the archetype scalar's test is one of core_tests) -----------------------------
 
 # Each compile-fail case must fail to compile with its readable message (PASS_REGULAR_EXPRESSION:
 # the exit code is ignored, the message must be there) and compile without QMPC_COMPILE_FAIL

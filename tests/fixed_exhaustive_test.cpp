@@ -62,10 +62,10 @@ std::int64_t to_i64(const Int& v) {
   return static_cast<std::int64_t>(v);
 }
 
-enum class op { add, sub, mul, div };
+enum class binary_op { add, sub, mul, div };
 
 template <class Case>
-void check_all_pairs(op o) {
+void check_all_pairs(binary_op o) {
   using T = typename Case::T;
   using Int = typename Case::Int;
   using O = typename T::overflow;
@@ -86,19 +86,19 @@ void check_all_pairs(op o) {
       expected<Int> want{0, false};
       bool dz = false;
       switch (o) {
-      case op::add:
+      case binary_op::add:
         got = x + y;
         want = reduce<O>(Int(A + B), bits);
         break;
-      case op::sub:
+      case binary_op::sub:
         got = x - y;
         want = reduce<O>(Int(A - B), bits);
         break;
-      case op::mul:
+      case binary_op::mul:
         got = x * y;
         want = reduce<O>(round_rational<R>(Int(A * B), one_lsb_scale), bits);
         break;
-      case op::div:
+      case binary_op::div:
         got = x / y;
         if (b == 0) {
           dz = true;
@@ -126,10 +126,10 @@ void check_all_pairs(op o) {
   EXPECT_EQ(mismatches, 0U);
 }
 
-TYPED_TEST(FixedExhaustive, Addition) { check_all_pairs<TypeParam>(op::add); }
-TYPED_TEST(FixedExhaustive, Subtraction) { check_all_pairs<TypeParam>(op::sub); }
-TYPED_TEST(FixedExhaustive, Multiplication) { check_all_pairs<TypeParam>(op::mul); }
-TYPED_TEST(FixedExhaustive, Division) { check_all_pairs<TypeParam>(op::div); }
+TYPED_TEST(FixedExhaustive, Addition) { check_all_pairs<TypeParam>(binary_op::add); }
+TYPED_TEST(FixedExhaustive, Subtraction) { check_all_pairs<TypeParam>(binary_op::sub); }
+TYPED_TEST(FixedExhaustive, Multiplication) { check_all_pairs<TypeParam>(binary_op::mul); }
+TYPED_TEST(FixedExhaustive, Division) { check_all_pairs<TypeParam>(binary_op::div); }
 
 TYPED_TEST(FixedExhaustive, NegationAndAbs) {
   using T = typename TypeParam::T;

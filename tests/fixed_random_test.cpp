@@ -38,7 +38,7 @@ public:
 TYPED_TEST_SUITE(FixedRandom, wide_formats, format_names);
 
 template <class T>
-std::vector<std::int64_t> operands(std::mt19937_64& rng, int count) {
+std::vector<std::int64_t> random_raws(std::mt19937_64& rng, int count) {
   const auto lo = static_cast<std::int64_t>(T::min_raw);
   const auto hi = static_cast<std::int64_t>(T::max_raw);
   std::vector<std::int64_t> v = {lo, lo + 1, hi, hi - 1, -1, 0, 1, 2, -2};
@@ -61,7 +61,7 @@ TYPED_TEST(FixedRandom, ArithmeticMatchesExactReference) {
   using R = typename T::rounding;
   using O = typename T::overflow;
   std::mt19937_64 rng(test_seed(std::string("FixedRandom.") + T::format_name()));
-  const auto xs = operands<T>(rng, 160);
+  const auto xs = random_raws<T>(rng, 160);
   const big scale = pow2<big>(T::fraction_bits);
   for (const std::int64_t a : xs) {
     for (const std::int64_t b : xs) {
@@ -105,7 +105,7 @@ TYPED_TEST(FixedRandom, ToDoubleRoundsPerPolicy) {
   using T = TypeParam;
   using R = typename T::rounding;
   std::mt19937_64 rng(test_seed(std::string("FixedRandom.ToDouble.") + T::format_name()));
-  for (const std::int64_t a : operands<T>(rng, 4000)) {
+  for (const std::int64_t a : random_raws<T>(rng, 4000)) {
     const big A = a;
     const big mag = A < 0 ? big(-A) : A;
     const int width = mag == 0 ? 0 : static_cast<int>(boost::multiprecision::msb(mag)) + 1;
@@ -130,7 +130,7 @@ TYPED_TEST(FixedRandom, SqrtIsCorrectlyRounded) {
   using T = TypeParam;
   using R = typename T::rounding;
   std::mt19937_64 rng(test_seed(std::string("FixedRandom.Sqrt.") + T::format_name()));
-  for (std::int64_t a : operands<T>(rng, 2000)) {
+  for (std::int64_t a : random_raws<T>(rng, 2000)) {
     if (a < 0) a = a == static_cast<std::int64_t>(T::min_raw) ? 0 : -a;
     const big n = big(a) * pow2<big>(T::fraction_bits); // sqrt(a 2^F) in LSB units
     const big r = boost::multiprecision::sqrt(n);       // floor

@@ -39,17 +39,17 @@ make_typed_runner(const scalar_spec& spec, const controller_offline& off,
 
 int same_loops(const scenario& sc, verify::controller_runner& a_run,
                verify::controller_runner& b_run, const std::string& what) {
-  using R = reference;
   const closed_loop_setup setup = closed_loop_from(sc, sc.steps);
-  const vector<R> xm_prev = matrix_cast<R>(setup.xm_prev);
-  const vector<R> u_prev = matrix_cast<R>(setup.u_prev);
-  const vector<R> r = matrix_cast<R>(setup.reference);
+  const vector<reference> xm_prev = matrix_cast<reference>(setup.xm_prev);
+  const vector<reference> u_prev = matrix_cast<reference>(setup.u_prev);
+  const vector<reference> r = matrix_cast<reference>(setup.reference);
   a_run.start(xm_prev, u_prev, r);
   b_run.start(xm_prev, u_prev, r);
   int same = 0;
   verify::step_record a, b;
-  run_plant_loop<R>(
-      sc.problem, setup, [&](int k, const vector<R>& xm, const vector<R>&, const vector<R>&) {
+  run_plant_loop<reference>(
+      sc.problem, setup,
+      [&](int k, const vector<reference>& xm, const vector<reference>&, const vector<reference>&) {
         a_run.step(xm, a);
         b_run.step(xm, b);
         const bool equal = a.dU == b.dU && a.lambda == b.lambda && a.u == b.u && a.du == b.du &&
