@@ -195,10 +195,9 @@ void check_problem(const generated& g) {
       R t_inf = 0;
       for (Eigen::Index i = 0; i < ad.T.rows(); ++i)
         t_inf = std::max(t_inf, R(ad.T.row(i).cwiseAbs().sum()));
-      const Eigen::SelfAdjointEigenSolver<matrix<double>> eig(matrix_cast<double>(exact.E));
       const double l1 = w64.lambda.lpNorm<1>() + d(R(opt.lambda.cwiseAbs().sum()));
       const double bound = std::sqrt(l1 * d(t_inf) * std::sqrt(g.pb.solver.tolerance) /
-                                     eig.eigenvalues().minCoeff());
+                                     smallest_eigenvalue(matrix_cast<double>(exact.E)));
       const double dist = d(max_abs_diff(matrix_cast<R>(w64.dU), opt.x));
       if (dist > bound * (1 + 1e-6) + 1e-7) fail("a converged answer beyond its bound", "f64");
     }

@@ -74,8 +74,7 @@ RC_GTEST_PROP(VerificationProperties, ConvergedMeansWithinTheToleranceBound, ())
   const matrix<R> T = e.data.T;
   R t_inf = 0;
   for (Eigen::Index i = 0; i < T.rows(); ++i) t_inf = std::max(t_inf, R(T.row(i).cwiseAbs().sum()));
-  const Eigen::SelfAdjointEigenSolver<matrix<double>> eig(matrix_cast<double>(e.qp.E));
-  const double lmin = eig.eigenvalues().minCoeff();
+  const double lmin = smallest_eigenvalue(matrix_cast<double>(e.qp.E));
   const double l1 = res.lambda.lpNorm<1>() + d(R(e.opt.lambda.cwiseAbs().sum()));
   const double bound = std::sqrt(l1 * d(t_inf) * std::sqrt(c.pb.solver.tolerance) / lmin);
   const double dist = d(R((matrix_cast<R>(res.dU) - e.opt.x).cwiseAbs().maxCoeff()));

@@ -10,7 +10,18 @@
 #include <qmpc/core/kkt.hpp>
 #include <qmpc/core/qp.hpp>
 
+#include <Eigen/Eigenvalues>
+
+#include <stdexcept>
+
 namespace qmpc {
+
+double smallest_eigenvalue(const matrix<double>& symmetric) {
+  if (symmetric.size() == 0) throw std::invalid_argument("smallest_eigenvalue: an empty matrix");
+  return Eigen::SelfAdjointEigenSolver<matrix<double>>(symmetric, Eigen::EigenvaluesOnly)
+      .eigenvalues()
+      .minCoeff();
+}
 
 using R = reference;
 

@@ -8,8 +8,6 @@
 #include <qmpc/numerics/qvalue.hpp>
 #include <qmpc/numerics/reference.hpp>
 
-#include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <array>
 #include <cfloat>
@@ -514,8 +512,7 @@ rational eigen_floor(const rmatrix& E) {
   Eigen::MatrixXd e(E.rows, E.cols);
   for (int i = 0; i < E.rows; ++i)
     for (int j = 0; j < E.cols; ++j) e(i, j) = to_double(E(i, j));
-  const double lo =
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(e, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  const double lo = smallest_eigenvalue(e);
   rational mu = round_down(rational(lo * (1 - 1e-9)), 64);
   while (mu > 0 && !eigen_lower_bound(E, mu)) mu /= 2;
   return mu;

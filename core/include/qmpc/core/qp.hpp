@@ -105,6 +105,11 @@ void require_well_posed(const Eigen::LLT<matrix<S>>& llt) {
                                std::to_string(rc) + ", below 1e-14)");
 }
 
+/// The smallest eigenvalue of a symmetric matrix in double: E's, in the bound on a converged
+/// answer's distance from the optimum. Compiled once, in core/src/reference.cpp (the solver is a
+/// heavy instantiation).
+double smallest_eigenvalue(const matrix<double>& symmetric);
+
 // Compiled once, in core/src/reference.cpp: the 50-digit instantiations are heavy.
 extern template qp_structure<reference> build_qp<reference>(const mpc_problem&);
 extern template qp_instance<reference> instantiate<reference>(const qp_structure<reference>&,
