@@ -4,6 +4,7 @@
 #include "report_internal.hpp"
 
 #include <qmpc/proofs/certify.hpp>
+#include <qmpc/target/measure.hpp>
 
 #include <fmt/format.h>
 
@@ -367,7 +368,10 @@ doc::table remedies_table(const json& rem) {
   t.header = {"setting", "repr.",       "sweeps needed (median)",
               "(worst)", "move error",  "du viol.",
               "u viol.", "budget hits", "verdict"};
-  if (measured) t.header.push_back("instructions");
+  if (measured) {
+    t.header.push_back("instructions");
+    t.header.push_back("us (model)");
+  }
   for (const json& r : rem) {
     const json& need = r.at("sweeps_needed");
     for (const json& c : r.at("representations")) {
@@ -382,10 +386,11 @@ doc::table remedies_table(const json& rem) {
                                       c.at("verdict").get<std::string>()};
       if (measured) {
         const json& cost = r.at("target_cost");
-        row.push_back(!cost.is_null() && cost.at("representation") == c.at("scalar")
-                          ? integer(cost.at("instructions")) +
-                                (cost.at("bits_match") == true ? "" : " (bits differ)")
-                          : "-");
+        const bool this_one = !cost.is_null() && cost.at("representation") == c.at("scalar");
+        row.push_back(this_one ? integer(cost.at("instructions")) +
+                                     (cost.at("bits_match") == true ? "" : " (bits differ)")
+                               : "-");
+        row.push_back(this_one ? num(cost.at("step_us_modelled"), "{:.0f}") : "-");
       }
       t.rows.push_back(std::move(row));
     }
@@ -400,7 +405,13 @@ doc::table remedies_table(const json& rem) {
     t.caption += " Instructions: the step's exact count on " +
                  cost.at("target").get<std::string>() + " (QEMU) in " +
                  cost.at("representation").get<std::string>() + ", at " +
-                 cost.at("case").get<std::string>() + " of each setting's own closed loop.";
+                 cost.at("case").get<std::string>() +
+                 " of each setting's own closed loop; us (model): its cycles as modelled from "
+                 "ARM's instruction timing tables, at the typical clock of " +
+                 num(cost.at("clock_mhz"), "{:g}") + " MHz.";
+  } else {
+    t.caption += " The step's cost on a target: --target (" + target::target_names() +
+                 ") adds each setting's exact instruction count and modelled time.";
   }
   return t;
 }

@@ -467,8 +467,8 @@ void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& re
     verify::remedy_result& r = results[i];
     const measurement m = measure_step(verify::with_remedy(sc, r.setting), spec, target, tools);
     const case_cost& most = m.cases.back(); // the loop's step with the most sweeps
-    r.cost = verify::remedy_cost{target.name, spec.canonical_name(), most.instructions,
-                                 most.modelled_cycles, m.bits_match};
+    r.cost = verify::remedy_cost{target.name,          spec.canonical_name(),    most.instructions,
+                                 most.modelled_cycles, target.typical_clock_mhz, m.bits_match};
   });
   verify::throw_if_cancelled(); // a stop during the last measurement writes nothing
 }

@@ -119,6 +119,8 @@ nlohmann::json to_json(const std::vector<remedy_result>& results) {
               {"case", "the closed loop's step with the most sweeps"},
               {"instructions", r.cost->instructions},
               {"modelled_cycles", r.cost->modelled_cycles},
+              {"clock_mhz", r.cost->clock_mhz},
+              {"step_us_modelled", r.cost->modelled_cycles / r.cost->clock_mhz},
               {"bits_match", r.cost->bits_match}};
     out.push_back({{"setting", r.setting.name},
                    {"options", r.report.options},

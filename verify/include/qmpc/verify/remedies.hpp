@@ -36,8 +36,9 @@ struct remedy_cost {
   std::string target;
   std::string representation;
   std::uint64_t instructions = 0;
-  double modelled_cycles = 0;
-  bool bits_match = false; ///< the target computed the host's bits
+  double modelled_cycles = 0; ///< from ARM's instruction timing tables
+  double clock_mhz = 0;       ///< the target's typical clock: the modelled time is cycles / clock
+  bool bits_match = false;    ///< the target computed the host's bits
 };
 
 struct remedy_result {
