@@ -110,7 +110,8 @@ std::string run_report(report_request request, std::ostream& out, std::ostream& 
           verify::compare_remedies(sc, remedy_settings, verify::default_remedies(sc), threads);
       if (tools)
         target::measure_remedies(sc, results, parse_scalar_name(s.scalars.front()),
-                                 target::find_target(request.target), *tools, threads);
+                                 target::find_target(request.target), *tools, threads,
+                                 request.clock_mhz);
       report["scenarios"][i]["remedies"] = verify::to_json(results);
       report["scenarios"][i]["provenance"]["remedies"] =
           tools ? "measured: each setting's closed loop judged in 50 digits, and its step counted "

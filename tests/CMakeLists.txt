@@ -4,9 +4,10 @@
 # header's inline functions name (gtest's, RapidCheck's, the JSON library's...): about 5000
 # functions, 1.9 s before the first line of the test. So with GCC each test program is one
 # unity source (QMPC_TEST_UNITY): a from-scratch release build's compile jobs took 376 s
-# against 404 s. Clang does that work once, in the header (-fpch-instantiate-templates, which
-# CMake passes): the sanitizer build's test sources took 173 s as one a program against 177 s
-# one by one, so there they stay apart and an edit recompiles one source.
+# against 404 s (before the programs below were merged). Clang does that work once, in the
+# header (-fpch-instantiate-templates, which CMake passes): the sanitizer build's test sources
+# took 173 s as one source a program against 177 s one by one, so there they stay apart and an
+# edit recompiles one source.
 set(CMAKE_UNITY_BUILD OFF)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set(qmpc_test_unity_default ON)

@@ -587,7 +587,7 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
   EXPECT_NE(text.substr(two_line, text.find('\n', two_line + 1) - two_line).find(" 2857"),
             std::string::npos)
       << text;
-  EXPECT_NE(text.find("at the typical clock of 168 MHz"), std::string::npos) << text;
+  EXPECT_NE(text.find("timing tables, at a clock of 168 MHz."), std::string::npos) << text;
   const nlohmann::json j = verify::to_json(r);
   EXPECT_EQ(j[1].at("target_cost").at("instructions"), 457890);
   EXPECT_EQ(j[1].at("target_cost").at("clock_mhz"), 168);

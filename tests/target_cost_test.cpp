@@ -162,6 +162,7 @@ TEST(TargetCostRepeatability, RemediesMeasuredOnTwoThreadsCountAsOnOne) {
     EXPECT_GT(one[i].cost->instructions, 0U) << remedies[i].name;
     EXPECT_EQ(one[i].cost->instructions, two[i].cost->instructions) << remedies[i].name;
     EXPECT_EQ(one[i].cost->modelled_cycles, two[i].cost->modelled_cycles) << remedies[i].name;
+    EXPECT_EQ(one[i].cost->clock_mhz, 168) << remedies[i].name; // the M4F's typical clock
   }
   EXPECT_NE(one[0].cost->instructions, one[1].cost->instructions);
   EXPECT_NE(one[1].cost->instructions, one[2].cost->instructions);

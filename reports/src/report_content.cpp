@@ -390,7 +390,7 @@ doc::table remedies_table(const json& rem) {
         row.push_back(this_one ? integer(cost.at("instructions")) +
                                      (cost.at("bits_match") == true ? "" : " (bits differ)")
                                : "-");
-        row.push_back(this_one ? num(cost.at("step_us_modelled"), "{:.0f}") : "-");
+        row.push_back(this_one ? num(cost.at("step_us_modelled"), "{:.1f}") : "-");
       }
       t.rows.push_back(std::move(row));
     }
@@ -407,7 +407,7 @@ doc::table remedies_table(const json& rem) {
                  cost.at("representation").get<std::string>() + ", at " +
                  cost.at("case").get<std::string>() +
                  " of each setting's own closed loop; us (model): its cycles as modelled from "
-                 "ARM's instruction timing tables, at the typical clock of " +
+                 "ARM's instruction timing tables, at a clock of " +
                  num(cost.at("clock_mhz"), "{:g}") + " MHz.";
   } else {
     t.caption += " The step's cost on a target: --target (" + target::target_names() +

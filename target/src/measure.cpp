@@ -462,13 +462,16 @@ measurement measure_step(const scenario& sc_in, const scalar_spec& spec, const t
 
 void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
                       const scalar_spec& spec, const target_spec& target, const toolchain& tools,
-                      int threads) {
+                      int threads, std::optional<double> clock_mhz) {
+  const double clock = clock_mhz.value_or(target.typical_clock_mhz);
+  if (!(clock > 0)) throw std::invalid_argument("measure_remedies: a clock above 0 MHz");
   verify::parallel_for(results.size(), threads, [&](std::size_t i) {
     verify::remedy_result& r = results[i];
     const measurement m = measure_step(verify::with_remedy(sc, r.setting), spec, target, tools);
     const case_cost& most = m.cases.back(); // the loop's step with the most sweeps
-    r.cost = verify::remedy_cost{target.name,          spec.canonical_name(),    most.instructions,
-                                 most.modelled_cycles, target.typical_clock_mhz, m.bits_match};
+    r.cost = verify::remedy_cost{
+        target.name, spec.canonical_name(), most.instructions, most.modelled_cycles,
+        clock,       m.bits_match};
   });
   verify::throw_if_cancelled(); // a stop during the last measurement writes nothing
 }

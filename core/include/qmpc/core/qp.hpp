@@ -105,8 +105,9 @@ void require_well_posed(const Eigen::LLT<matrix<S>>& llt) {
                                std::to_string(rc) + ", below 1e-14)");
 }
 
-/// The smallest eigenvalue of a symmetric matrix in double: E's, in the bound on a converged
-/// answer's distance from the optimum. Compiled once, in core/src/reference.cpp (the solver is a
+/// The smallest eigenvalue of a symmetric matrix in double (E's: the certifier's starting guess
+/// for a proven lower bound, the bound on a converged answer's distance from the optimum).
+/// Compiled once, in core/src/reference.cpp (the solver is a
 /// heavy instantiation).
 double smallest_eigenvalue(const matrix<double>& symmetric);
 

@@ -123,9 +123,10 @@ nlohmann::json to_json(const measurement& m);
 /// Each remedy's step measured on the target in the representation: the instructions of its
 /// closed loop's step with the most sweeps (what qmpc check --remedies --target and qmpc report
 /// --remedies --target show). The remedies are measured on `threads` threads (each measurement
-/// compiles and runs in a scratch directory of its own); the results do not depend on it.
+/// compiles and runs in a scratch directory of its own); the results do not depend on it. The
+/// modelled time is at `clock_mhz` (default: the target's typical clock).
 void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
                       const scalar_spec& spec, const target_spec& target, const toolchain& tools,
-                      int threads = 1);
+                      int threads = 1, std::optional<double> clock_mhz = std::nullopt);
 
 } // namespace qmpc::target
