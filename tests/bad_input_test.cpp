@@ -33,8 +33,6 @@ std::string with(const std::string& from, const std::string& to) {
   return s.replace(pos, from.size(), to);
 }
 
-outcome run(std::vector<std::string> args) { return run_qmpc(std::move(args)); }
-
 class BadInput : public ::testing::TestWithParam<const char*> {
 protected:
   void SetUp() override {
@@ -71,7 +69,7 @@ protected:
     // report writes a directory (--out), the others a file (--output)
     args.emplace_back(std::string(GetParam()) == "report" ? "--out" : "--output");
     args.push_back(out_file);
-    const outcome o = run(args);
+    const outcome o = run_qmpc(args);
     EXPECT_EQ(o.code, 2) << path << ": " << o.err;
     EXPECT_EQ(o.out, "");
     ASSERT_FALSE(o.err.empty());
@@ -153,7 +151,7 @@ TEST_P(BadInput, SingularE) {
 TEST_P(BadInput, FormatTooNarrowIsAFindingNotAnError) {
   const std::string command = GetParam();
   const std::string out = (dir_ / "out").string();
-  const outcome o = run(args_for(
+  const outcome o = run_qmpc(args_for(
       std::string(QMPC_SCENARIO_DIR) + "/double_integrator_constrained.json",
       {"--scalar", "f64", "--scalar", "q7.24", command == "report" ? "--out" : "--output", out}));
   ASSERT_EQ(o.code, 0) << o.err;
@@ -169,7 +167,7 @@ TEST_P(BadInput, UnknownScalarName) {
 }
 TEST_P(BadInput, UnwritableOutputPath) {
   const char* option = std::string(GetParam()) == "report" ? "--out" : "--output";
-  const outcome o = run(args_for(file("a.json", valid), {option, "/nonexistent-dir/out.txt"}));
+  const outcome o = run_qmpc(args_for(file("a.json", valid), {option, "/nonexistent-dir/out.txt"}));
   EXPECT_EQ(o.code, 2);
   EXPECT_EQ(o.err.find('\n'), o.err.size() - 1) << o.err;
   EXPECT_NE(o.err.find("/nonexistent-dir/out.txt: (output): expected a writable"),
@@ -204,8 +202,8 @@ TEST_P(BadInput, ADirectoryIsNotAScenario) {
 TEST_P(BadInput, UnknownFieldIsAWarningThatNamesIt) {
   std::vector<std::string> extra;
   if (std::string(GetParam()) == "report") extra = {"--out", (dir_ / "report").string()};
-  const outcome o =
-      run(args_for(file("a.json", with(R"("name": "t")", R"("name": "t", "colour": 1)")), extra));
+  const outcome o = run_qmpc(
+      args_for(file("a.json", with(R"("name": "t")", R"("name": "t", "colour": 1)")), extra));
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(o.err.find("colour: unknown field, ignored"), std::string::npos) << o.err;
 }

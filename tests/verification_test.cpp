@@ -24,7 +24,7 @@ namespace {
 
 using R = reference;
 
-qp_instance<R> to_reference(const qp_instance<double>& q) {
+qp_instance<R> qp_in_reference(const qp_instance<double>& q) {
   return {matrix_cast<R>(q.E), matrix_cast<R>(q.F), matrix_cast<R>(q.M), matrix_cast<R>(q.gamma)};
 }
 
@@ -32,7 +32,7 @@ TEST(ActiveSet, FindsManufacturedSolutionsAndCertifiesThem) {
   std::mt19937_64 rng(test_seed("ActiveSet.FindsManufacturedSolutions"));
   for (int trial = 0; trial < 30; ++trial) {
     const manufactured_qp mq = manufacture_qp(rng, 8, 20, trial % 6);
-    const qp_instance<R> qp = to_reference(mq.qp);
+    const qp_instance<R> qp = qp_in_reference(mq.qp);
     const active_set_data<R> data(qp.E, qp.M);
     const auto res = solve_active_set(data, qp.F, qp.gamma, R(1e-30));
     ASSERT_EQ(res.status, active_set_status::optimal);
@@ -57,7 +57,7 @@ TEST(ActiveSet, ReportsDegenerateProblems) {
   q.gamma.conservativeResize(7);
   q.M.row(6) = q.M.row(0); // a duplicate of an active row
   q.gamma(6) = q.gamma(0);
-  const qp_instance<R> qp = to_reference(q);
+  const qp_instance<R> qp = qp_in_reference(q);
   const auto res = solve_active_set(active_set_data<R>(qp.E, qp.M), qp.F, qp.gamma, R(1e-30));
   ASSERT_EQ(res.status, active_set_status::optimal);
   EXPECT_TRUE(res.degenerate());
