@@ -556,7 +556,7 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
       quadcopter(), settings, {all[0], all[4]}); // the seed, two-sided rows
   ASSERT_EQ(r[1].setting.name, "two-sided rows");
   const std::string plain = reports::to_text(r);
-  EXPECT_EQ(plain.find("instructions "), std::string::npos) << plain;
+  EXPECT_EQ(plain.find("instructions"), std::string::npos) << plain;
   EXPECT_EQ(plain.find("us (model)"), std::string::npos) << plain;
   // without a measurement the caption says how to get one, naming every target
   EXPECT_NE(plain.find("--target (cortex-m0plus, cortex-m3, cortex-m4f, cortex-m7) adds each "
@@ -564,8 +564,8 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
             std::string::npos)
       << plain;
   EXPECT_TRUE(verify::to_json(r)[1].at("target_cost").is_null());
-  r[0].cost = verify::remedy_cost{"cortex-m4f", "q15.16", 471230, 500000.5, 168, true};
-  r[1].cost = verify::remedy_cost{"cortex-m4f", "q15.16", 457890, 480000.25, 168, false};
+  r[0].cost = verify::remedy_cost{"cortex-m4f", "q15.16", 471230, 500000.5, 168, 2976.2, true};
+  r[1].cost = verify::remedy_cost{"cortex-m4f", "q15.16", 457890, 480000.25, 168, 2857.1, false};
   const std::string text = reports::to_text(r);
   const std::size_t seed_line = text.find("\nseed ");
   const std::size_t two_line = text.find("\ntwo-sided rows ");
@@ -579,8 +579,7 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
       std::string::npos)
       << text;
   EXPECT_NE(text.find("on cortex-m4f (QEMU) in q15.16"), std::string::npos) << text;
-  // the modelled time: cycles at the target's typical clock, 500000.5 / 168 = 2976.2 us and
-  // 480000.25 / 168 = 2857.1 us, on the line of its setting
+  // the modelled time (500000.5 and 480000.25 cycles at 168 MHz), on the line of its setting
   EXPECT_NE(text.substr(seed_line, text.find('\n', seed_line + 1) - seed_line).find(" 2976"),
             std::string::npos)
       << text;
@@ -591,7 +590,7 @@ TEST(Remedies, AMeasuredStepCostIsShownBesideItsSetting) {
   const nlohmann::json j = verify::to_json(r);
   EXPECT_EQ(j[1].at("target_cost").at("instructions"), 457890);
   EXPECT_EQ(j[1].at("target_cost").at("clock_mhz"), 168);
-  EXPECT_DOUBLE_EQ(j[1].at("target_cost").at("step_us_modelled").get<double>(), 480000.25 / 168);
+  EXPECT_EQ(j[1].at("target_cost").at("step_us_modelled"), 2857.1);
   EXPECT_EQ(j[1].at("target_cost").at("bits_match"), false);
   EXPECT_EQ(j[0].at("target_cost").at("target"), "cortex-m4f");
   // --target belongs to --remedies, and names a target

@@ -163,6 +163,7 @@ TEST(TargetCostRepeatability, RemediesMeasuredOnTwoThreadsCountAsOnOne) {
     EXPECT_EQ(one[i].cost->instructions, two[i].cost->instructions) << remedies[i].name;
     EXPECT_EQ(one[i].cost->modelled_cycles, two[i].cost->modelled_cycles) << remedies[i].name;
     EXPECT_EQ(one[i].cost->clock_mhz, 168) << remedies[i].name; // the M4F's typical clock
+    EXPECT_DOUBLE_EQ(one[i].cost->step_us, one[i].cost->modelled_cycles / 168) << remedies[i].name;
   }
   EXPECT_NE(one[0].cost->instructions, one[1].cost->instructions);
   EXPECT_NE(one[1].cost->instructions, one[2].cost->instructions);

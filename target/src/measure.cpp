@@ -321,6 +321,14 @@ std::string typical_clocks() {
   return s;
 }
 
+double clock_mhz_of(const target_spec& target, std::optional<double> asked) {
+  const double clock = asked.value_or(target.typical_clock_mhz);
+  if (!(clock > 0))
+    throw std::invalid_argument("--clock-mhz: expected a clock above 0 MHz, found " +
+                                fmt::format("{:g}", clock));
+  return clock;
+}
+
 const target_spec& find_target(const std::string& name) {
   for (const target_spec& t : targets())
     if (t.name == name) return t;
@@ -463,15 +471,18 @@ measurement measure_step(const scenario& sc_in, const scalar_spec& spec, const t
 void measure_remedies(const scenario& sc, std::vector<verify::remedy_result>& results,
                       const scalar_spec& spec, const target_spec& target, const toolchain& tools,
                       int threads, std::optional<double> clock_mhz) {
-  const double clock = clock_mhz.value_or(target.typical_clock_mhz);
-  if (!(clock > 0)) throw std::invalid_argument("measure_remedies: a clock above 0 MHz");
+  const double clock = clock_mhz_of(target, clock_mhz);
   verify::parallel_for(results.size(), threads, [&](std::size_t i) {
     verify::remedy_result& r = results[i];
     const measurement m = measure_step(verify::with_remedy(sc, r.setting), spec, target, tools);
     const case_cost& most = m.cases.back(); // the loop's step with the most sweeps
-    r.cost = verify::remedy_cost{
-        target.name, spec.canonical_name(), most.instructions, most.modelled_cycles,
-        clock,       m.bits_match};
+    r.cost = verify::remedy_cost{target.name,
+                                 spec.canonical_name(),
+                                 most.instructions,
+                                 most.modelled_cycles,
+                                 clock,
+                                 modelled_us(most.modelled_cycles, clock),
+                                 m.bits_match};
   });
   verify::throw_if_cancelled(); // a stop during the last measurement writes nothing
 }

@@ -249,7 +249,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
   recommendation r;
   r.scenario = sc.file;
   r.target = t.name;
-  r.clock_mhz = st.clock_mhz.value_or(t.typical_clock_mhz);
+  r.clock_mhz = clock_mhz_of(t, st.clock_mhz);
   r.rate_hz = st.rate_hz;
   r.accuracy = st.accuracy;
   r.require_proven = st.require_proven;
@@ -325,7 +325,7 @@ recommendation recommend(const scenario& sc, const recommend_settings& st) {
             k.instructions = std::max(k.instructions, cc.instructions);
             k.modelled_cycles = std::max(k.modelled_cycles, cc.modelled_cycles);
           }
-          k.step_us = k.modelled_cycles / r.clock_mhz;
+          k.step_us = modelled_us(k.modelled_cycles, r.clock_mhz);
           k.period_share = k.step_us * r.rate_hz / 1e6;
           k.fits = k.accurate && k.cost->bits_match && k.period_share <= 1;
         }

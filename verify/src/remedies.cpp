@@ -120,7 +120,7 @@ nlohmann::json to_json(const std::vector<remedy_result>& results) {
               {"instructions", r.cost->instructions},
               {"modelled_cycles", r.cost->modelled_cycles},
               {"clock_mhz", r.cost->clock_mhz},
-              {"step_us_modelled", r.cost->modelled_cycles / r.cost->clock_mhz},
+              {"step_us_modelled", r.cost->step_us},
               {"bits_match", r.cost->bits_match}};
     out.push_back({{"setting", r.setting.name},
                    {"options", r.report.options},

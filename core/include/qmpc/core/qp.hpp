@@ -107,8 +107,7 @@ void require_well_posed(const Eigen::LLT<matrix<S>>& llt) {
 
 /// The smallest eigenvalue of a symmetric matrix in double (E's: the certifier's starting guess
 /// for a proven lower bound, the bound on a converged answer's distance from the optimum).
-/// Compiled once, in core/src/reference.cpp (the solver is a
-/// heavy instantiation).
+/// Compiled once, in core/src/reference.cpp (the solver is a heavy instantiation).
 double smallest_eigenvalue(const matrix<double>& symmetric);
 
 // Compiled once, in core/src/reference.cpp: the 50-digit instantiations are heavy.

@@ -46,6 +46,11 @@ std::string target_names();
 std::string typical_clocks();
 /// The target of that name; throws std::invalid_argument listing the names.
 const target_spec& find_target(const std::string& name);
+/// The clock a modelled time is at: the one asked for, else the target's typical clock. Throws
+/// std::invalid_argument for a clock not above 0.
+double clock_mhz_of(const target_spec& target, std::optional<double> asked);
+/// A step's modelled time in microseconds: its modelled cycles at the clock.
+inline double modelled_us(double cycles, double clock_mhz) { return cycles / clock_mhz; }
 
 /// Where the tools are: found on PATH, the plugin and runtime next to the program (installed)
 /// or in the build tree.

@@ -37,7 +37,8 @@ struct remedy_cost {
   std::string representation;
   std::uint64_t instructions = 0;
   double modelled_cycles = 0; ///< from ARM's instruction timing tables
-  double clock_mhz = 0;       ///< the target's typical clock: the modelled time is cycles / clock
+  double clock_mhz = 0;       ///< the clock the time is modelled at
+  double step_us = 0;         ///< the modelled time (target::modelled_us)
   bool bits_match = false;    ///< the target computed the host's bits
 };
 
